@@ -1,0 +1,74 @@
+"""The `vrmlgen` command: composes load → simulate → write; user errors print one line, exit 2."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from .errors import VrmlgenError
+
+
+def main(argv=None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        return args.run(args)
+    except VrmlgenError as error:
+        print(f"vrmlgen: error: {error}", file=sys.stderr)
+        return 2
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="vrmlgen", description="Simulate agents avoiding obstacles and export animated VRML97/X3D worlds.")
+    commands = parser.add_subparsers(required=True, metavar="COMMAND")
+
+    check = commands.add_parser("check", help="validate a scenario file without simulating")
+    check.add_argument("scenario", type=Path)
+    check.set_defaults(run=_check)
+
+    simulate = commands.add_parser("simulate", help="simulate a scenario: trajectories (CSV, NPZ) and metrics (JSON)")
+    simulate.add_argument("scenario", type=Path)
+    simulate.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    simulate.set_defaults(run=_simulate)
+    return parser
+
+
+def _check(args) -> int:
+    from .scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    print(f"{args.scenario}: ok: '{scenario.name}', {len(scenario.agents)} agents, {len(scenario.obstacles)} obstacles")
+    return 0
+
+
+def _simulate(args) -> int:
+    from .atomic import safe_stem, write_files
+    from .scenario import load_scenario
+    from .sim import simulate
+
+    scenario = load_scenario(args.scenario)
+    result = simulate(scenario)
+    stem = safe_stem(scenario.name)
+    write_files({
+        args.out / f"{stem}.csv": result.to_csv(),
+        args.out / f"{stem}.npz": result.to_npz(),
+        args.out / f"{stem}.metrics.json": json.dumps(result.metrics_json(), indent=2) + "\n",
+    })
+    print(metrics_table(result))
+    return 0
+
+
+def metrics_table(result) -> str:
+    """A short aligned table of the per-agent metrics."""
+    rows = [("agent", "reached", "arrival s", "|V| m", "path m", "clearance m")]
+    for m in result.metrics:
+        gaps = list(m.min_clearance["obstacles"].values()) + ([m.min_clearance["agents"]] if m.min_clearance["agents"] is not None else [])
+        rows.append((m.name, "yes" if m.reached else "no", "-" if m.arrival_time is None else f"{m.arrival_time:.2f}",
+                     f"{m.V_norm:.3f}", f"{m.path_length:.3f}", f"{min(gaps):.3f}" if gaps else "-"))
+    widths = [max(len(row[c]) for row in rows) for c in range(len(rows[0]))]
+    return "\n".join("  ".join(cell.ljust(w) if c == 0 else cell.rjust(w) for c, (cell, w) in enumerate(zip(row, widths))) for row in rows)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,72 @@
+"""Checks across fields: names, ranges that depend on each other, and the geometry of starts and goals."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import ScenarioError
+from .model import Scenario
+
+MAX_STEPS = 1_000_000
+
+
+def check(scenario: Scenario) -> None:
+    """Raise ScenarioError for the first inconsistency."""
+    world = scenario.world
+    if not scenario.agents:
+        raise ScenarioError("expected at least one agent", field="agents")
+    steps = world.duration / world.time_step
+    if steps > MAX_STEPS:
+        raise ScenarioError(f"expected at most {MAX_STEPS} steps, got duration/time_step = {steps:.0f}", field="world.time_step")
+    seen: dict[str, str] = {}
+    for where, item in [(f"agents[{k}]", a) for k, a in enumerate(scenario.agents)] + [
+        (f"obstacles[{k}]", o) for k, o in enumerate(scenario.obstacles)
+    ]:
+        if item.name in seen:
+            raise ScenarioError(f"expected a unique name, '{item.name}' is also {seen[item.name]}", field=f"{where}.name")
+        seen[item.name] = where
+    for k, agent in enumerate(scenario.agents):
+        if agent.sensor_radius < agent.radius:
+            raise ScenarioError(f"expected a sensor radius of at least the radius {agent.radius:g} m, got {agent.sensor_radius:g}", field=f"agents[{k}].sensor_radius")
+    for k, obstacle in enumerate(scenario.obstacles):
+        if obstacle.motion is not None and not obstacle.motion.waypoints:
+            raise ScenarioError("expected at least one waypoint", field=f"obstacles[{k}].motion.waypoints")
+    if world.bounds is not None:
+        _check_bounds(scenario)
+    _check_geometry(scenario)
+
+
+def _check_bounds(scenario: Scenario) -> None:
+    xmin, xmax, zmin, zmax = scenario.world.bounds
+    if not (xmin < xmax and zmin < zmax):
+        raise ScenarioError(f"expected xmin < xmax and zmin < zmax, got {list(scenario.world.bounds)}", field="world.bounds")
+    for k, agent in enumerate(scenario.agents):
+        for key in ("start", "goal"):
+            x, _, z = getattr(agent, key)
+            if not (xmin <= x <= xmax and zmin <= z <= zmax):
+                raise ScenarioError(f"expected a point inside world.bounds, got {list(getattr(agent, key))}", field=f"agents[{k}].{key}")
+
+
+def _check_geometry(scenario: Scenario) -> None:
+    from ..sim.obstacles import ObstacleSet
+
+    agents = scenario.agents
+    radius = np.array([a.radius for a in agents])
+    starts = np.array([a.start for a in agents], float)
+    goals = np.array([a.goal for a in agents], float)
+    obstacles = ObstacleSet(scenario.obstacles, scenario.field.obstacle_repulsion)
+    if len(obstacles):
+        for key, points, centers in (("start", starts, obstacles.centers(0.0)), ("goal", goals, obstacles.start)):
+            d, _ = obstacles.surface(points, centers)
+            for a, m in zip(*np.nonzero(d < radius[:, None])):
+                if key == "goal" and obstacles.dynamic[m]:
+                    continue
+                what = "overlaps" if key == "start" else "lies inside"
+                raise ScenarioError(f"the agent {what} obstacle '{obstacles.names[m]}' (centre {d[a, m]:.3g} m from its surface, radius {radius[a]:g} m)", field=f"agents[{a}].{key}")
+    delta = starts[:, None] - starts[None]
+    dist = np.sqrt((delta**2).sum(-1))
+    np.fill_diagonal(dist, np.inf)
+    overlap = np.argwhere(dist < radius[:, None] + radius[None])
+    if len(overlap):
+        a, b = sorted(overlap[0])
+        raise ScenarioError(f"the agent overlaps agent '{agents[a].name}' at the start ({dist[a, b]:.3g} m apart, radii {radius[a]:g} + {radius[b]:g} m)", field=f"agents[{b}].start")

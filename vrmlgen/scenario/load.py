@@ -1,0 +1,113 @@
+"""Read a scenario file (TOML, JSON or YAML), validate it and load its meshes."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ScenarioError
+from . import schema
+from .model import Agent, Mesh, MeshObstacle, PlaneObstacle, Scenario, WallObstacle
+
+PARSERS = {".toml": "TOML", ".json": "JSON", ".yaml": "YAML", ".yml": "YAML"}
+
+
+def load_scenario(path) -> Scenario:
+    """Load and validate a scenario; any fault raises ScenarioError naming file and field."""
+    path = Path(path)
+    try:
+        return from_dict(read_data(path), source=path)
+    except ScenarioError as error:
+        if error.file:
+            raise
+        raise ScenarioError(error.reason, file=str(path), field=error.field) from None
+
+
+def read_data(path: Path) -> dict:
+    """The file's contents as plain data."""
+    kind = PARSERS.get(path.suffix.lower())
+    if kind is None:
+        raise ScenarioError(f"expected a scenario file ending in {', '.join(PARSERS)}", file=str(path))
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as error:
+        raise ScenarioError(f"cannot read: {getattr(error, 'strerror', None) or error}", file=str(path)) from None
+    try:
+        if kind == "TOML":
+            data = tomllib.loads(text)
+        elif kind == "JSON":
+            data = json.loads(text)
+        else:
+            import yaml
+
+            data = yaml.safe_load(text)
+    except Exception as error:  # each parser has its own error class; all mean "not valid <kind>"
+        raise ScenarioError(f"not valid {kind}: {error}", file=str(path)) from None
+    if not isinstance(data, dict):
+        raise ScenarioError(f"expected a {kind} table at the top level", file=str(path))
+    return data
+
+
+def from_dict(data: dict, source: Path | None = None) -> Scenario:
+    """Validate plain data into a Scenario (meshes resolved relative to `source`)."""
+    scenario = schema.build(Scenario, data)
+    base = source.parent if source else Path.cwd()
+    world = scenario.world
+    if not world.name:
+        world = dataclasses.replace(world, name=source.stem if source else "scenario")
+    agents = tuple(_load_agent_mesh(a, k, base) for k, a in enumerate(scenario.agents))
+    obstacles = tuple(_finish_obstacle(o, k, base) for k, o in enumerate(scenario.obstacles))
+    scenario = dataclasses.replace(scenario, world=world, agents=agents, obstacles=obstacles, source=source)
+    from .checks import check
+
+    check(scenario)
+    return scenario
+
+
+def _load_agent_mesh(agent: Agent, k: int, base: Path) -> Agent:
+    where = f"agents[{k}]"
+    if agent.shape == "mesh":
+        if not agent.mesh:
+            raise ScenarioError("expected a mesh file for shape 'mesh'", field=f"{where}.mesh")
+        return dataclasses.replace(agent, loaded_mesh=load_mesh(base / agent.mesh, f"{where}.mesh"))
+    if agent.mesh:
+        raise ScenarioError(f"a mesh file needs shape 'mesh', not '{agent.shape}'", field=f"{where}.mesh")
+    if agent.shape == "cylinder" and agent.height is not None and agent.height >= 2 * agent.radius:
+        raise ScenarioError(f"expected a height below 2·radius = {2 * agent.radius:g} m (the cylinder lies inside the collision sphere)", field=f"{where}.height")
+    return agent
+
+
+def _finish_obstacle(obstacle, k: int, base: Path):
+    where = f"obstacles[{k}]"
+    if isinstance(obstacle, MeshObstacle):
+        return dataclasses.replace(obstacle, loaded_mesh=load_mesh(base / obstacle.file, f"{where}.file"))
+    if isinstance(obstacle, PlaneObstacle):
+        length = math.sqrt(sum(c * c for c in obstacle.normal))
+        if length < 1e-12:
+            raise ScenarioError("expected a non-zero normal vector", field=f"{where}.normal")
+        return dataclasses.replace(obstacle, normal=tuple(c / length for c in obstacle.normal))
+    if isinstance(obstacle, WallObstacle) and math.dist(obstacle.start[::2], obstacle.end[::2]) < 1e-9:
+        raise ScenarioError("expected an end apart from the start on the ground", field=f"{where}.end")
+    return obstacle
+
+
+def load_mesh(path: Path, where: str) -> Mesh:
+    """A mesh file as triangles centred on their minimum bounding sphere."""
+    import trimesh
+
+    if not path.is_file():
+        raise ScenarioError(f"mesh file not found: {path}", field=where)
+    try:
+        mesh = trimesh.load(path, force="mesh")
+        vertices, faces = np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int64)
+    except Exception as error:  # trimesh raises many kinds for unreadable files
+        raise ScenarioError(f"unreadable mesh {path}: {error}", field=where) from None
+    if len(faces) == 0:
+        raise ScenarioError(f"mesh {path} has no triangles", field=where)
+    center, radius = trimesh.nsphere.minimum_nsphere(vertices)
+    return Mesh(vertices=vertices - center, faces=faces, radius=float(radius))

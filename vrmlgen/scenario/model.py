@@ -1,0 +1,186 @@
+"""The scenario model: frozen dataclasses whose field metadata is also the file schema.
+
+Every field carries its documentation, unit and range; `schema.py` validates files against these
+classes and renders the reference in `docs/scenario.md`. Units are metres, seconds and radians
+inside; angles are written in degrees in files (`unit="deg"`) and converted on load.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from pathlib import Path
+from typing import ClassVar, Literal, NewType
+
+import numpy as np
+
+Vec3 = tuple[float, float, float]
+Color = NewType("Color", tuple[float, float, float])  # [r, g, b] in 0..1, or "#rrggbb" in files
+
+_MISSING = dataclasses.MISSING
+
+
+def spec(default=_MISSING, *, doc: str, unit: str = "", gt=None, ge=None, le=None):
+    """A schema field: default (absent = required), one-line doc, unit and numeric bounds."""
+    meta = {"doc": doc, "unit": unit, "gt": gt, "ge": ge, "le": le}
+    return dataclasses.field(default=default, metadata=meta)
+
+
+@dataclass(frozen=True, kw_only=True)
+class World:
+    name: str = spec("", doc="Scenario name; names the output files. Default: the file's stem.")
+    duration: float = spec(60.0, doc="Simulated time.", unit="s", gt=0)
+    time_step: float = spec(0.05, doc="Integration step; frames are recorded every step.", unit="s", gt=0)
+    seed: int = spec(0, doc="Seed of the random generator used by `field.jitter`.", ge=0)
+    ground: tuple[float, float] = spec((60.0, 40.0), doc="Size of the drawn ground plane (x, z), centred on the origin.", unit="m", gt=0)
+    ground_level: float = spec(0.0, doc="Height y of the drawn ground plane.", unit="m")
+    ground_color: Color = spec((0.45, 0.6, 0.4), doc="Colour of the ground plane.")
+    bounds: tuple[float, float, float, float] | None = spec(
+        None, doc="Hard limits `[xmin, xmax, zmin, zmax]` for agent centres; none when absent.", unit="m")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Field:
+    obstacle_repulsion: float = spec(10.0, doc="Default repulsive value k of obstacles (eq. 6: `k·(D-d)/D`).", unit="m/s", ge=0)
+    agent_repulsion: float = spec(1.0, doc="Default repulsive value k of agents felt by other agents.", unit="m/s", ge=0)
+    agents_repel: bool = spec(True, doc="Whether agents repel each other.")
+    tangential: float = spec(1.0, doc="Share of each repulsion added sideways to the right of an obstacle ahead; breaks head-on and local-minimum dead-locks.", ge=0)
+    slowdown_distance: float = spec(1.0, doc="Distance to the goal below which the attraction speed falls linearly.", unit="m", gt=0)
+    arrival_tolerance: float = spec(0.05, doc="An agent within this distance of its goal has arrived and stops.", unit="m", gt=0)
+    contact_tolerance: float = spec(1e-3, doc="SSD/SPD touching band: `|d - (r1+r2)|` within it counts as touching.", unit="m", gt=0)
+    jitter: float = spec(0.0, doc="Standard deviation of seeded random velocity noise.", unit="m/s", ge=0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Response:
+    spd_color: Color = spec((1.0, 1.0, 0.0), doc="Agent colour while its sensor detects a plane-like object (box, wall, plane): SPD.")
+    ssd_color: Color = spec((0.6, 0.2, 0.8), doc="Agent colour while its sensor detects a sphere-like object (sphere, cylinder, mesh, agent): SSD.")
+    mode: Literal["baked", "live"] = spec("baked", doc="Colour response precomputed (every viewer) or computed by a live Script node (viewers that run scripts).")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Motion:
+    waypoints: tuple[Vec3, ...] = spec(doc="Points the obstacle's centre visits after its `center`.", unit="m")
+    speed: float = spec(1.0, doc="Speed along the path.", unit="m/s", gt=0)
+    mode: Literal["once", "loop", "pingpong"] = spec("loop", doc="`once` stops at the last point, `loop` returns to the start and repeats, `pingpong` goes back and forth.")
+    start_time: float = spec(0.0, doc="Time at which the motion begins.", unit="s", ge=0)
+
+
+@dataclass(frozen=True, eq=False)
+class Mesh:
+    """A triangle mesh centred on its minimum bounding sphere (radius `radius` before scaling)."""
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    radius: float
+
+
+@dataclass(frozen=True, kw_only=True)
+class Agent:
+    name: str = spec(doc="Unique name; becomes the DEF name in exported worlds.")
+    start: Vec3 = spec(doc="Start position of the centre.", unit="m")
+    goal: Vec3 = spec(doc="Goal position of the centre.", unit="m")
+    shape: Literal["sphere", "cylinder", "mesh"] = spec("sphere", doc="Drawn shape; collisions always use the bounding sphere of `radius`.")
+    radius: float = spec(0.5, doc="Radius of the body's bounding sphere (SSD/SPD radius r).", unit="m", gt=0)
+    height: float | None = spec(None, doc="Cylinder height (shape `cylinder`, below `2·radius`); default `radius·√2`.", unit="m", gt=0)
+    mesh: str | None = spec(None, doc="Mesh file (OBJ/STL/PLY/GLB) for shape `mesh`, relative to the scenario; scaled so its minimum bounding sphere has `radius`.")
+    sensor_radius: float = spec(2.0, doc="Radius of the sensor sphere: the range D of eq. 6, measured from the centre.", unit="m", gt=0)
+    max_speed: float = spec(1.0, doc="Maximum speed; the attraction to the goal has this speed.", unit="m/s", gt=0)
+    color: Color = spec((0.2, 0.4, 1.0), doc="Colour when nothing is detected.")
+    start_time: float = spec(0.0, doc="Time at which the agent sets off.", unit="s", ge=0)
+    repulsion: float | None = spec(None, doc="Repulsive value k other agents feel from this one; default `field.agent_repulsion`.", unit="m/s", ge=0)
+    repulsive: bool = spec(True, doc="Whether other agents are repelled by this one.")
+    loaded_mesh: Mesh | None = dataclasses.field(default=None, compare=False, repr=False)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Obstacle:
+    """Fields shared by every obstacle; `KIND` is the file's `type`, `METHOD` its detection."""
+
+    KIND: ClassVar[str] = ""
+    METHOD: ClassVar[str] = "SSD"
+    name: str = spec(doc="Unique name; becomes the DEF name in exported worlds.")
+    color: Color = spec((0.6, 0.6, 0.6), doc="Colour.")
+    repulsion: float | None = spec(None, doc="Repulsive value k (the paper's 5, 10, 15); default `field.obstacle_repulsion`.", unit="m/s", ge=0)
+    repulsive: bool = spec(True, doc="Whether agents are repelled by it (`false`: detected, never avoided by the field).")
+    motion: Motion | None = spec(None, doc="Makes the obstacle dynamic: its centre moves along waypoints.")
+
+
+@dataclass(frozen=True, kw_only=True)
+class SphereObstacle(Obstacle):
+    KIND: ClassVar[str] = "sphere"
+    center: Vec3 = spec(doc="Centre.", unit="m")
+    radius: float = spec(doc="Radius.", unit="m", gt=0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class BoxObstacle(Obstacle):
+    KIND: ClassVar[str] = "box"
+    METHOD: ClassVar[str] = "SPD"
+    center: Vec3 = spec(doc="Centre.", unit="m")
+    size: Vec3 = spec(doc="Edge lengths along its own x, y, z.", unit="m", gt=0)
+    yaw: float = spec(0.0, doc="Rotation about +Y.", unit="deg")
+
+
+@dataclass(frozen=True, kw_only=True)
+class CylinderObstacle(Obstacle):
+    KIND: ClassVar[str] = "cylinder"
+    center: Vec3 = spec(doc="Centre (the axis is vertical).", unit="m")
+    radius: float = spec(doc="Radius.", unit="m", gt=0)
+    height: float = spec(doc="Height.", unit="m", gt=0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class WallObstacle(Obstacle):
+    KIND: ClassVar[str] = "wall"
+    METHOD: ClassVar[str] = "SPD"
+    start: Vec3 = spec(doc="One end of the wall's base line on the ground.", unit="m")
+    end: Vec3 = spec(doc="The other end.", unit="m")
+    height: float = spec(2.0, doc="Height above the base line.", unit="m", gt=0)
+    thickness: float = spec(0.2, doc="Thickness.", unit="m", gt=0)
+
+    def as_box(self) -> BoxObstacle:
+        """The wall as the box it is: centred over its base line, long side along it."""
+        start, end = np.asarray(self.start, float), np.asarray(self.end, float)
+        dx, _, dz = end - start
+        center = (start + end) / 2 + (0.0, self.height / 2, 0.0)
+        common = {f.name: getattr(self, f.name) for f in dataclasses.fields(Obstacle)}
+        return BoxObstacle(**common, center=tuple(center), size=(float(np.hypot(dx, dz)), self.height, self.thickness), yaw=float(np.arctan2(-dz, dx)))
+
+
+@dataclass(frozen=True, kw_only=True)
+class PlaneObstacle(Obstacle):
+    KIND: ClassVar[str] = "plane"
+    METHOD: ClassVar[str] = "SPD"
+    normal: Vec3 = spec(doc="Normal n (normalised on load); the free side is where `n·C + D > 0`.")
+    point: Vec3 = spec((0.0, 0.0, 0.0), doc="A point P0 on the plane: `D = -P0·n` (eq. 2).", unit="m")
+    size: float = spec(20.0, doc="Side of the square drawn for the (infinite) plane.", unit="m", gt=0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class MeshObstacle(Obstacle):
+    KIND: ClassVar[str] = "mesh"
+    file: str = spec(doc="Mesh file (OBJ/STL/PLY/GLB), relative to the scenario.")
+    center: Vec3 = spec(doc="Where the centre of the mesh's minimum bounding sphere goes.", unit="m")
+    scale: float = spec(1.0, doc="Uniform scale.", gt=0)
+    yaw: float = spec(0.0, doc="Rotation about +Y.", unit="deg")
+    loaded_mesh: Mesh | None = dataclasses.field(default=None, compare=False, repr=False)
+
+
+OBSTACLE_KINDS: dict[str, type[Obstacle]] = {
+    cls.KIND: cls for cls in (SphereObstacle, BoxObstacle, CylinderObstacle, WallObstacle, PlaneObstacle, MeshObstacle)
+}
+
+
+@dataclass(frozen=True, kw_only=True)
+class Scenario:
+    world: World = spec(World(), doc="World settings.")
+    field: Field = spec(Field(), doc="Potential-field parameters.")
+    response: Response = spec(Response(), doc="Colour response to detections.")
+    agents: tuple[Agent, ...] = spec(doc="The moving agents (at least one).")
+    obstacles: tuple[Obstacle, ...] = spec((), doc="Static and dynamic obstacles.")
+    source: Path | None = dataclasses.field(default=None, compare=False, repr=False)
+
+    @property
+    def name(self) -> str:
+        return self.world.name

@@ -1,0 +1,152 @@
+"""Validate plain data (parsed TOML/JSON/YAML) against the model's dataclasses.
+
+The dataclass type hints and `spec` metadata are the schema; errors name the field path and what
+was expected; unknown keys get a "did you mean".
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import re
+import types
+import typing
+from functools import cache
+
+from ..errors import ScenarioError
+from .model import OBSTACLE_KINDS, Color, Obstacle
+
+_HEX_COLOR = re.compile(r"#([0-9a-fA-F]{6})")
+
+
+def build(cls, data, path: str = ""):
+    """Make an instance of dataclass `cls` from a mapping, raising ScenarioError on the first fault."""
+    if not isinstance(data, dict):
+        raise ScenarioError(f"expected a table of fields, got {_describe(data)}", field=path or None)
+    known = schema_fields(cls)
+    for key in data:
+        if key not in known:
+            hint = difflib.get_close_matches(str(key), list(known), n=1, cutoff=0.6)
+            suggestion = f" (did you mean '{hint[0]}'?)" if hint else f"; known: {', '.join(known)}"
+            raise ScenarioError(f"unknown key '{key}'{suggestion}", field=_join(path, key))
+    values = {}
+    for name, (hint, meta, required) in known.items():
+        where = _join(path, name)
+        if name not in data:
+            if required:
+                raise ScenarioError(f"missing required field ({meta['doc'].rstrip('.')})", field=where)
+            continue
+        values[name] = _convert(hint, data[name], where, meta)
+    return cls(**values)
+
+
+@cache
+def schema_fields(cls) -> dict[str, tuple[object, dict, bool]]:
+    """The file fields of a dataclass: name -> (type hint, metadata, required)."""
+    hints = typing.get_type_hints(cls)
+    return {
+        f.name: (hints[f.name], f.metadata, f.default is dataclasses.MISSING)
+        for f in dataclasses.fields(cls)
+        if "doc" in f.metadata
+    }
+
+
+def _convert(hint, value, where: str, meta):
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if origin in (typing.Union, types.UnionType):
+        inner = next(a for a in args if a is not type(None))
+        return None if value is None else _convert(inner, value, where, meta)
+    if origin is typing.Literal:
+        if value not in args:
+            hint_ = difflib.get_close_matches(str(value), [str(a) for a in args], n=1)
+            extra = f" (did you mean '{hint_[0]}'?)" if hint_ else ""
+            raise ScenarioError(f"expected one of {', '.join(map(repr, args))}, got {value!r}{extra}", field=where)
+        return value
+    if hint is Obstacle:
+        return _obstacle(value, where)
+    if hint is Color:
+        return _color(value, where)
+    if dataclasses.is_dataclass(hint):
+        return build(hint, value, where)
+    if origin is tuple:
+        return _sequence(args, value, where, meta)
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise ScenarioError(f"expected true or false, got {_describe(value)}", field=where)
+        return value
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ScenarioError(f"expected a whole number, got {_describe(value)}", field=where)
+        return _bounded(value, where, meta)
+    if hint is float:
+        return _number(value, where, meta)
+    if hint is str:
+        if not isinstance(value, str) or not value.strip():
+            raise ScenarioError(f"expected a non-empty string, got {_describe(value)}", field=where)
+        return value
+    raise TypeError(f"schema cannot convert {hint!r}")  # a model defect, never user input
+
+
+def _color(value, where):
+    if isinstance(value, str):
+        match = _HEX_COLOR.fullmatch(value.strip())
+        if match:
+            return tuple(int(match[1][i : i + 2], 16) / 255 for i in (0, 2, 4))
+    elif isinstance(value, (list, tuple)) and len(value) == 3:
+        rgb = tuple(_number(c, f"{where}[{i}]", {}) for i, c in enumerate(value))
+        if all(0 <= c <= 1 for c in rgb):
+            return rgb
+    raise ScenarioError(f"expected a colour '#rrggbb' or [r, g, b] with components in 0..1, got {value!r}", field=where)
+
+
+def _sequence(args, value, where, meta):
+    if not isinstance(value, (list, tuple)):
+        raise ScenarioError(f"expected a list, got {_describe(value)}", field=where)
+    if len(args) == 2 and args[1] is Ellipsis:
+        return tuple(_convert(args[0], item, f"{where}[{i}]", meta) for i, item in enumerate(value))
+    if len(value) != len(args):
+        raise ScenarioError(f"expected a list of {len(args)} numbers, got {len(value)} items", field=where)
+    return tuple(_convert(a, item, f"{where}[{i}]", meta) for i, (a, item) in enumerate(zip(args, value)))
+
+
+def _number(value, where, meta):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ScenarioError(f"expected a number, got {_describe(value)}", field=where)
+    if not math.isfinite(value):
+        raise ScenarioError(f"expected a finite number, got {value}", field=where)
+    value = _bounded(float(value), where, meta)
+    return math.radians(value) if meta.get("unit") == "deg" else value
+
+
+def _bounded(value, where, meta):
+    unit = f" {meta['unit']}" if meta.get("unit") else ""
+    for key, ok, words in (("gt", value.__gt__, "greater than"), ("ge", value.__ge__, "at least"), ("le", value.__le__, "at most")):
+        limit = meta.get(key)
+        if limit is not None and not ok(limit):
+            raise ScenarioError(f"expected a number {words} {limit}{unit}, got {value}", field=where)
+    return value
+
+
+def _obstacle(value, where):
+    if not isinstance(value, dict):
+        raise ScenarioError(f"expected a table of fields, got {_describe(value)}", field=where)
+    kind = value.get("type")
+    if kind not in OBSTACLE_KINDS:
+        hint = difflib.get_close_matches(str(kind), list(OBSTACLE_KINDS), n=1)
+        extra = f" (did you mean '{hint[0]}'?)" if hint else ""
+        got = "nothing" if kind is None else repr(kind)
+        raise ScenarioError(f"expected a type among {', '.join(OBSTACLE_KINDS)}, got {got}{extra}", field=_join(where, "type"))
+    return build(OBSTACLE_KINDS[kind], {k: v for k, v in value.items() if k != "type"}, where)
+
+
+def _join(path: str, key) -> str:
+    return f"{path}.{key}" if path else str(key)
+
+
+def _describe(value) -> str:
+    if isinstance(value, dict):
+        return "a table"
+    if isinstance(value, (list, tuple)):
+        return "a list"
+    return f"{type(value).__name__} {value!r}"

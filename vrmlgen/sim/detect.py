@@ -1,0 +1,95 @@
+"""Collision detection: the paper's SPD (eqs. 1-3) and SSD (eqs. 4-5), vectorised.
+
+Every `*_distance` function takes sphere centres `points (N, 3)` and K objects, and returns the
+distance from each centre to each object's surface `d (N, K)` (negative inside) with the unit
+normal `n (N, K, 3)` at the nearest surface point, pointing away from the object: the direction
+of the repulsive field (eq. 6, "180 degrees" from the object). A sphere of radius r hits an
+object when `d <= r`.
+"""
+
+from __future__ import annotations
+
+from enum import IntEnum
+
+import numpy as np
+
+_EPS = 1e-12
+
+
+class Contact(IntEnum):
+    """The three SSD states of Tables I and II."""
+
+    APART = 0  # d > r1 + r2
+    TOUCHING = 1  # d = r1 + r2 within the tolerance
+    PENETRATING = 2  # d < r1 + r2
+
+
+def plane_offset(normal, point) -> np.ndarray:
+    """Eq. 2: `D = -P0·n` for a unit normal n and a point P0 on the plane."""
+    return -np.einsum("...i,...i->...", np.asarray(point, float), np.asarray(normal, float))
+
+
+def spd_distance(points, normals, offsets):
+    """Eq. 3: signed distance `d = n·C + D` of each centre to each plane."""
+    normals = np.asarray(normals, float).reshape(-1, 3)
+    d = np.asarray(points, float).reshape(-1, 3) @ normals.T + np.asarray(offsets, float).reshape(-1)
+    return d, np.broadcast_to(normals, (*d.shape, 3))
+
+
+def ssd_distance(c1, c2) -> np.ndarray:
+    """Eqs. 4-5: `D = C2 - C1`, `d = sqrt(D.x² + D.y² + D.z²)`, broadcasting over leading axes."""
+    delta = np.asarray(c2, float) - np.asarray(c1, float)
+    return np.sqrt(np.einsum("...i,...i->...", delta, delta))
+
+
+def ssd_state(d, r1, r2, tol: float = 1e-3):
+    """Classify SSD distances: APART, TOUCHING (`|d - (r1+r2)| <= tol`) or PENETRATING."""
+    gap = np.asarray(d, float) - (np.asarray(r1, float) + np.asarray(r2, float))
+    return np.where(gap > tol, Contact.APART, np.where(gap >= -tol, Contact.TOUCHING, Contact.PENETRATING))
+
+
+def hit(d, r, tol: float = 0.0):
+    """SPD/SSD hit test: the sphere of radius r touches or penetrates (`d <= r`)."""
+    return np.asarray(d) <= np.asarray(r) + tol
+
+
+def sphere_distance(points, centers, radii):
+    """Distance from each centre to each sphere's surface (SSD with `d - r1`)."""
+    v = np.asarray(points, float)[:, None, :] - np.asarray(centers, float)[None, :, :]
+    dist = np.sqrt(np.einsum("nki,nki->nk", v, v))
+    n = v / np.maximum(dist, _EPS)[..., None]
+    n[dist < _EPS] = (1.0, 0.0, 0.0)
+    return dist - np.asarray(radii, float), n
+
+
+def box_distance(points, centers, half_sizes, yaws):
+    """SPD against boxes rotated by `yaw` about +Y: distance to the nearest point, face by face."""
+    cos, sin = np.cos(yaws), np.sin(yaws)
+    v = np.asarray(points, float)[:, None, :] - np.asarray(centers, float)[None, :, :]
+    local = np.stack([cos * v[..., 0] - sin * v[..., 2], v[..., 1], sin * v[..., 0] + cos * v[..., 2]], axis=-1)
+    d, n_local = _rounded_sdf(np.abs(local) - np.asarray(half_sizes, float), np.sign(local))
+    n = np.stack([cos * n_local[..., 0] + sin * n_local[..., 2], n_local[..., 1], -sin * n_local[..., 0] + cos * n_local[..., 2]], axis=-1)
+    return d, n
+
+
+def cylinder_distance(points, centers, radii, half_heights):
+    """Distance to vertical capped cylinders: the box formula in (radial, vertical) coordinates."""
+    v = np.asarray(points, float)[:, None, :] - np.asarray(centers, float)[None, :, :]
+    rho = np.hypot(v[..., 0], v[..., 2])
+    radial = np.where(rho[..., None] > _EPS, np.stack([v[..., 0], np.zeros_like(rho), v[..., 2]], -1) / np.maximum(rho, _EPS)[..., None], (1.0, 0.0, 0.0))
+    q = np.stack([rho - np.asarray(radii, float), np.abs(v[..., 1]) - np.asarray(half_heights, float)], axis=-1)
+    d, n2 = _rounded_sdf(q, np.stack([np.ones_like(rho), np.sign(v[..., 1])], -1))
+    n = n2[..., :1] * radial
+    n[..., 1] += n2[..., 1]
+    return d, n
+
+
+def _rounded_sdf(q, signs):
+    """Signed distance and normal of an axis-aligned box from `q = |p| - half` per axis."""
+    outside = np.maximum(q, 0.0)
+    out_len = np.sqrt(np.einsum("...i,...i->...", outside, outside))
+    inside = np.minimum(q.max(axis=-1), 0.0)
+    signs = np.where(signs == 0, 1.0, signs)
+    face = np.eye(q.shape[-1])[q.argmax(axis=-1)] * signs
+    n = np.where(out_len[..., None] > _EPS, outside * signs / np.maximum(out_len, _EPS)[..., None], face)
+    return out_len + inside, n

@@ -1,0 +1,72 @@
+"""Avoidance: attraction to the goal and the paper's repulsive field (eq. 6), over numpy state arrays.
+
+Each repulsion points away from the object ("180 degrees", along the outward normal at the nearest
+point) with magnitude `k·(D-d)/D` inside the range D and zero outside. When the object lies ahead,
+a share `tangential` of the same magnitude is added sideways, which unlocks the dead-locks pure
+potential fields stall in (a symmetric head-on meeting, an obstacle straight in front of the goal):
+- from another agent, always to the agent's right (about +Y): both sidestep the same way, and a
+  crowd crossing itself turns into a roundabout instead of a jam;
+- from an obstacle, round its nearer side (away from its centre), to the right when it stands
+  within `BIAS` of dead ahead.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+BIAS = 0.2  # |lateral share of the normal| below which an obstacle counts as dead ahead
+
+
+def repulsion_magnitude(d, reach, k):
+    """Eq. 6: `k·(D-d)/D` for `d <= D`, else 0."""
+    return np.where(d <= reach, k * (reach - d) / reach, 0.0)
+
+
+def right_of(normal):
+    """`+Y × n`: the horizontal direction to the right of an agent facing along `-n`."""
+    return np.stack([normal[..., 2], np.zeros_like(normal[..., 0]), -normal[..., 0]], axis=-1)
+
+
+def attraction(positions, goals, max_speed, slowdown_distance, step):
+    """Unit direction to the goal, the attraction velocity (full speed, slowing inside
+    `slowdown_distance`, never overshooting the goal within one step) and the approach factor
+    `min(1, distance / slowdown_distance)` that scales the repulsions near the goal."""
+    to_goal = goals - positions
+    dist = np.sqrt(np.einsum("ij,ij->i", to_goal, to_goal))
+    direction = to_goal / np.maximum(dist, 1e-12)[:, None]
+    approach = np.minimum(dist / slowdown_distance, 1.0)
+    speed = np.minimum(max_speed * approach, dist / step)
+    return direction, direction * speed[:, None], approach
+
+
+def obstacle_field(d, normal, reach, k, direction, tangential):
+    """Summed repulsion (N, 3) on N agents with ranges `reach (N,)` from M obstacles of values `k (M,)`."""
+    w = repulsion_magnitude(d, reach[:, None], k[None, :])
+    ahead = np.maximum(-np.einsum("nmi,ni->nm", normal, direction), 0.0)
+    lateral = np.einsum("nmi,ni->nm", normal, right_of(-direction))  # > 0: the obstacle lies to the left
+    side = np.where(lateral >= -BIAS, 1.0, -1.0)  # +1: pass it on the right
+    return np.einsum("nm,nmi->ni", w, normal + tangential * (side * ahead)[..., None] * right_of(normal))
+
+
+def pair_field(delta, dist, radius, reach, k, direction, i, j, tangential):
+    """Summed repulsion (N, 3) between agents over the pairs (i, j) with offsets `delta = p_j - p_i`:
+    each agent feels the other's body. Works per component on flat arrays (the hot loop of crowds)."""
+    inv = 1.0 / np.maximum(dist, 1e-12)
+    ux, uy, uz = delta[:, 0] * inv, delta[:, 1] * inv, delta[:, 2] * inv  # unit vector from i towards j
+    w_i = repulsion_magnitude(dist - radius[j], reach[i], k[j])
+    w_j = repulsion_magnitude(dist - radius[i], reach[j], k[i])
+    d_i, d_j = direction[i], direction[j]
+    side_i = tangential * w_i * np.maximum(ux * d_i[:, 0] + uy * d_i[:, 1] + uz * d_i[:, 2], 0.0)
+    side_j = tangential * w_j * np.maximum(-(ux * d_j[:, 0] + uy * d_j[:, 1] + uz * d_j[:, 2]), 0.0)
+    n = len(direction)
+    # on i: -w_i·u - side_i·right(u); on j: +w_j·u + side_j·right(u); right(u) = (u_z, 0, -u_x)
+    fx = np.bincount(j, w_j * ux + side_j * uz, n) - np.bincount(i, w_i * ux + side_i * uz, n)
+    fy = np.bincount(j, w_j * uy, n) - np.bincount(i, w_i * uy, n)
+    fz = np.bincount(j, w_j * uz - side_j * ux, n) - np.bincount(i, w_i * uz - side_i * ux, n)
+    return np.stack([fx, fy, fz], axis=-1)
+
+
+def clamp(velocity, max_speed):
+    """Scale each velocity down to at most its agent's maximum speed."""
+    speed = np.sqrt(np.einsum("ij,ij->i", velocity, velocity))
+    return velocity * np.minimum(1.0, max_speed / np.maximum(speed, 1e-12))[:, None]

@@ -1,0 +1,70 @@
+"""Neighbour search behind one interface: every pair closer than a radius, in one canonical order.
+
+Both searches return the pairs `i < j` sorted by (i, j), with their offsets `p_j - p_i` and squared
+distances, and keep a pair when the same numpy expression says `|p_j - p_i|² <= radius²`, so the
+engine gets bit-identical results from either.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+ALL_PAIRS_LIMIT = 64  # up to this many points, testing every pair beats building a tree
+
+
+def _keep_within(points, i, j, radius):
+    delta = points[j] - points[i]
+    dist2 = np.einsum("ij,ij->i", delta, delta)
+    keep = np.flatnonzero(dist2 <= radius * radius)
+    return i[keep], j[keep], delta[keep], dist2[keep]
+
+
+class AllPairs:
+    """Test every pair: O(N²), fastest for a handful of agents."""
+
+    def __init__(self):
+        self._triu: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+    def pairs(self, points: np.ndarray, radius: float):
+        n = len(points)
+        if n not in self._triu:
+            self._triu[n] = np.triu_indices(n, 1)
+        return _keep_within(points, *self._triu[n], radius)
+
+
+class KDTreePairs:
+    """SciPy's cKDTree with a Verlet skin, then the same exact test and order as AllPairs.
+
+    The tree is queried with `radius + skin` and the candidates are reused, filtered exactly, until
+    some point has moved more than `skin / 2`: until then the candidates still hold every pair."""
+
+    def __init__(self, skin: float = 1.5):
+        self.skin = skin
+        self._built = None  # (points at build, radius, candidate i, candidate j)
+
+    def pairs(self, points: np.ndarray, radius: float):
+        built = self._built
+        if built is None or built[1] != radius or _moved_beyond(points, built[0], self.skin / 2):
+            built = self._built = (points.copy(), radius, *self._query(points, radius + self.skin))
+        return _keep_within(points, built[2], built[3], radius)
+
+    @staticmethod
+    def _query(points, radius):
+        from scipy.spatial import cKDTree
+
+        n = len(points)
+        found = cKDTree(points).query_pairs(radius * (1 + 1e-9) + 1e-12, output_type="ndarray")
+        key = np.sort(np.minimum(found[:, 0], found[:, 1]) * n + np.maximum(found[:, 0], found[:, 1]))
+        return key // n, key % n
+
+
+def _moved_beyond(points, before, limit) -> bool:
+    if points.shape != before.shape:
+        return True
+    step = points - before
+    return bool(np.einsum("ij,ij->i", step, step).max(initial=0.0) > limit * limit)
+
+
+def for_size(n: int):
+    """The search that suits n points."""
+    return AllPairs() if n <= ALL_PAIRS_LIMIT else KDTreePairs()

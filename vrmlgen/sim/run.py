@@ -1,0 +1,50 @@
+"""`simulate`: step a scenario to its end, then derive detection states, events and metrics."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..scenario.model import Scenario
+from . import analysis
+from .engine import Simulation
+from .result import SimResult
+
+
+def simulate(scenario: Scenario, search=None) -> SimResult:
+    """Precompute every agent's trajectory with the repulsive field, and what its sensor detected."""
+    sim = Simulation(scenario, search)
+    steps = max(1, int(round(scenario.world.duration / scenario.world.time_step)))
+    positions = np.empty((steps + 1, sim.n, 3))
+    headings = np.empty((steps + 1, sim.n))
+    positions[0], headings[0] = sim.positions, sim.headings
+    for k in range(1, steps + 1):
+        sim.step()
+        positions[k], headings[k] = sim.positions, sim.headings
+    times = np.round(np.arange(steps + 1) * scenario.world.time_step, 9)
+
+    obstacles, tol = sim.obstacles, scenario.field.contact_tolerance
+    track = np.repeat(obstacles.start[None], len(times), axis=0)
+    track[:, obstacles.dynamic] = obstacles.track(times)
+    d, detect, contact = analysis.obstacle_states(obstacles, positions, track, sim.radius, sim.sensor, tol)
+    spd = np.array([method == "SPD" for method in obstacles.methods], bool)
+    pair_frames = list(analysis.agent_pairs(positions, sim.radius, sim.sensor, tol))
+
+    n = sim.n
+    ssd_detect = (detect & ~spd).any(axis=2)
+    agent_gap = np.full(n, np.inf)
+    for f, (detect_keys, _, (i, j, gap)) in enumerate(pair_frames):
+        ssd_detect[f, detect_keys // n] = True
+        np.minimum.at(agent_gap, i, gap)
+        np.minimum.at(agent_gap, j, gap)
+
+    names = tuple(a.name for a in scenario.agents)
+    return SimResult(
+        name=scenario.name, times=times, positions=positions, headings=headings, agent_names=names,
+        obstacle_names=tuple(obstacles.names),
+        dynamic_names=tuple(name for name, dyn in zip(obstacles.names, obstacles.dynamic) if dyn),
+        obstacle_positions=track[:, obstacles.dynamic], spd_detect=(detect & spd).any(axis=2), ssd_detect=ssd_detect,
+        events=analysis.collect_events(times, names, obstacles.names, obstacles.methods, detect, contact, pair_frames),
+        metrics=analysis.agent_metrics(times, positions, sim.positions_at_start, sim.goals, sim.radius, names,
+                                       obstacles.names, (d - sim.radius[None, :, None]).min(axis=0, initial=np.inf),
+                                       agent_gap, scenario.field.arrival_tolerance),
+    )
