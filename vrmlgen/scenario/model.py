@@ -44,7 +44,7 @@ class Field:
     obstacle_repulsion: float = spec(10.0, doc="Default repulsive value k of obstacles (eq. 6: `k·(D-d)/D`).", unit="m/s", ge=0)
     agent_repulsion: float = spec(1.0, doc="Default repulsive value k of agents felt by other agents.", unit="m/s", ge=0)
     agents_repel: bool = spec(True, doc="Whether agents repel each other.")
-    tangential: float = spec(1.0, doc="Share of each repulsion added sideways to the right of an obstacle ahead; breaks head-on and local-minimum dead-locks.", ge=0)
+    tangential: float = spec(1.0, doc="Share of each repulsion added sideways when the object lies ahead (another agent: to the right; an obstacle: round its nearer side); breaks head-on and local-minimum dead-locks.", ge=0)
     slowdown_distance: float = spec(1.0, doc="Distance to the goal below which the attraction speed falls linearly.", unit="m", gt=0)
     arrival_tolerance: float = spec(0.05, doc="An agent within this distance of its goal has arrived and stops.", unit="m", gt=0)
     contact_tolerance: float = spec(1e-3, doc="SSD/SPD touching band: `|d - (r1+r2)|` within it counts as touching.", unit="m", gt=0)

@@ -1,0 +1,13 @@
+"""Helpers shared by the tests."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLES = ROOT / "examples"
+
+
+def run_cli(*args, cwd=None):
+    """Run `python -m vrmlgen ARGS` and return the completed process (text output)."""
+    return subprocess.run([sys.executable, "-m", "vrmlgen", *map(str, args)], capture_output=True, text=True, cwd=cwd)

@@ -1,0 +1,103 @@
+"""SPD, SSD and the repulsive field against values computed by hand."""
+
+import math
+
+import numpy as np
+import pytest
+
+from vrmlgen.sim import detect, fields
+
+
+def test_spd_eq3_signed_distance_to_a_plane():
+    normal = np.array([0.0, 1.0, 0.0])
+    offset = detect.plane_offset(normal, [0, 2, 0])  # eq. 2: D = -P0·n = -2
+    assert offset == -2
+    d, n = detect.spd_distance([[1, 5, 3], [0, 1.5, 0]], normal, offset)
+    assert d[:, 0].tolist() == [3.0, -0.5]  # eq. 3: n·C + D
+    assert n[0, 0].tolist() == [0, 1, 0]
+    tilted = np.array([1.0, 1.0, 0.0]) / math.sqrt(2)
+    d, _ = detect.spd_distance([[3, 1, 0]], tilted, detect.plane_offset(tilted, [0, 0, 0]))
+    assert d[0, 0] == pytest.approx(4 / math.sqrt(2))
+
+
+def test_spd_hit_when_distance_at_most_radius():
+    assert detect.hit([0.6, 0.5999, 0.6001], 0.6).tolist() == [True, True, False]
+
+
+def test_box_distance_face_edge_and_inside():
+    center, half, yaw = [[0.0, 0.0, 0.0]], [[1.0, 1.0, 1.0]], [0.0]
+    d, n = detect.box_distance([[3, 0, 0], [2, 2, 0], [0.5, 0, 0], [0, -0.2, 0]], center, half, yaw)
+    assert d[:, 0] == pytest.approx([2.0, math.sqrt(2), -0.5, -0.8])
+    assert n[0, 0] == pytest.approx([1, 0, 0])
+    assert n[1, 0] == pytest.approx([1 / math.sqrt(2), 1 / math.sqrt(2), 0])
+    assert n[2, 0] == pytest.approx([1, 0, 0])
+
+
+def test_box_yaw_turns_the_long_side():
+    # a 4 x 2 x 2 box turned 90 degrees about +Y: +X goes to -Z, so its long side lies along z
+    d, n = detect.box_distance([[0, 0, 3], [2, 0, 0]], [[0, 0, 0]], [[2, 1, 1]], [math.pi / 2])
+    assert d[:, 0] == pytest.approx([1.0, 1.0])
+    assert n[0, 0] == pytest.approx([0, 0, 1])
+    assert n[1, 0] == pytest.approx([1, 0, 0])
+
+
+def test_spd_demo_box_of_table_1():
+    # the spd_demo box: centre (2, 0.25, 0), size 1 x 1 x 1.5; its near face is x = 1.5
+    d, _ = detect.box_distance([[0.9, 0, 0]], [[2, 0.25, 0]], [[0.5, 0.5, 0.75]], [0.0])
+    assert d[0, 0] == pytest.approx(0.6)  # the 0.6 m sensor just touches: Table I, scene 2
+
+
+def test_cylinder_distance_side_cap_and_rim():
+    d, n = detect.cylinder_distance([[3, 0, 0], [0, 3, 0], [2, 2, 0], [0, 0, -0.25]], [[0, 0, 0]], [1.0], [1.0])
+    assert d[:, 0] == pytest.approx([2.0, 2.0, math.sqrt(2), -0.75])
+    assert n[1, 0] == pytest.approx([0, 1, 0])
+    assert n[3, 0] == pytest.approx([0, 0, -1])
+
+
+def test_sphere_distance_and_normal():
+    d, n = detect.sphere_distance([[0, 0, 5]], [[0, 0, 1]], [1.5])
+    assert d[0, 0] == pytest.approx(2.5)
+    assert n[0, 0] == pytest.approx([0, 0, 1])
+
+
+# Table V of the paper, recomputed with eq. 5; the paper prints 67, 2 and 4.4
+TABLE_V = [((4.79, -0.5, 0.3), (-9.29, -0.5, 0.3), 14.08), ((-1, -0.5, 0.3), (-3, -0.5, 0.3), 2.0),
+           ((-1.6, -0.5, -1.8), (-3, -0.5, 0.3), 2.524)]
+
+
+@pytest.mark.parametrize("agent, obstacle, expected", TABLE_V)
+def test_ssd_eq5_table_v(agent, obstacle, expected):
+    assert detect.ssd_distance(agent, obstacle) == pytest.approx(expected, abs=5e-4)
+
+
+def test_ssd_states_of_table_2():
+    states = detect.ssd_state([1.7, 1.2 + 0.5, 1.0, 1.7004], 1.2, 0.5, tol=1e-3)
+    assert states.tolist() == [detect.Contact.TOUCHING, detect.Contact.TOUCHING, detect.Contact.PENETRATING, detect.Contact.TOUCHING]
+    assert detect.ssd_state(2.0, 1.2, 0.5).item() == detect.Contact.APART
+
+
+def test_eq6_repulsion_magnitude():
+    k, reach = 10.0, 2.0
+    assert fields.repulsion_magnitude(np.array([0.5, 2.0, 2.5, 0.0]), reach, k).tolist() == [7.5, 0.0, 0.0, 10.0]
+
+
+def test_repulsion_points_away_and_sidesteps_round_the_nearer_side():
+    # an agent heading +x with a sphere 1 m ahead and a little to its left (-z is left of +x)
+    direction = np.array([[1.0, 0.0, 0.0]])
+    d, normal = detect.sphere_distance([[0, 0, 0]], [[1.0, 0, -0.5]], [0.2])
+    force = fields.obstacle_field(d, normal, np.array([2.0]), np.array([10.0]), direction, tangential=1.0)[0]
+    assert force[0] < 0  # pushed back, away from the sphere ...
+    assert force[2] > 0  # ... and to the right, away from the sphere's side
+    assert force[1] == 0
+
+
+def test_agents_head_on_both_sidestep_to_their_right():
+    pos = np.array([[0.0, 0, 0], [1.5, 0, 0]])
+    direction = np.array([[1.0, 0, 0], [-1.0, 0, 0]])
+    delta = pos[1:] - pos[:1]
+    f = fields.pair_field(delta, np.linalg.norm(delta, axis=1), np.array([0.3, 0.3]), np.array([2.0, 2.0]),
+                          np.array([1.0, 1.0]), direction, np.array([0]), np.array([1]), tangential=1.0)
+    # the right of +x is +z, the right of -x is -z (right = forward × up)
+    assert f[0, 2] > 0 and f[1, 2] < 0
+    assert f[0, 0] < 0 and f[1, 0] > 0
+    assert f[0] == pytest.approx(-f[1])
