@@ -72,6 +72,7 @@ class Mesh:
 
     vertices: np.ndarray
     faces: np.ndarray
+    normals: np.ndarray  # per vertex
     radius: float
 
 

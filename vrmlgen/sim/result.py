@@ -62,7 +62,7 @@ class SimResult:
         return {"agents": [asdict(m) for m in self.metrics]}
 
     def to_csv(self) -> str:
-        """`t,name,x,y,z` rows, time-major, millimetre precision."""
+        """`t,name,x,y,z` rows, time-major, to the micrometre."""
         n = len(self.agent_names)
         times = np.char.mod("%.6f", np.repeat(self.times, n))
         xyz = np.char.mod("%.6f", self.positions.reshape(-1, 3) + 0.0)

@@ -1,0 +1,65 @@
+"""HTML pages: the scene embedded with X3DOM (with a player), and an X_ITE variant that runs scripts."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from ..errors import ExportError
+from ..templating import render
+from . import text, x3d
+from .scene import prepare
+
+X3DOM_JS = "https://www.x3dom.org/download/1.8.3/x3dom.js"
+X3DOM_CSS = "https://www.x3dom.org/download/1.8.3/x3dom.css"
+X_ITE_JS = "https://cdn.jsdelivr.net/npm/x_ite@15.0.1/dist/x_ite.min.js"
+INTERPOLATORS = ("PositionInterpolator", "OrientationInterpolator", "ColorInterpolator")
+
+
+def x3dom_page(world, path=None, *, js_url: str = X3DOM_JS, css_url: str = X3DOM_CSS, self_contained: bool = False,
+               width: int = 960, height: int = 600) -> str:
+    """A page with the scene inline for X3DOM (which runs no Script: those nodes are left out).
+
+    `self_contained` inlines `js_url` and `css_url`, which must then be local files."""
+    plain = world.without_scripts()
+    js_inline = css_inline = None
+    if self_contained:
+        js_inline, css_inline = text.script_text(_read(js_url)), _read(css_url).replace("</style", "<\\/style")
+    return render("page_x3dom.html", title=text.html_text(world.title), generator=text.html_text(world.meta["generator"]),
+                  js_url=text.html_text(js_url), css_url=text.html_text(css_url), js_inline=js_inline, css_inline=css_inline,
+                  nodes=prepare(plain.nodes, "x3d"), routes=plain.routes, width=width, height=height, options=_options(world))
+
+
+def xite_page(world, path=None, *, js_url: str = X_ITE_JS, width: int = 960, height: int = 600) -> str:
+    """A page that loads the X3D document into X_ITE, scripts and all, with the same player."""
+    interpolators = sorted(_interpolators(world.nodes))
+    return render("page_xite.html", title=text.html_text(world.title), generator=text.html_text(world.meta["generator"]),
+                  js_url=text.html_text(js_url), document=text.script_text(x3d.document(world)), width=width, height=height,
+                  interpolators=json.dumps(interpolators), options=_options(world))
+
+
+def notebook_frame(world) -> str:
+    """An iframe showing the world with X3DOM, for a notebook cell."""
+    page = x3dom_page(world, width=640, height=400)
+    return f'<iframe srcdoc="{text.html_text(page)}" width="680" height="520" style="border:0"></iframe>'
+
+
+def _options(world) -> str:
+    loop = next(n.fields["loop"].data for n in world.nodes if getattr(n, "DEF", None) == "CLOCK")
+    return json.dumps({"duration": world.duration, "loop": bool(loop)})
+
+
+def _interpolators(nodes):
+    for node in nodes:
+        if node.type in INTERPOLATORS:
+            yield node.DEF
+        for value in getattr(node, "fields", {}).values():
+            if isinstance(value, list):
+                yield from _interpolators(value)
+
+
+def _read(path: str) -> str:
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except OSError as error:
+        raise ExportError(f"{path}: cannot inline for a self-contained page: {error.strerror}") from None

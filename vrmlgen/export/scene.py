@@ -1,0 +1,45 @@
+"""The World as a template-ready tree for one encoding: every value already text."""
+
+from __future__ import annotations
+
+from ..world.model import Node, Script
+from . import text
+
+VRML_ACCESS = {"initializeOnly": "field", "inputOnly": "eventIn", "outputOnly": "eventOut", "inputOutput": "exposedField"}
+
+
+def prepare(nodes, encoding: str) -> list[dict]:
+    """Nodes as dicts: type, DEF, `attrs` [(field, text)], `children` [(field, [dicts])], `script`."""
+    memo: dict = {}
+    return [_item(n, encoding, memo) for n in nodes]
+
+
+def _item(node, encoding, memo) -> dict:
+    if isinstance(node, Script):
+        protocol = "javascript:" if encoding == "vrml" else "ecmascript:"
+        body = protocol + "\n" + node.source
+        fields = [{"access": VRML_ACCESS[f.access] if encoding == "vrml" else f.access, "type": f.type, "name": f.name,
+                   "value": None if f.value is None else _text(f.type, f.value, encoding, memo)} for f in node.interface]
+        source = text.vrml_string(body) if encoding == "vrml" else text.cdata(body)
+        return {"type": "Script", "DEF": node.DEF, "attrs": [], "children": [], "script": {"fields": fields, "source": source}}
+    attrs, children = [], []
+    for name, value in node.fields.items():
+        if isinstance(value, Node):
+            children.append((name, [_item(value, encoding, memo)]))
+        elif isinstance(value, list):
+            children.append((name, [_item(v, encoding, memo) for v in value]))
+        else:
+            attrs.append((name, _text(value.type, value.data, encoding, memo)))
+    return {"type": node.type, "DEF": node.DEF, "attrs": attrs, "children": children, "script": None}
+
+
+def _text(type_, data, encoding, memo) -> str:
+    """Formatted once per distinct value: unreduced worlds share one key list across agents."""
+    import numpy as np
+
+    if isinstance(data, np.ndarray) and data.size > 16:
+        key = (type_, encoding, data.shape, data.tobytes())
+        if key not in memo:
+            memo[key] = text.value_text(type_, data, encoding)
+        return memo[key]
+    return text.value_text(type_, data, encoding)

@@ -1,0 +1,57 @@
+"""Escaping user text for each context it lands in, and field values as text per encoding."""
+
+from __future__ import annotations
+
+import html
+import re
+
+import numpy as np
+
+from . import numbers
+
+_CONTROL = re.compile(r"[\x00-\x08\x0b\x0c\x0e-\x1f\x7f]")
+
+# decimals per field type: 0.1 mm positions, 6-digit keys and times, 5-digit angles
+DECIMALS = {"SFVec3f": 4, "MFVec3f": 4, "SFVec2f": 4, "SFColor": 4, "MFColor": 4, "SFRotation": 5, "MFRotation": 5,
+            "SFFloat": 6, "MFFloat": 6, "SFTime": 6, "SFInt32": 0, "MFInt32": 0}
+
+
+def vrml_string(text: str) -> str:
+    """A VRML97 SFString literal: quotes and backslashes escaped."""
+    return '"' + _CONTROL.sub(" ", text).replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def xml_attribute(text: str) -> str:
+    """Text for a single-quoted XML attribute (newlines kept as character references)."""
+    return html.escape(_CONTROL.sub(" ", text), quote=True).replace("\n", "&#10;").replace("\r", "&#13;")
+
+
+def cdata(text: str) -> str:
+    """A CDATA section that survives `]]>` inside the text."""
+    return "<![CDATA[" + text.replace("]]>", "]]]]><![CDATA[>") + "]]>"
+
+
+def html_text(text: str) -> str:
+    return html.escape(_CONTROL.sub(" ", text), quote=True)
+
+
+def script_text(text: str) -> str:
+    """Text inside an HTML <script>: no `</script` can end it early."""
+    return re.sub(r"</(script)", r"<\\/\1", text, flags=re.IGNORECASE)
+
+
+def value_text(type_: str, data, encoding: str) -> str:
+    """A field value in `encoding` ("vrml" or "x3d"); MF values are bracketed in VRML."""
+    if type_ == "SFBool":
+        return ("TRUE" if data else "FALSE") if encoding == "vrml" else ("true" if data else "false")
+    if type_ in ("SFString", "MFString"):
+        items = [data] if type_ == "SFString" else list(data)
+        if encoding == "vrml":
+            text = " ".join(vrml_string(s) for s in items)
+            return text if type_ == "SFString" else f"[ {text} ]"
+        if type_ == "SFString":
+            return xml_attribute(data)
+        return xml_attribute(" ".join('"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"' for s in items))
+    row_sep = ", " if type_ in ("MFVec3f", "MFColor", "MFRotation") else " "
+    text = numbers.join(np.asarray(data, float), DECIMALS[type_], " ", row_sep)
+    return f"[ {text} ]" if encoding == "vrml" and type_.startswith("MF") else text

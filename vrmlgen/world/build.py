@@ -1,0 +1,178 @@
+"""`build_world`: a scenario and its simulation as one encoding-neutral World.
+
+Python decides everything here (geometry, keyframes, colours, names, routes); the writers only
+format it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .. import __version__, animate
+from ..scenario.model import (Agent, BoxObstacle, CylinderObstacle, MeshObstacle, PlaneObstacle, Scenario,
+                              SphereObstacle, WallObstacle)
+from ..sim.obstacles import center_of
+from ..sim.result import SimResult
+from . import scripts
+from .model import Node, Route, Script, Value, World
+from .names import Namer
+
+GLOBAL_NAMES = ("CLOCK", "CLOCK_START", "TICK", "VP_OVERVIEW", "VP_TOP", "VP_FOLLOW", "GROUND", "WORLD_INFO", "NAV", "SCENE")
+
+
+def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = None, loop: bool = True,
+                sensors: bool = True, paths: bool = True, position_tolerance: float = 1e-3,
+                heading_tolerance: float = 0.5, follow: str | None = None) -> World:
+    """The World of a simulated scenario.
+
+    colors: "baked" (step ColorInterpolators, every viewer) or "live" (a sphere-sensor Script per
+    agent, viewers that run scripts); default the scenario's `response.mode`.
+    position_tolerance (m) and heading_tolerance (degrees) bound the keyframe reduction (0 keeps
+    every frame); sensors and paths draw the sensor spheres and the trajectories.
+    """
+    colors = colors or scenario.response.mode
+    namer = Namer(GLOBAL_NAMES)
+    agent_defs = [namer.base(a.name) for a in scenario.agents]
+    obstacle_defs = [namer.base(o.name) for o in scenario.obstacles]
+    times, duration = result.times, float(result.times[-1])
+    routes: list[Route] = []
+    stats = {"position_keys": [0, 0], "heading_keys": [0, 0], "color_keys": [0, 0]}
+
+    def animate_field(interpolator: str, def_: str, keys: animate.Keys, target: str, target_field: str, stat: str):
+        stats[stat][0] += len(times)
+        stats[stat][1] += len(keys.key)
+        routes.append(Route("CLOCK", "fraction_changed", def_, "set_fraction"))
+        routes.append(Route(def_, "value_changed", target, target_field))
+        return Node(interpolator, def_, key=keys.key, keyValue=keys.value)
+
+    nodes = _environment(scenario)
+    scene: list = []
+    dynamic = {name: k for k, name in enumerate(result.dynamic_names)}
+    for obstacle, def_ in zip(scenario.obstacles, obstacle_defs):
+        scene.append(_obstacle_node(obstacle, def_))
+        if obstacle.name in dynamic:
+            track = result.obstacle_positions[:, dynamic[obstacle.name]]
+            keys = animate.position_keys(times, track, position_tolerance)
+            scene.append(animate_field("PositionInterpolator", f"{def_}_POS", keys, def_, "set_translation", "position_keys"))
+
+    palette = np.array([[a.color for a in scenario.agents], [scenario.response.spd_color] * len(scenario.agents),
+                        [scenario.response.ssd_color] * len(scenario.agents)])
+    states = np.where(result.spd_detect, 1, np.where(result.ssd_detect, 2, 0))  # SPD's colour first
+    for a, (agent, def_) in enumerate(zip(scenario.agents, agent_defs)):
+        track = result.positions[:, a]
+        pos_keys = animate.position_keys(times, track, position_tolerance)
+        scene.append(_agent_node(agent, def_, sensors))
+        scene.append(animate_field("PositionInterpolator", f"{def_}_POS", pos_keys, def_, "set_translation", "position_keys"))
+        rot = animate.heading_keys(times, result.headings[:, a], math.radians(heading_tolerance))
+        rot = animate.Keys(rot.key, np.column_stack([np.zeros_like(rot.value), np.ones_like(rot.value), np.zeros_like(rot.value), rot.value]))
+        scene.append(animate_field("OrientationInterpolator", f"{def_}_ROT", rot, f"{def_}_BODY", "set_rotation", "heading_keys"))
+        if colors == "baked":
+            col = animate.step_keys(times, states[:, a], palette[:, a])
+            scene.append(animate_field("ColorInterpolator", f"{def_}_COL", col, f"{def_}_MAT", "set_diffuseColor", "color_keys"))
+        if paths:
+            scene.append(_path_node(def_, pos_keys.value, agent.color))
+
+    if colors == "live":
+        for a, def_ in enumerate(agent_defs):
+            script, script_routes = scripts.sensor_script(scenario, a, agent_defs, obstacle_defs, dynamic)
+            scene.append(script)
+            routes += script_routes
+
+    first = agent_defs[[a.name for a in scenario.agents].index(follow)] if follow else agent_defs[0]
+    scene.append(Node("Transform", f"{first}_FOLLOW", translation=scenario.agents[agent_defs.index(first)].start, children=[
+        Node("Viewpoint", "VP_FOLLOW", description=f"Following {scenario.agents[agent_defs.index(first)].name}",
+             position=(0.0, 4.0, 10.0), orientation=(1.0, 0.0, 0.0, -0.3805), fieldOfView=0.785398)]))
+    routes.append(Route(f"{first}_POS", "value_changed", f"{first}_FOLLOW", "set_translation"))
+
+    nodes.append(Node("Transform", "SCENE", children=scene))
+    nodes.append(Node("TimeSensor", "CLOCK", cycleInterval=duration, loop=loop))
+    clock_start, clock_routes = scripts.clock_start()
+    nodes += clock_start
+    routes += clock_routes
+    meta = {"title": scenario.name, "generator": f"vrmlgen {__version__}", "description": f"{len(scenario.agents)} agents, {len(scenario.obstacles)} obstacles, {duration:g} s"}
+    return World(title=scenario.name, nodes=nodes, routes=routes, meta=meta, stats=stats, duration=duration, has_scripts=True)
+
+
+def _environment(scenario: Scenario) -> list:
+    world = scenario.world
+    w, d = world.ground
+    extent = max(w, d)
+    return [
+        Node("WorldInfo", "WORLD_INFO", title=scenario.name, info=[f"generator: vrmlgen {__version__}", "simulated with SPD/SSD detection and repulsive fields"]),
+        Node("NavigationInfo", "NAV", type=["EXAMINE", "ANY"], speed=max(1.0, extent / 20), headlight=True),
+        Node("Background", skyColor=[(0.62, 0.75, 0.9)], groundColor=[(0.62, 0.75, 0.9)]),
+        Node("Viewpoint", "VP_OVERVIEW", description="Overview", position=(0.0, 0.6 * extent, 0.9 * extent),
+             orientation=(1.0, 0.0, 0.0, -math.atan2(0.6, 0.9)), fieldOfView=0.785398),
+        Node("Viewpoint", "VP_TOP", description="Top", position=(0.0, 1.25 * extent, 0.0), orientation=(1.0, 0.0, 0.0, -math.pi / 2), fieldOfView=0.785398),
+        Node("Transform", "GROUND", translation=(0.0, world.ground_level - 0.005, 0.0), children=[
+            Node("Shape", appearance=_appearance(None, world.ground_color), geometry=Node("Box", size=(w, 0.01, d)))]),
+    ]
+
+
+def _appearance(def_, color, transparency=None, emissive=None) -> Node:
+    return Node("Appearance", material=Node("Material", def_, diffuseColor=color, emissiveColor=emissive, transparency=transparency))
+
+
+def _agent_node(agent: Agent, def_: str, sensors: bool) -> Node:
+    if agent.shape == "mesh":
+        mesh = agent.loaded_mesh
+        s = agent.radius / mesh.radius
+        body = Node("Transform", scale=(s, s, s), children=[_mesh_shape(f"{def_}_SHAPE", mesh, _appearance(f"{def_}_MAT", agent.color))])
+    else:
+        if agent.shape == "cylinder":
+            height = agent.height or agent.radius * math.sqrt(2)
+            geometry = Node("Cylinder", radius=math.sqrt(agent.radius**2 - (height / 2) ** 2), height=height)
+        else:
+            geometry = Node("Sphere", radius=agent.radius)
+        body = Node("Shape", f"{def_}_SHAPE", appearance=_appearance(f"{def_}_MAT", agent.color), geometry=geometry)
+    children = [Node("Transform", f"{def_}_BODY", children=[body])]
+    if sensors:
+        children.append(Node("Shape", f"{def_}_SENSOR", appearance=_appearance(None, agent.color, transparency=0.85),
+                             geometry=Node("Sphere", radius=agent.sensor_radius)))
+    return Node("Transform", def_, translation=agent.start, children=children)
+
+
+def _obstacle_node(obstacle, def_: str) -> Node:
+    appearance = _appearance(f"{def_}_MAT", obstacle.color)
+    if isinstance(obstacle, WallObstacle):
+        obstacle = obstacle.as_box()
+    rotation = None
+    if isinstance(obstacle, SphereObstacle):
+        shape = Node("Shape", f"{def_}_SHAPE", appearance=appearance, geometry=Node("Sphere", radius=obstacle.radius))
+    elif isinstance(obstacle, BoxObstacle):
+        rotation = (0.0, 1.0, 0.0, obstacle.yaw)
+        shape = Node("Shape", f"{def_}_SHAPE", appearance=appearance, geometry=Node("Box", size=obstacle.size))
+    elif isinstance(obstacle, CylinderObstacle):
+        shape = Node("Shape", f"{def_}_SHAPE", appearance=appearance, geometry=Node("Cylinder", radius=obstacle.radius, height=obstacle.height))
+    elif isinstance(obstacle, PlaneObstacle):
+        rotation = _rotation_from_y(obstacle.normal)
+        shape = Node("Shape", f"{def_}_SHAPE", appearance=appearance, geometry=Node("Box", size=(obstacle.size, 0.01, obstacle.size)))
+    else:
+        assert isinstance(obstacle, MeshObstacle)
+        rotation = (0.0, 1.0, 0.0, obstacle.yaw)
+        shape = Node("Transform", scale=(obstacle.scale,) * 3, children=[_mesh_shape(f"{def_}_SHAPE", obstacle.loaded_mesh, appearance)])
+    return Node("Transform", def_, translation=tuple(center_of(obstacle)), rotation=rotation, children=[shape])
+
+
+def _mesh_shape(def_: str, mesh, appearance) -> Node:
+    index = np.column_stack([mesh.faces, np.full(len(mesh.faces), -1)])
+    return Node("Shape", def_, appearance=appearance, geometry=Node(
+        "IndexedFaceSet", coordIndex=index, solid=False, normalPerVertex=True,
+        coord=Node("Coordinate", point=mesh.vertices), normal=Node("Normal", vector=mesh.normals)))
+
+
+def _path_node(def_: str, points, color) -> Node:
+    return Node("Shape", f"{def_}_PATH", appearance=_appearance(None, (0.0, 0.0, 0.0), emissive=color), geometry=Node(
+        "IndexedLineSet", coordIndex=np.append(np.arange(len(points)), -1)[None, :], coord=Node("Coordinate", point=points)))
+
+
+def _rotation_from_y(normal) -> tuple:
+    """The rotation that turns +Y onto `normal` (axis-angle)."""
+    n = np.asarray(normal, float)
+    axis = np.cross((0.0, 1.0, 0.0), n)
+    length = np.linalg.norm(axis)
+    if length < 1e-12:
+        return (1.0, 0.0, 0.0, 0.0 if n[1] > 0 else math.pi)
+    return (*(axis / length), math.atan2(length, n[1]))

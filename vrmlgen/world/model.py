@@ -1,0 +1,90 @@
+"""The encoding-neutral World: nodes with typed fields, DEF names, ROUTEs and scripts.
+
+Every writer (VRML97, X3D XML, HTML pages) renders this one model, so the encodings carry the same
+nodes, DEF names and ROUTEs and differ only in syntax.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from .types import FIELD_TYPES
+
+
+@dataclass(frozen=True)
+class Value:
+    """A field value with its X3D type (`SFVec3f`, `MFFloat`, ...); numbers stay numpy arrays."""
+
+    type: str
+    data: object
+
+
+class Node:
+    """A node: its type, optional DEF name and fields in order (values, a node or a list of nodes).
+
+    Plain values are typed from `FIELD_TYPES`; fields given as None are left out."""
+
+    __slots__ = ("type", "DEF", "fields")
+
+    def __init__(self, node_type: str, DEF: str | None = None, /, **fields):
+        self.type, self.DEF, self.fields = node_type, DEF, {}
+        for name, value in fields.items():
+            if value is None:
+                continue
+            if isinstance(value, (Node, Script, Value)) or (isinstance(value, list) and value and all(isinstance(v, (Node, Script)) for v in value)):
+                self.fields[name] = value
+            else:
+                self.fields[name] = Value(FIELD_TYPES[self.type, name], value)
+
+
+@dataclass(frozen=True)
+class ScriptField:
+    """A Script interface declaration; `access` uses X3D's words (inputOnly, outputOnly, initializeOnly)."""
+
+    access: str
+    type: str
+    name: str
+    value: object = None
+
+
+@dataclass(eq=False)
+class Script:
+    """A Script node with ECMAScript `source` (one text for every encoding)."""
+
+    DEF: str
+    interface: list[ScriptField]
+    source: str
+    type: str = "Script"
+
+
+@dataclass(frozen=True)
+class Route:
+    from_node: str
+    from_field: str
+    to_node: str
+    to_field: str
+
+
+@dataclass(eq=False)
+class World:
+    """A whole scene: root nodes, routes and the document's metadata."""
+
+    title: str
+    nodes: list
+    routes: list[Route]
+    meta: dict[str, str]
+    stats: dict = field(default_factory=dict)  # keyframe counts before and after reduction
+    duration: float = 0.0
+    has_scripts: bool = False
+
+    def without_scripts(self) -> World:
+        """The same world minus Script nodes and the routes touching them (for viewers without scripting)."""
+        scripts = {n.DEF for n in self.nodes if isinstance(n, Script)}
+        return World(self.title, [n for n in self.nodes if not isinstance(n, Script)],
+                     [r for r in self.routes if r.from_node not in scripts and r.to_node not in scripts],
+                     self.meta, self.stats, self.duration, False)
+
+    def _repr_html_(self) -> str:
+        from ..export import html
+
+        return html.notebook_frame(self)

@@ -1,0 +1,34 @@
+"""DEF names: a user's name made a valid identifier in both VRML97 and X3D XML, and unique.
+
+The scheme users route to: an agent's or obstacle's Transform is DEF'd with its name made an
+identifier (`[A-Za-z_][A-Za-z0-9_]*`, other characters become `_`, a leading digit gets `_`);
+its other nodes add a suffix (`A1_POS`, `A1_MAT`, ...). A name that would clash gets `_2`, `_3`...
+"""
+
+from __future__ import annotations
+
+import re
+
+SUFFIXES = ("BODY", "SHAPE", "MAT", "POS", "ROT", "COL", "SENSOR", "PATH", "SCRIPT", "FOLLOW")
+
+
+def identifier(name: str) -> str:
+    ident = re.sub(r"[^A-Za-z0-9_]", "_", name)
+    return ident if re.match(r"[A-Za-z_]", ident) else f"_{ident}"
+
+
+class Namer:
+    """Hands out unique DEF names; an object's base name reserves its suffixed names too."""
+
+    def __init__(self, reserved=()):
+        self.used = set(reserved)
+
+    def base(self, name: str) -> str:
+        stem = identifier(name)
+        candidate, k = stem, 1
+        while candidate in self.used or any(f"{candidate}_{s}" in self.used for s in SUFFIXES):
+            k += 1
+            candidate = f"{stem}_{k}"
+        self.used.add(candidate)
+        self.used.update(f"{candidate}_{s}" for s in SUFFIXES)
+        return candidate
