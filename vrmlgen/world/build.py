@@ -16,7 +16,7 @@ from ..scenario.model import (Agent, BoxObstacle, CylinderObstacle, MeshObstacle
 from ..sim.obstacles import center_of
 from ..sim.result import SimResult
 from . import scripts
-from .model import Node, Route, Script, Value, World
+from .model import Node, Route, World
 from .names import Namer
 
 GLOBAL_NAMES = ("CLOCK", "CLOCK_START", "TICK", "VP_OVERVIEW", "VP_TOP", "VP_FOLLOW", "GROUND", "WORLD_INFO", "NAV", "SCENE")
@@ -74,10 +74,11 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
         if paths:
             scene.append(_path_node(def_, pos_keys.value, agent.color))
 
+    live = []  # Script nodes stay at the root, where `World.without_scripts` finds them
     if colors == "live":
-        for a, def_ in enumerate(agent_defs):
+        for a in range(len(agent_defs)):
             script, script_routes = scripts.sensor_script(scenario, a, agent_defs, obstacle_defs, dynamic)
-            scene.append(script)
+            live.append(script)
             routes += script_routes
 
     first = agent_defs[[a.name for a in scenario.agents].index(follow)] if follow else agent_defs[0]
@@ -89,7 +90,7 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
     nodes.append(Node("Transform", "SCENE", children=scene))
     nodes.append(Node("TimeSensor", "CLOCK", cycleInterval=duration, loop=loop))
     clock_start, clock_routes = scripts.clock_start()
-    nodes += clock_start
+    nodes += clock_start + live
     routes += clock_routes
     meta = {"title": scenario.name, "generator": f"vrmlgen {__version__}", "description": f"{len(scenario.agents)} agents, {len(scenario.obstacles)} obstacles, {duration:g} s"}
     return World(title=scenario.name, nodes=nodes, routes=routes, meta=meta, stats=stats, duration=duration, has_scripts=True)

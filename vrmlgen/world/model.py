@@ -67,7 +67,7 @@ class Route:
 
 @dataclass(eq=False)
 class World:
-    """A whole scene: root nodes, routes and the document's metadata."""
+    """A whole scene: root nodes (Script nodes among them, never deeper), routes and metadata."""
 
     title: str
     nodes: list

@@ -1,0 +1,204 @@
+"""Exported worlds: valid to the X3D schema and to Castle's parser, deterministic, escaped, reduced."""
+
+import math
+import re
+
+import numpy as np
+import pytest
+from lxml import etree, html
+
+import vrmlgen
+from vrmlgen import ExportError
+from vrmlgen.export import export, render
+from vrmlgen.export.numbers import join
+from vrmlgen.world.names import Namer, identifier
+
+from .support import EXAMPLES, run_cli
+from .validators import castle_messages, xsd_errors
+
+NASTY = 'A"1 ]]> </script><b>\\x\nnext'
+
+
+@pytest.fixture(scope="module")
+def fig10():
+    scenario = vrmlgen.load_scenario(EXAMPLES / "paper_fig10.toml")
+    return scenario, vrmlgen.simulate(scenario)
+
+
+@pytest.fixture(scope="module")
+def worlds(fig10, tmp_path_factory):
+    out = tmp_path_factory.mktemp("worlds")
+    scenario, result = fig10
+    files = {}
+    for colors in ("baked", "live"):
+        world = vrmlgen.build_world(scenario, result, colors=colors)
+        for ext in ("wrl", "x3d", "html", "xite.html"):
+            files[colors, ext] = export(world, out / f"fig10_{colors}.{ext}")
+        files[colors, "x3d33"] = out / f"fig10_{colors}_33.x3d"
+        files[colors, "x3d33"].write_text(render(world, "w.x3d", version="3.3"))
+    return files
+
+
+@pytest.mark.parametrize("colors", ["baked", "live"])
+@pytest.mark.parametrize("ext", ["x3d", "x3d33"])
+def test_x3d_validates_against_the_web3d_schema(worlds, colors, ext):
+    assert xsd_errors(worlds[colors, ext]) == []
+
+
+@pytest.mark.parametrize("colors", ["baked", "live"])
+@pytest.mark.parametrize("ext", ["wrl", "x3d"])
+def test_castle_parses_without_any_warning(worlds, colors, ext):
+    code, stderr = castle_messages(worlds[colors, ext])
+    assert (code, stderr) == (0, "")
+
+
+def test_castle_reports_a_broken_world(tmp_path, worlds):
+    """The check above can fail: a ROUTE to a missing field makes tovrmlx3d speak."""
+    broken = tmp_path / "broken.wrl"
+    broken.write_text(worlds["baked", "wrl"].read_text().replace("TO A1.set_translation", "TO A1.set_translaton"))
+    assert castle_messages(broken)[1] != ""
+
+
+def test_same_input_same_bytes(fig10, worlds, tmp_path):
+    scenario, result = fig10
+    world = vrmlgen.build_world(scenario, result)
+    for ext in ("wrl", "x3d", "html", "xite.html"):
+        assert export(world, tmp_path / f"again.{ext}").read_bytes() == worlds["baked", ext].read_bytes()
+
+
+def test_worlds_name_every_agent_and_obstacle(worlds):
+    doc = etree.parse(str(worlds["baked", "x3d"]))
+    defs = doc.xpath("//@DEF")
+    assert len(defs) == len(set(defs))
+    for name in ("A1", "B1", "C1", "D1", "Rock1", "Block1", "Patrol1"):
+        assert doc.xpath(f"//Transform[@DEF='{name}']")
+    for suffix in ("POS", "ROT", "COL"):
+        assert doc.xpath(f"//*[@DEF='A1_{suffix}']")
+    routes = {(r.get("fromNode"), r.get("toNode"), r.get("toField")) for r in doc.xpath("//ROUTE")}
+    assert ("A1_POS", "A1", "set_translation") in routes and ("A1_COL", "A1_MAT", "set_diffuseColor") in routes
+    assert ("Patrol1_POS", "Patrol1", "set_translation") in routes
+    clock = doc.xpath("//TimeSensor[@DEF='CLOCK']")[0]
+    assert float(clock.get("cycleInterval")) == 60 and clock.get("loop") == "true"
+    assert doc.getroot().get("profile") == "Immersive" and doc.getroot().get("version") == "4.0"
+
+
+def test_position_keys_play_back_the_trajectory_within_tolerance(fig10, worlds):
+    scenario, result = fig10
+    doc = etree.parse(str(worlds["baked", "x3d"]))
+    for a, name in enumerate(result.agent_names):
+        node = doc.xpath(f"//PositionInterpolator[@DEF='{name}_POS']")[0]
+        key = np.array(node.get("key").split(), float)
+        value = np.array(node.get("keyValue").replace(",", " ").split(), float).reshape(-1, 3)
+        assert len(key) < len(result.times) / 5
+        fraction = result.times / result.times[-1]
+        played = np.column_stack([np.interp(fraction, key, value[:, k]) for k in range(3)])
+        assert np.abs(played - result.positions[:, a]).max() <= 1e-3 + 1e-4  # tolerance + 4-decimal rounding
+
+
+def test_colour_keys_switch_exactly_at_the_events(fig10, worlds):
+    scenario, result = fig10
+    doc = etree.parse(str(worlds["baked", "x3d"]))
+    node = doc.xpath("//ColorInterpolator[@DEF='A1_COL']")[0]
+    key = np.array(node.get("key").split(), float)
+    values = np.array(node.get("keyValue").replace(",", " ").split(), float).reshape(-1, 3)
+    # A1's detections (Rock1, D1, Block1) start and end at distinct times: each is one colour switch
+    events = {round(e.time, 4) for e in result.events if e.agent == "A1" and e.kind.startswith("detect")}
+    assert {round(t, 4) for t in key[1:-1:2] * result.times[-1]} == events
+    assert (np.diff(key) >= 0).all() and (key[1:-1:2] == key[2:-1:2]).all()  # paired keys: a switch, not a fade
+    assert tuple(values[0]) == pytest.approx(scenario.agents[0].color, abs=1e-4)
+    assert any(tuple(v) == pytest.approx(scenario.response.ssd_color, abs=1e-4) for v in values)
+    assert any(tuple(v) == pytest.approx(scenario.response.spd_color, abs=1e-4) for v in values)
+
+
+def test_reduced_files_are_a_tenth_of_unreduced(fig10, tmp_path):
+    scenario, result = fig10
+    full = render(vrmlgen.build_world(scenario, result, position_tolerance=0, heading_tolerance=0), "w.x3d")
+    reduced = render(vrmlgen.build_world(scenario, result), "w.x3d")
+    assert len(reduced) * 10 <= len(full)
+
+
+def test_stats_count_keys_before_and_after(fig10):
+    world = vrmlgen.build_world(*fig10)
+    before, after = world.stats["position_keys"]
+    assert before == 5 * 1201 and 0 < after < before / 10  # four agents and one dynamic obstacle
+
+
+def test_numbers_format():
+    assert join([1.5, -0.00001, 2, -3.25, 100.0001, 0.1, -10, 0], 4) == "1.5, 0, 2, -3.25, 100.0001, 0.1, -10, 0"
+    assert join([[1, 2, 3], [4.5, -6, 7e-5]], 4) == "1 2 3, 4.5 -6 0.0001"
+    assert join([0.99999, -0.00004, 12345678.9], 4) == "1, 0, 12345678.9"
+    values = np.random.default_rng(1).uniform(-1000, 1000, 5000)
+    parsed = np.array(join(values, 4).split(", "), float)
+    assert np.abs(parsed - values).max() <= 5e-5 + 1e-9
+    assert not re.search(r"-0(?![.\d])|e", join(values, 4))
+    with pytest.raises(ValueError):
+        join([math.nan], 3)
+
+
+def test_identifiers_and_unique_names():
+    assert identifier("A1") == "A1" and identifier("3 cars") == "_3_cars" and identifier('a"b]]>') == "a_b___"
+    namer = Namer(["CLOCK"])
+    assert [namer.base(n) for n in ("CLOCK", "A", "A", "A_POS", "x-y", "x_y")] == ["CLOCK_2", "A", "A_2", "A_POS_2", "x_y", "x_y_2"]  # A_POS is A's interpolator
+    # a name whose suffixed names are taken moves aside
+    assert Namer(["B_POS"]).base("B") == "B_2"
+
+
+@pytest.fixture(scope="module")
+def nasty(tmp_path_factory):
+    """A scenario whose names and title hold quotes, CDATA and script terminators and a newline."""
+    folder = tmp_path_factory.mktemp("nasty")
+    text = (EXAMPLES / "ssd_demo.toml").read_text().replace('name = "Blue"', f"name = '''{NASTY}'''")
+    text = text.replace("[world]", f"[world]\nname = '''{NASTY} world'''")
+    path = folder / "nasty.toml"
+    path.write_text(text)
+    scenario = vrmlgen.load_scenario(path)
+    result = vrmlgen.simulate(scenario)
+    files = {}
+    for colors in ("baked", "live"):
+        world = vrmlgen.build_world(scenario, result, colors=colors)
+        for ext in ("wrl", "x3d", "html", "xite.html"):
+            files[colors, ext] = export(world, folder / f"{colors}.{ext}")
+    return files
+
+
+@pytest.mark.parametrize("colors", ["baked", "live"])
+def test_user_text_cannot_break_any_file(nasty, colors):
+    assert xsd_errors(nasty[colors, "x3d"]) == []
+    assert castle_messages(nasty[colors, "wrl"]) == (0, "")
+    assert castle_messages(nasty[colors, "x3d"]) == (0, "")
+    doc = etree.parse(str(nasty[colors, "x3d"]))
+    assert doc.xpath("//WorldInfo/@title")[0] == NASTY.replace("\n", "\n") + " world"
+    for ext in ("html", "xite.html"):
+        page = html.fromstring(nasty[colors, ext].read_bytes())
+        assert page.findtext(".//title") == NASTY + " world"
+        scripts = page.xpath("//script")
+        assert all(s.get("type") in (None, "model/x3d+xml") for s in scripts)
+        assert len(scripts) == (2 if ext == "html" else 3)
+
+
+def test_unknown_ending_lists_the_known_ones(fig10, tmp_path):
+    world = vrmlgen.build_world(*fig10)
+    with pytest.raises(ExportError, match=r"unknown file ending; known: \.xite\.html, \.html, \.x3d, \.wrl"):
+        export(world, tmp_path / "w.obj")
+    assert not (tmp_path / "w.obj").exists()
+
+
+def test_cli_export_writes_the_formats_and_reports_keys(tmp_path):
+    out = tmp_path / "out"
+    done = run_cli("export", EXAMPLES / "paper_fig10.toml", "--out", out, "--format", "wrl,x3d,html")
+    assert done.returncode == 0, done.stderr
+    assert sorted(p.name for p in out.iterdir()) == ["paper_fig10.html", "paper_fig10.wrl", "paper_fig10.x3d"]
+    assert re.search(r"position keys: 6005 -> \d+", done.stdout)
+    bad = run_cli("export", EXAMPLES / "paper_fig10.toml", "--out", tmp_path / "bad", "--format", "wrl,obj")
+    assert bad.returncode == 2 and bad.stderr == "vrmlgen: error: --format: expected some of wrl, x3d, html, xite, got 'wrl,obj'\n"
+    assert not (tmp_path / "bad").exists()
+
+
+def test_cli_export_from_a_saved_result(tmp_path):
+    assert run_cli("simulate", EXAMPLES / "ssd_demo.toml", "--out", tmp_path).returncode == 0
+    direct = run_cli("export", EXAMPLES / "ssd_demo.toml", "--out", tmp_path / "a", "--format", "x3d")
+    saved = run_cli("export", EXAMPLES / "ssd_demo.toml", "--out", tmp_path / "b", "--format", "x3d", "--result", tmp_path / "ssd_demo.npz")
+    assert direct.returncode == saved.returncode == 0
+    assert (tmp_path / "a" / "ssd_demo.x3d").read_bytes() == (tmp_path / "b" / "ssd_demo.x3d").read_bytes()
+    wrong = run_cli("export", EXAMPLES / "spd_demo.toml", "--out", tmp_path / "c", "--result", tmp_path / "ssd_demo.npz")
+    assert wrong.returncode == 2 and "are not the scenario's" in wrong.stderr
