@@ -32,7 +32,7 @@ def worlds(fig10, tmp_path_factory):
     files = {}
     for colors in ("baked", "live"):
         world = vrmlgen.build_world(scenario, result, colors=colors)
-        for ext in ("wrl", "x3d", "html", "xite.html"):
+        for ext in ("wrl", "x3d", "x3dv", "html", "xite.html"):
             files[colors, ext] = export(world, out / f"fig10_{colors}.{ext}")
         files[colors, "x3d33"] = out / f"fig10_{colors}_33.x3d"
         files[colors, "x3d33"].write_text(render(world, "w.x3d", version="3.3"))
@@ -46,7 +46,7 @@ def test_x3d_validates_against_the_web3d_schema(worlds, colors, ext):
 
 
 @pytest.mark.parametrize("colors", ["baked", "live"])
-@pytest.mark.parametrize("ext", ["wrl", "x3d"])
+@pytest.mark.parametrize("ext", ["wrl", "x3d", "x3dv"])
 def test_castle_parses_without_any_warning(worlds, colors, ext):
     code, stderr = castle_messages(worlds[colors, ext])
     assert (code, stderr) == (0, "")
@@ -178,7 +178,7 @@ def test_user_text_cannot_break_any_file(nasty, colors):
 
 def test_unknown_ending_lists_the_known_ones(fig10, tmp_path):
     world = vrmlgen.build_world(*fig10)
-    with pytest.raises(ExportError, match=r"unknown file ending; known: \.xite\.html, \.html, \.x3d, \.wrl"):
+    with pytest.raises(ExportError, match=r"unknown file ending; known: \.xite\.html, \.html, \.x3d, \.x3dv, \.wrl"):
         export(world, tmp_path / "w.obj")
     assert not (tmp_path / "w.obj").exists()
 
@@ -190,7 +190,7 @@ def test_cli_export_writes_the_formats_and_reports_keys(tmp_path):
     assert sorted(p.name for p in out.iterdir()) == ["paper_fig10.html", "paper_fig10.wrl", "paper_fig10.x3d"]
     assert re.search(r"position keys: 6005 -> \d+", done.stdout)
     bad = run_cli("export", EXAMPLES / "paper_fig10.toml", "--out", tmp_path / "bad", "--format", "wrl,obj")
-    assert bad.returncode == 2 and bad.stderr == "vrmlgen: error: --format: expected some of wrl, x3d, html, xite, got 'wrl,obj'\n"
+    assert bad.returncode == 2 and bad.stderr == "vrmlgen: error: --format: expected some of wrl, x3d, x3dv, html, xite, got 'wrl,obj'\n"
     assert not (tmp_path / "bad").exists()
 
 

@@ -35,7 +35,7 @@ def _parser() -> argparse.ArgumentParser:
     export = commands.add_parser("export", help="simulate (or load a saved result) and write animated worlds")
     export.add_argument("scenario", type=Path)
     export.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
-    export.add_argument("--format", default="wrl,x3d,html", help="comma-separated: wrl, x3d, html (X3DOM page), xite (X_ITE page)")
+    export.add_argument("--format", default="wrl,x3d,html", help="comma-separated: wrl, x3d, x3dv (ClassicVRML), html (X3DOM page), xite (X_ITE page)")
     export.add_argument("--result", type=Path, metavar="NPZ", help="use a result saved by `vrmlgen simulate` instead of simulating")
     export.add_argument("--colors", choices=("baked", "live"), help="colour response: precomputed, or live Script nodes (default: the scenario's)")
     export.add_argument("--no-loop", dest="loop", action="store_false", help="play the run once instead of looping")
@@ -97,7 +97,7 @@ def _export(args) -> int:
     world = build_world(scenario, result, colors=args.colors, loop=args.loop, sensors=args.sensors, paths=args.paths,
                         position_tolerance=args.tolerance, heading_tolerance=args.heading_tolerance)
     page = {k: v for k, v in (("js_url", args.x3dom_js), ("css_url", args.x3dom_css)) if v} | {"self_contained": args.self_contained}
-    options = {"x3d": {"version": args.x3d_version}, "html": page}
+    options = {"x3d": {"version": args.x3d_version}, "x3dv": {"version": args.x3d_version}, "html": page}
     stem = safe_stem(scenario.name)
     files = {args.out / f"{stem}{FORMATS[f]}": render(world, f"{stem}{FORMATS[f]}", **options.get(f, {})) for f in formats}
     write_files(files)

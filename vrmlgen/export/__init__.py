@@ -8,8 +8,8 @@ from ..atomic import write_files
 from ..errors import ExportError
 from . import html, vrml, x3d
 
-WRITERS = {".xite.html": html.xite_page, ".html": html.x3dom_page, ".x3d": x3d.document, ".wrl": vrml.document}
-FORMATS = {"wrl": ".wrl", "x3d": ".x3d", "html": ".html", "xite": ".xite.html"}
+WRITERS = {".xite.html": html.xite_page, ".html": html.x3dom_page, ".x3d": x3d.document, ".x3dv": vrml.classic, ".wrl": vrml.document}
+FORMATS = {"wrl": ".wrl", "x3d": ".x3d", "x3dv": ".x3dv", "html": ".html", "xite": ".xite.html"}
 
 
 def writer_for(path) -> tuple[str, object]:

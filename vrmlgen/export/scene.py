@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..world.model import Node, Script
 from . import text
 
@@ -9,18 +11,19 @@ VRML_ACCESS = {"initializeOnly": "field", "inputOnly": "eventIn", "outputOnly": 
 
 
 def prepare(nodes, encoding: str) -> list[dict]:
-    """Nodes as dicts: type, DEF, `attrs` [(field, text)], `children` [(field, [dicts])], `script`."""
+    """Nodes as dicts: type, DEF, `attrs` [(field, text)], `children` [(field, [dicts])], `script`.
+
+    encoding: "vrml" (VRML97), "x3dv" (X3D ClassicVRML: VRML syntax, X3D words) or "x3d" (XML)."""
     memo: dict = {}
     return [_item(n, encoding, memo) for n in nodes]
 
 
 def _item(node, encoding, memo) -> dict:
     if isinstance(node, Script):
-        protocol = "javascript:" if encoding == "vrml" else "ecmascript:"
-        body = protocol + "\n" + node.source
+        body = ("javascript:" if encoding == "vrml" else "ecmascript:") + "\n" + node.source
         fields = [{"access": VRML_ACCESS[f.access] if encoding == "vrml" else f.access, "type": f.type, "name": f.name,
                    "value": None if f.value is None else _text(f.type, f.value, encoding, memo)} for f in node.interface]
-        source = text.vrml_string(body) if encoding == "vrml" else text.cdata(body)
+        source = text.cdata(body) if encoding == "x3d" else text.vrml_string(body)
         return {"type": "Script", "DEF": node.DEF, "attrs": [], "children": [], "script": {"fields": fields, "source": source}}
     attrs, children = [], []
     for name, value in node.fields.items():
@@ -35,8 +38,7 @@ def _item(node, encoding, memo) -> dict:
 
 def _text(type_, data, encoding, memo) -> str:
     """Formatted once per distinct value: unreduced worlds share one key list across agents."""
-    import numpy as np
-
+    encoding = "x3d" if encoding == "x3d" else "vrml"  # ClassicVRML values are VRML97's
     if isinstance(data, np.ndarray) and data.size > 16:
         key = (type_, encoding, data.shape, data.tobytes())
         if key not in memo:

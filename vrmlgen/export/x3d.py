@@ -10,8 +10,12 @@ from .scene import prepare
 VERSIONS = ("4.0", "3.3")
 
 
-def document(world, path=None, version: str = "4.0") -> str:
+def check_version(version: str) -> None:
     if version not in VERSIONS:
         raise ExportError(f"X3D version: expected one of {', '.join(VERSIONS)}, got {version!r}")
+
+
+def document(world, path=None, version: str = "4.0") -> str:
+    check_version(version)
     meta = [(name, text.xml_attribute(content)) for name, content in world.meta.items()]
     return render("world.x3d", version=version, meta=meta, nodes=prepare(world.nodes, "x3d"), routes=world.routes)

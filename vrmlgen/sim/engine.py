@@ -54,6 +54,8 @@ class Simulation:
         self.cap = 2.0 * float(self.max_speed.max(initial=0.0)) * self.h  # longest move of a relaxed step
         r_max = float(self.radius.max(initial=0.0))
         self.reach = max(float(self.sensor.max(initial=0.0)) + r_max, 2 * r_max + 2 * self.cap) + SKIN
+        # farther than this from an obstacle, an agent neither feels it nor can touch it this sub-step
+        self.obstacle_reach = np.maximum(self.sensor, self.radius + self.cap) + SKIN
         self.search = search or neighbors.for_size(self.n)
         self._any_dynamic = bool(self.obstacles.dynamic.any())
 
@@ -66,12 +68,12 @@ class Simulation:
         t1 = self.t + self.h
         centers = self.obstacles.centers(t1)
         pos = self.positions
-        d, normal = self.obstacles.surface(pos, centers)
+        d, normal = self.obstacles.surface(pos, centers, self.obstacle_reach)
         if self._any_dynamic:
             depth = np.maximum(self.radius[:, None] + SKIN - d, 0.0)
             if depth.any():  # a moving obstacle ran into agents: push them out along its normal
                 pos = pos + np.einsum("nm,nmi->ni", depth, normal)
-                d, normal = self.obstacles.surface(pos, centers)
+                d, normal = self.obstacles.surface(pos, centers, self.obstacle_reach)
         active = (self.start_time <= self.t + 1e-12) & ~self.arrived
         i, j, delta, dist2 = self.search.pairs(pos, self.reach)
         velocity = self._velocity(pos, d, normal, active, i, j, delta, dist2)

@@ -18,13 +18,16 @@ BIAS = 0.2  # |lateral share of the normal| below which an obstacle counts as de
 
 
 def repulsion_magnitude(d, reach, k):
-    """Eq. 6: `k·(D-d)/D` for `d <= D`, else 0."""
-    return np.where(d <= reach, k * (reach - d) / reach, 0.0)
+    """Eq. 6: `k·(D-d)/D` for `d <= D`, else 0 (also for d = +inf: no obstacle near)."""
+    return k * np.maximum(reach - d, 0.0) / reach
 
 
 def right_of(normal):
     """`+Y × n`: the horizontal direction to the right of an agent facing along `-n`."""
-    return np.stack([normal[..., 2], np.zeros_like(normal[..., 0]), -normal[..., 0]], axis=-1)
+    right = np.zeros_like(normal)
+    right[..., 0] = normal[..., 2]
+    right[..., 2] = -normal[..., 0]
+    return right
 
 
 def attraction(positions, goals, max_speed, slowdown_distance, step):

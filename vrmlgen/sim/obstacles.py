@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass
 
 import numpy as np
@@ -19,11 +20,25 @@ class Path:
             points = np.vstack([points, points[:1]])
         self.motion, self.points = motion, points
         self.arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
+        self._arc = self.arc.tolist()
 
     def at(self, times) -> np.ndarray:
         """Centre positions (len(times), 3)."""
+        s = self.distance(np.asarray(times, float))
+        return np.stack([np.interp(s, self.arc, self.points[:, k]) for k in range(3)], axis=-1)
+
+    def at_time(self, t: float) -> np.ndarray:
+        """The centre at one time (the engine's per-step call, without array overheads)."""
+        s = float(self.distance(np.float64(t)))
+        k = min(max(bisect.bisect_right(self._arc, s) - 1, 0), len(self._arc) - 2)
+        length = self._arc[k + 1] - self._arc[k]
+        w = 0.0 if length <= 0 else min(max((s - self._arc[k]) / length, 0.0), 1.0)
+        return self.points[k] + w * (self.points[k + 1] - self.points[k])
+
+    def distance(self, times):
+        """Arc length travelled along the polyline at `times`."""
         total, motion = self.arc[-1], self.motion
-        s = motion.speed * np.maximum(np.asarray(times, float) - motion.start_time, 0.0)
+        s = motion.speed * np.maximum(times - motion.start_time, 0.0)
         if total <= 0:
             s = np.zeros_like(s)
         elif motion.mode == "once":
@@ -32,7 +47,7 @@ class Path:
             s = np.mod(s, total)
         else:  # pingpong
             s = total - np.abs(np.mod(s, 2 * total) - total)
-        return np.stack([np.interp(s, self.arc, self.points[:, k]) for k in range(3)], axis=-1)
+        return s
 
 
 def center_of(obstacle: Obstacle) -> np.ndarray:
@@ -64,6 +79,9 @@ class ObstacleSet:
         self.max_speed = max((o.motion.speed for o in self.obstacles if o.motion), default=0.0)
         self.paths = {m: Path(self.start[m], o.motion) for m, o in enumerate(self.obstacles) if o.motion}
         self._groups = _groups(self.obstacles)
+        self.bound = np.empty(len(self.obstacles))  # bounding-sphere radius about the centre, for the broad phase
+        for group in self._groups:
+            self.bound[group.index] = _bounds(group)
         self._member = {int(m): (g, k) for g in self._groups for k, m in enumerate(g.index)}
 
     def __len__(self) -> int:
@@ -73,7 +91,7 @@ class ObstacleSet:
         """Centres at time t (M, 3)."""
         centers = self.start.copy()
         for m, path in self.paths.items():
-            centers[m] = path.at([t])[0]
+            centers[m] = path.at_time(t)
         return centers
 
     def track(self, times) -> np.ndarray:
@@ -83,13 +101,23 @@ class ObstacleSet:
             out[:, j] = path.at(times)
         return out
 
-    def surface(self, points, centers):
-        """Distance from each point to each obstacle's surface, and the outward normals."""
+    def surface(self, points, centers, reach=None):
+        """Distance from each point to each obstacle's surface, and the outward normals.
+
+        With `reach` (per point), a broad phase on bounding spheres skips the points that are
+        farther than their reach from every obstacle: their distances are +inf."""
         points = np.asarray(points, float).reshape(-1, 3)
-        d = np.empty((len(points), len(self)))
-        n = np.empty((len(points), len(self), 3))
-        for group in self._groups:
-            d[:, group.index], n[:, group.index] = group.distance(points, centers[group.index], *group.params)
+        d = np.full((len(points), len(self)), np.inf)
+        n = np.zeros((len(points), len(self), 3))
+        rows = np.arange(len(points))
+        if reach is not None and len(self):
+            delta = points[:, None, :] - centers[None, :, :]
+            gap = np.sqrt(np.einsum("nmi,nmi->nm", delta, delta)) - self.bound
+            rows = np.flatnonzero((gap <= np.asarray(reach)[:, None]).any(axis=1))
+        if len(rows):
+            for group in self._groups:
+                cells = np.ix_(rows, group.index)
+                d[cells], n[cells] = group.distance(points[rows], centers[group.index], *group.params)
         return d, n
 
     def surface_of(self, m: int, points) -> np.ndarray:
@@ -119,6 +147,16 @@ def _groups(obstacles) -> list[_Group]:
         else:
             groups.append(_Group(index, (np.array([o.normal for o in items], float),), _plane_distance))
     return groups
+
+
+def _bounds(group) -> np.ndarray:
+    if group.distance is detect.sphere_distance:
+        return group.params[0]
+    if group.distance is detect.box_distance:
+        return np.linalg.norm(group.params[0], axis=1)
+    if group.distance is detect.cylinder_distance:
+        return np.hypot(*group.params)
+    return np.full(len(group.index), np.inf)  # planes are unbounded
 
 
 def _plane_distance(points, centers, normals):
