@@ -104,8 +104,8 @@ def _environment(scenario: Scenario) -> list:
         Node("WorldInfo", "WORLD_INFO", title=scenario.name, info=[f"generator: vrmlgen {__version__}", "simulated with SPD/SSD detection and repulsive fields"]),
         Node("NavigationInfo", "NAV", type=["EXAMINE", "ANY"], speed=max(1.0, extent / 20), headlight=True),
         Node("Background", skyColor=[(0.62, 0.75, 0.9)], groundColor=[(0.62, 0.75, 0.9)]),
-        Node("Viewpoint", "VP_OVERVIEW", description="Overview", position=(0.0, 0.6 * extent, 0.9 * extent),
-             orientation=(1.0, 0.0, 0.0, -math.atan2(0.6, 0.9)), fieldOfView=0.785398),
+        Node("Viewpoint", "VP_OVERVIEW", description="Overview", position=(0.0, 0.4 * extent, 0.6 * extent),
+             orientation=(1.0, 0.0, 0.0, -math.atan2(0.4, 0.6)), fieldOfView=0.785398),
         Node("Viewpoint", "VP_TOP", description="Top", position=(0.0, 1.25 * extent, 0.0), orientation=(1.0, 0.0, 0.0, -math.pi / 2), fieldOfView=0.785398),
         Node("Transform", "GROUND", translation=(0.0, world.ground_level - 0.005, 0.0), children=[
             Node("Shape", appearance=_appearance(None, world.ground_color), geometry=Node("Box", size=(w, 0.01, d)))]),
