@@ -44,8 +44,7 @@ def circle_swap(n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     angles = np.arange(CELL) * spacing + np.random.default_rng(seed).uniform(-JITTER, JITTER, (cells, CELL)) * spacing
     ring = RING * np.stack([np.cos(angles), np.sin(angles)], axis=-1)  # (cells, CELL, 2)
     starts, goals = (centres[:, None] + ring).reshape(-1, 2), (centres[:, None] - ring).reshape(-1, 2)
-    lift = lambda xz: np.insert(xz, 1, 0.0, axis=1)  # (x, z) -> (x, 0, z)
-    return lift(starts), lift(goals)
+    return np.insert(starts, 1, 0.0, axis=1), np.insert(goals, 1, 0.0, axis=1)  # (x, z) -> (x, 0, z)
 
 
 def vrmlgen_peer(starts: np.ndarray, goals: np.ndarray, steps: int):
@@ -91,10 +90,15 @@ def orca_peer(starts: np.ndarray, goals: np.ndarray, steps: int):
     return step
 
 
+def checkpoints(steps: int) -> list[int]:
+    """The steps after which the share reached is taken: 500, 1000 and the last."""
+    return [c for c in CHECKPOINTS if c < steps] + [steps]
+
+
 def measure(step, goals: np.ndarray, steps: int) -> dict:
     """Run `steps` steps: median ms per step after warm-up, minimum centre distance, share reached."""
     times, min_distance, reached = [], math.inf, {}
-    marks = [c for c in CHECKPOINTS if c < steps] + [steps]
+    marks = checkpoints(steps)
     for k in range(1, steps + 1):
         start = time.perf_counter()
         positions = step()
@@ -136,12 +140,15 @@ def main(argv=None) -> None:
         except ImportError:
             print("pyrvo is not installed (pip install pyrvo): ORCA is skipped", file=sys.stderr)
             peers.remove("orca")
+            if not peers:
+                return
     run = {"vrmlgen": vrmlgen_peer, "orca": orca_peer}
 
     if not args.json:
-        print(f"tiled circle swap, {args.steps} steps of {DT} s; ms/step = median after {WARMUP} warm-up steps")
-        marks = [c for c in CHECKPOINTS if c < args.steps] + [args.steps]
-        print(f"{'N':>6}  {'peer':<8} {'ms/step':>10} {'ORCA/vrml':>9}  {'min d (m)':>8} {'':<7}  " + "  ".join(f"{f'@{m}':>8}" for m in marks))
+        print(f"tiled circle swap, {args.steps} steps of {DT} s; ms/step: median after {WARMUP} warm-up steps; ratio: ORCA / vrmlgen")
+        print(f"overlap: min centre distance below {2 * RADIUS:g} m; @k: share of agents within {GOAL_REACHED:g} m of their goal after k steps")
+        marks = "  ".join(f"{f'@{m}':>8}" for m in checkpoints(args.steps))
+        print(f"{'N':>6}  {'peer':<8} {'ms/step':>10} {'ratio':>9}  {'min d (m)':>8} {'':<7}  {marks}")
     for n in agents:
         starts, goals = circle_swap(n)
         results = {}
@@ -150,7 +157,7 @@ def main(argv=None) -> None:
             if args.json:
                 r = results[peer]
                 print(json.dumps({"peer": peer, "n": n, "steps": args.steps, "ms_per_step": round(r["ms_per_step"], 4),
-                                  "min_distance": round(r["min_distance"], 4), "reached": r["reached"][args.steps]}), flush=True)
+                                  "min_distance": round(r["min_distance"], 6), "reached": r["reached"][args.steps]}), flush=True)
         if not args.json:
             print_table(n, results)
 

@@ -9,8 +9,8 @@ from lxml import etree, html
 
 import vrmlgen
 from vrmlgen import ExportError
-from vrmlgen.export import export, render
-from vrmlgen.export.numbers import join
+from vrmlgen.writers import export, render
+from vrmlgen.writers.numbers import join
 from vrmlgen.world.names import Namer, identifier
 
 from .support import EXAMPLES, run_cli
@@ -172,8 +172,16 @@ def test_user_text_cannot_break_any_file(nasty, colors):
         page = html.fromstring(nasty[colors, ext].read_bytes())
         assert page.findtext(".//title") == NASTY + " world"
         scripts = page.xpath("//script")
-        assert all(s.get("type") in (None, "model/x3d+xml") for s in scripts)
-        assert len(scripts) == (2 if ext == "html" else 3)
+        assert len(scripts) == 2 and all(s.get("type") is None for s in scripts)  # the viewer and the player
+
+
+def test_pages_without_scripting_bake_the_live_colours(fig10, worlds):
+    page = html.fromstring(worlds["live", "html"].read_bytes())
+    assert not page.xpath("//script[not(@src)]//field") and len(page.xpath("//colorinterpolator")) == 4
+    routes = {(r.get("fromnode"), r.get("tonode")) for r in page.xpath("//route")}
+    assert ("A1_COL", "A1_MAT") in routes and not [r for r in routes if "SCRIPT" in r[0] + r[1]]
+    live = etree.parse(str(worlds["live", "x3d"]))
+    assert not live.xpath("//ColorInterpolator") and live.xpath("//Script[@DEF='A1_SCRIPT']")
 
 
 def test_unknown_ending_lists_the_known_ones(fig10, tmp_path):

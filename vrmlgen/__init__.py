@@ -11,7 +11,7 @@ from .errors import ExportError, MarkerError, ScenarioError, VrmlgenError
 __version__ = "0.1.0"
 
 _LAZY = {"load_scenario": "vrmlgen.scenario", "simulate": "vrmlgen.sim", "SimResult": "vrmlgen.sim", "Simulation": "vrmlgen.sim",
-         "build_world": "vrmlgen.world", "export": "vrmlgen.export"}
+         "build_world": "vrmlgen.world", "export": "vrmlgen.writers"}
 __all__ = [*_LAZY, "VrmlgenError", "ScenarioError", "ExportError", "MarkerError"]
 
 

@@ -79,7 +79,7 @@ def _simulate(args) -> int:
 def _export(args) -> int:
     from .atomic import safe_stem, write_files
     from .errors import ExportError
-    from .export import FORMATS, render
+    from .writers import FORMATS, render
     from .scenario import load_scenario
     from .sim import SimResult, simulate
     from .world import build_world

@@ -48,6 +48,7 @@ def _check_bounds(scenario: Scenario) -> None:
 
 
 def _check_geometry(scenario: Scenario) -> None:
+    from ..sim import neighbors
     from ..sim.obstacles import ObstacleSet
 
     agents = scenario.agents
@@ -63,10 +64,8 @@ def _check_geometry(scenario: Scenario) -> None:
                     continue
                 what = "overlaps" if key == "start" else "lies inside"
                 raise ScenarioError(f"the agent {what} obstacle '{obstacles.names[m]}' (centre {d[a, m]:.3g} m from its surface, radius {radius[a]:g} m)", field=f"agents[{a}].{key}")
-    delta = starts[:, None] - starts[None]
-    dist = np.sqrt((delta**2).sum(-1))
-    np.fill_diagonal(dist, np.inf)
-    overlap = np.argwhere(dist < radius[:, None] + radius[None])
+    i, j, _, dist2 = neighbors.for_size(len(agents)).pairs(starts, 2 * float(radius.max()))
+    overlap = np.flatnonzero(dist2 < (radius[i] + radius[j]) ** 2)
     if len(overlap):
-        a, b = sorted(overlap[0])
-        raise ScenarioError(f"the agent overlaps agent '{agents[a].name}' at the start ({dist[a, b]:.3g} m apart, radii {radius[a]:g} + {radius[b]:g} m)", field=f"agents[{b}].start")
+        a, b = i[overlap[0]], j[overlap[0]]
+        raise ScenarioError(f"the agent overlaps agent '{agents[a].name}' at the start ({np.sqrt(dist2[overlap[0]]):.3g} m apart, radii {radius[a]:g} + {radius[b]:g} m)", field=f"agents[{b}].start")

@@ -40,15 +40,16 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
     routes: list[Route] = []
     stats = {"position_keys": [0, 0], "heading_keys": [0, 0], "color_keys": [0, 0]}
 
-    def animate_field(interpolator: str, def_: str, keys: animate.Keys, target: str, target_field: str, stat: str):
+    def animate_field(interpolator: str, def_: str, keys: animate.Keys, target: str, target_field: str, stat: str, into=routes):
         stats[stat][0] += len(times)
         stats[stat][1] += len(keys.key)
-        routes.append(Route("CLOCK", "fraction_changed", def_, "set_fraction"))
-        routes.append(Route(def_, "value_changed", target, target_field))
+        into.append(Route("CLOCK", "fraction_changed", def_, "set_fraction"))
+        into.append(Route(def_, "value_changed", target, target_field))
         return Node(interpolator, def_, key=keys.key, keyValue=keys.value)
 
     nodes = _environment(scenario)
     scene: list = []
+    stand_in_nodes, stand_in_routes = [], []  # baked colours where live scripts cannot run
     dynamic = {name: k for k, name in enumerate(result.dynamic_names)}
     for obstacle, def_ in zip(scenario.obstacles, obstacle_defs):
         scene.append(_obstacle_node(obstacle, def_))
@@ -68,9 +69,11 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
         rot = animate.heading_keys(times, result.headings[:, a], math.radians(heading_tolerance))
         rot = animate.Keys(rot.key, np.column_stack([np.zeros_like(rot.value), np.ones_like(rot.value), np.zeros_like(rot.value), rot.value]))
         scene.append(animate_field("OrientationInterpolator", f"{def_}_ROT", rot, f"{def_}_BODY", "set_rotation", "heading_keys"))
+        col = animate.step_keys(times, states[:, a], palette[:, a])
         if colors == "baked":
-            col = animate.step_keys(times, states[:, a], palette[:, a])
             scene.append(animate_field("ColorInterpolator", f"{def_}_COL", col, f"{def_}_MAT", "set_diffuseColor", "color_keys"))
+        else:
+            stand_in_nodes.append(animate_field("ColorInterpolator", f"{def_}_COL", col, f"{def_}_MAT", "set_diffuseColor", "color_keys", stand_in_routes))
         if paths:
             scene.append(_path_node(def_, pos_keys.value, agent.color))
 
@@ -93,7 +96,8 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
     nodes += clock_start + live
     routes += clock_routes
     meta = {"title": scenario.name, "generator": f"vrmlgen {__version__}", "description": f"{len(scenario.agents)} agents, {len(scenario.obstacles)} obstacles, {duration:g} s"}
-    return World(title=scenario.name, nodes=nodes, routes=routes, meta=meta, stats=stats, duration=duration, has_scripts=True)
+    return World(title=scenario.name, nodes=nodes, routes=routes, meta=meta, stats=stats, duration=duration,
+                 stand_ins=(stand_in_nodes, stand_in_routes))
 
 
 def _environment(scenario: Scenario) -> list:

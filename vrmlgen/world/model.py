@@ -75,16 +75,18 @@ class World:
     meta: dict[str, str]
     stats: dict = field(default_factory=dict)  # keyframe counts before and after reduction
     duration: float = 0.0
-    has_scripts: bool = False
+    stand_ins: tuple = ((), ())  # (nodes, routes) that do the Scripts' work where scripts do not run
 
     def without_scripts(self) -> World:
-        """The same world minus Script nodes and the routes touching them (for viewers without scripting)."""
+        """The world for viewers without scripting: no Script nodes or routes touching them, and
+        their stand-ins (e.g. baked colours for live sensors) in their place."""
         scripts = {n.DEF for n in self.nodes if isinstance(n, Script)}
-        return World(self.title, [n for n in self.nodes if not isinstance(n, Script)],
-                     [r for r in self.routes if r.from_node not in scripts and r.to_node not in scripts],
-                     self.meta, self.stats, self.duration, False)
+        nodes, routes = self.stand_ins
+        return World(self.title, [n for n in self.nodes if not isinstance(n, Script)] + list(nodes),
+                     [r for r in self.routes if r.from_node not in scripts and r.to_node not in scripts] + list(routes),
+                     self.meta, self.stats, self.duration)
 
     def _repr_html_(self) -> str:
-        from ..export import html
+        from ..writers import html
 
         return html.notebook_frame(self)

@@ -40,4 +40,11 @@ FIELD_TYPES = {
     ("ColorInterpolator", "key"): "MFFloat",
     ("ColorInterpolator", "keyValue"): "MFColor",
     ("PlaneSensor", "description"): "SFString",
+    ("ImageTexture", "url"): "MFString",
+    ("ImageTexture", "repeatS"): "SFBool",
+    ("ImageTexture", "repeatT"): "SFBool",
+    ("MovieTexture", "url"): "MFString",
+    ("MovieTexture", "loop"): "SFBool",
+    ("MovieTexture", "repeatS"): "SFBool",
+    ("MovieTexture", "repeatT"): "SFBool",
 }

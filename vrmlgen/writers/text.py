@@ -52,6 +52,11 @@ def value_text(type_: str, data, encoding: str) -> str:
         if type_ == "SFString":
             return xml_attribute(data)
         return xml_attribute(" ".join('"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"' for s in items))
-    row_sep = ", " if type_ in ("MFVec3f", "MFColor", "MFRotation") else " "
-    text = numbers.join(np.asarray(data, float), DECIMALS[type_], " ", row_sep)
+    data = np.asarray(data, float)
+    if type_ == "MFRotation" and len(data) and (data[:, :3] == data[0, :3]).all():
+        axis = numbers.join(data[0, :3], DECIMALS[type_], " ", " ")  # turns about one axis: format only the angles
+        text = f"{axis} " + numbers.join(data[:, 3], DECIMALS[type_], " ", f", {axis} ")
+    else:
+        row_sep = ", " if type_ in ("MFVec3f", "MFColor", "MFRotation") else " "
+        text = numbers.join(data, DECIMALS[type_], " ", row_sep)
     return f"[ {text} ]" if encoding == "vrml" and type_.startswith("MF") else text

@@ -19,6 +19,8 @@ def join(values, decimals: int, item_sep: str = " ", row_sep: str = ", ") -> str
         return ""
     if not np.isfinite(flat).all():
         raise ValueError("cannot format NaN or infinity")
+    if flat.size <= SMALL:
+        return _join_small(flat.tolist(), decimals, width, item_sep, row_sep)
     scaled = np.rint(flat * 10.0**decimals)
     negative = scaled < 0
     rest = np.abs(scaled).astype(np.int32 if np.abs(scaled).max() < 2**31 else np.int64)  # int32 divides fast
@@ -51,6 +53,23 @@ def join(values, decimals: int, item_sep: str = " ", row_sep: str = ", ") -> str
         matrix[:, -sep_width + c] = np.where(row_end, row, item)
     matrix[-1, -sep_width:] = 0
     return matrix[matrix != 0].tobytes().decode("ascii")
+
+
+SMALL = 64  # below this many numbers, plain Python beats numpy's per-call overhead
+
+
+def _join_small(values, decimals, width, item_sep, row_sep) -> str:
+    """The same digits as the numpy path (the same rounding of the same product), one by one."""
+    scale, factor = 10**decimals, 10.0**decimals
+    parts = []
+    for k, x in enumerate(values):
+        q = round(x * factor)
+        whole, frac = divmod(abs(q), scale)
+        frac_text = f"{frac:0{decimals}d}".rstrip("0") if decimals else ""
+        parts.append(("-" if q < 0 else "") + str(whole) + (f".{frac_text}" if frac_text else ""))
+        if k < len(values) - 1:
+            parts.append(row_sep if k % width == width - 1 else item_sep)
+    return "".join(parts)
 
 
 def number(value, decimals: int) -> str:

@@ -31,10 +31,11 @@ def x3dom_page(world, path=None, *, js_url: str = X3DOM_JS, css_url: str = X3DOM
 
 
 def xite_page(world, path=None, *, js_url: str = X_ITE_JS, width: int = 960, height: int = 600) -> str:
-    """A page that loads the X3D document into X_ITE, scripts and all, with the same player."""
+    """A page that loads the X3D document (a JavaScript string in the page) into X_ITE, scripts and
+    all, with the same player."""
     interpolators = sorted(_interpolators(world.nodes))
     return render("page_xite.html", title=text.html_text(world.title), generator=text.html_text(world.meta["generator"]),
-                  js_url=text.html_text(js_url), document=text.script_text(x3d.document(world)), width=width, height=height,
+                  js_url=text.html_text(js_url), document=text.script_text(json.dumps(x3d.document(world))), width=width, height=height,
                   interpolators=json.dumps(interpolators), options=_options(world))
 
 
