@@ -20,45 +20,59 @@ class Keys:
     value: np.ndarray
 
 
-def reduce(times, values, tolerance: float) -> np.ndarray:
-    """Indices of the frames to keep so that linear interpolation stays within `tolerance`.
+def reduce(times, values, tolerance: float) -> list[np.ndarray]:
+    """For each of N series, the indices of the frames to keep so that linear interpolation stays
+    within `tolerance` of every frame.
 
-    `values` is (T,) or (T, D); the error at a dropped frame is the Euclidean distance between its
-    value and the interpolation of the kept neighbours at its time. Tolerance 0 keeps every frame.
+    `values` is (T, N, D): N series of D-dimensional values over `times` (T,). The error at a dropped
+    frame is the Euclidean distance between its value and the interpolation of the kept neighbours
+    at its time; tolerance 0 keeps every frame. This is Ramer-Douglas-Peucker one level at a time:
+    every segment (of every series) whose worst frame is off by more than the tolerance is split
+    there, all in one vectorised pass per level.
     """
-    values = np.asarray(values, float).reshape(len(times), -1)
-    if tolerance <= 0 or len(times) <= 2:
-        return np.arange(len(times))
-    keep = np.zeros(len(times), bool)
-    keep[[0, -1]] = True
-    stack = [(0, len(times) - 1)]
-    while stack:
-        a, b = stack.pop()
-        if b - a < 2:
-            continue
-        w = ((times[a + 1 : b] - times[a]) / (times[b] - times[a]))[:, None]
-        error = np.sqrt((((1 - w) * values[a] + w * values[b] - values[a + 1 : b]) ** 2).sum(axis=1))
-        worst = int(np.argmax(error))
-        if error[worst] > tolerance:
-            mid = a + 1 + worst
-            keep[mid] = True
-            stack += [(a, mid), (mid, b)]
-    return np.flatnonzero(keep)
+    times = np.asarray(times, float)
+    t_count, n = len(times), values.shape[1]
+    if tolerance <= 0 or t_count <= 2 or n == 0:
+        return [np.arange(t_count)] * n
+    flat = np.asarray(values, float).transpose(1, 0, 2).reshape(n * t_count, -1)  # series after series
+    at = np.tile(times, n)
+    keep = np.zeros(n * t_count, bool)
+    keep[::t_count] = keep[t_count - 1 :: t_count] = True
+    open_ = np.flatnonzero(~keep)  # frames of segments not yet within the tolerance
+    while len(open_):
+        kept = np.flatnonzero(keep)
+        segment = (np.cumsum(keep) - 1)[open_]  # index in `kept` of the kept frame before each open frame
+        a, b = kept[segment], kept[segment + 1]
+        w = ((at[open_] - at[a]) / (at[b] - at[a]))[:, None]
+        error = np.sqrt((((1 - w) * flat[a] + w * flat[b] - flat[open_]) ** 2).sum(axis=1))
+        starts = np.flatnonzero(np.diff(segment, prepend=-1))  # open_ is sorted: segments are runs
+        worst = np.maximum.reduceat(error, starts)
+        size = np.diff(np.append(starts, len(open_)))
+        split = np.repeat(worst > tolerance, size)
+        first = np.flatnonzero((error == np.repeat(worst, size)) & split)
+        first = first[np.flatnonzero(np.diff(segment[first], prepend=-1))]  # the first worst frame of each split segment
+        keep[open_[first]] = True
+        open_ = open_[split & ~keep[open_]]
+    kept = np.flatnonzero(keep)
+    return np.split(kept % t_count, np.flatnonzero(np.diff(kept // t_count)) + 1)
 
 
-def position_keys(times, positions, tolerance: float) -> Keys:
-    """Keys for a PositionInterpolator: (T, 3) positions reduced within `tolerance` metres."""
-    index = reduce(times, positions, tolerance)
-    return Keys(times[index] / times[-1], positions[index])
+def position_keys(times, positions, tolerance: float) -> list[Keys]:
+    """Keys for PositionInterpolators: (T, N, 3) positions, each series reduced within `tolerance` metres."""
+    return [Keys(times[index] / times[-1], positions[index, k]) for k, index in enumerate(reduce(times, positions, tolerance))]
 
 
-def heading_keys(times, headings, tolerance: float) -> Keys:
-    """Keys for an OrientationInterpolator about +Y: headings reduced within `tolerance` radians.
+def heading_keys(times, headings, tolerance: float) -> list[Keys]:
+    """Keys for OrientationInterpolators about +Y: (T, N) headings reduced within `tolerance` radians.
 
     Angles are unwrapped before reduction and no two kept keys are more than a quarter turn apart,
     so the interpolator's shortest-arc blend turns the way the agent turned."""
-    unwrapped = np.unwrap(headings)
-    index = reduce(times, unwrapped, tolerance)
+    unwrapped = np.unwrap(headings, axis=0)
+    return [_quarter_turns(times, headings[:, k], unwrapped[:, k], index)
+            for k, index in enumerate(reduce(times, unwrapped[:, :, None], tolerance))]
+
+
+def _quarter_turns(times, headings, unwrapped, index) -> Keys:
     steps = np.maximum(np.ceil(np.abs(np.diff(unwrapped[index])) / (np.pi / 2)).astype(int), 1)
     if steps.max(initial=1) > 1:  # split long turns at evenly spread frames in between
         extra = [np.linspace(a, b, s + 1).round().astype(int)[1:-1] for a, b, s in zip(index[:-1], index[1:], steps) if s > 1]

@@ -51,22 +51,22 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
     scene: list = []
     stand_in_nodes, stand_in_routes = [], []  # baked colours where live scripts cannot run
     dynamic = {name: k for k, name in enumerate(result.dynamic_names)}
+    tracks = animate.position_keys(times, result.obstacle_positions, position_tolerance)
     for obstacle, def_ in zip(scenario.obstacles, obstacle_defs):
         scene.append(_obstacle_node(obstacle, def_))
         if obstacle.name in dynamic:
-            track = result.obstacle_positions[:, dynamic[obstacle.name]]
-            keys = animate.position_keys(times, track, position_tolerance)
+            keys = tracks[dynamic[obstacle.name]]
             scene.append(animate_field("PositionInterpolator", f"{def_}_POS", keys, def_, "set_translation", "position_keys"))
 
     palette = np.array([[a.color for a in scenario.agents], [scenario.response.spd_color] * len(scenario.agents),
                         [scenario.response.ssd_color] * len(scenario.agents)])
     states = np.where(result.spd_detect, 1, np.where(result.ssd_detect, 2, 0))  # SPD's colour first
+    all_pos_keys = animate.position_keys(times, result.positions, position_tolerance)
+    all_rot_keys = animate.heading_keys(times, result.headings, math.radians(heading_tolerance))
     for a, (agent, def_) in enumerate(zip(scenario.agents, agent_defs)):
-        track = result.positions[:, a]
-        pos_keys = animate.position_keys(times, track, position_tolerance)
+        pos_keys, rot = all_pos_keys[a], all_rot_keys[a]
         scene.append(_agent_node(agent, def_, sensors))
         scene.append(animate_field("PositionInterpolator", f"{def_}_POS", pos_keys, def_, "set_translation", "position_keys"))
-        rot = animate.heading_keys(times, result.headings[:, a], math.radians(heading_tolerance))
         rot = animate.Keys(rot.key, np.column_stack([np.zeros_like(rot.value), np.ones_like(rot.value), np.zeros_like(rot.value), rot.value]))
         scene.append(animate_field("OrientationInterpolator", f"{def_}_ROT", rot, f"{def_}_BODY", "set_rotation", "heading_keys"))
         col = animate.step_keys(times, states[:, a], palette[:, a])
