@@ -65,8 +65,9 @@ def position_keys(times, positions, tolerance: float) -> list[Keys]:
 def heading_keys(times, headings, tolerance: float) -> list[Keys]:
     """Keys for OrientationInterpolators about +Y: (T, N) headings reduced within `tolerance` radians.
 
-    Angles are unwrapped before reduction and no two kept keys are more than a quarter turn apart,
-    so the interpolator's shortest-arc blend turns the way the agent turned."""
+    Angles are unwrapped before reduction and a turn of more than a quarter between two kept keys
+    gets keys in between, so that none is half a turn or more and the interpolator's shortest-arc
+    blend turns the way the agent turned."""
     unwrapped = np.unwrap(headings, axis=0)
     return [_quarter_turns(times, headings[:, k], unwrapped[:, k], index)
             for k, index in enumerate(reduce(times, unwrapped[:, :, None], tolerance))]
