@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from .errors import VrmlgenError
+from .markers.cli import add_commands as add_marker_commands
 
 
 def main(argv=None) -> int:
@@ -48,6 +49,8 @@ def _parser() -> argparse.ArgumentParser:
     export.add_argument("--x3dom-css", default=None, metavar="URL", help="X3DOM style sheet for the .html page")
     export.add_argument("--self-contained", action="store_true", help="inline the X3DOM script and style sheet into the page")
     export.set_defaults(run=_export)
+
+    add_marker_commands(commands)
     return parser
 
 

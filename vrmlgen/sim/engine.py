@@ -96,7 +96,7 @@ class Simulation:
         fp = self.field
         direction, velocity, approach = fields.attraction(pos, self.goals, self.max_speed, fp.slowdown_distance, self.h)
         push = np.zeros_like(pos)
-        if len(self.obstacles):
+        if len(self.obstacles) and (d <= self.sensor[:, None]).any():
             push += fields.obstacle_field(d, normal, self.sensor, self.obstacles.repulsion, direction, fp.tangential)
         if len(i) and self.agent_k.any():
             push += fields.pair_field(delta, np.sqrt(dist2), self.radius, self.sensor, self.agent_k, direction, i, j, fp.tangential)
@@ -111,6 +111,8 @@ class Simulation:
     def _relax(self, pos, new, centers, active, near, i, j, target) -> np.ndarray:
         """A few Jacobi projections of the proposed step against obstacles, agents and bounds."""
         rows = np.flatnonzero(active & near)
+        if not (len(rows) or len(i)):  # nothing within reach: the step stands (it is at most `cap` long)
+            return new if self.bounds is None else np.clip(new, *self.bounds)
         if len(i):
             move_i, move_j = active[i].astype(float), active[j].astype(float)
             total = np.maximum(move_i + move_j, 1.0)
@@ -146,6 +148,8 @@ class Simulation:
 
     def _keep_valid(self, pos, new, centers, near, i, j) -> np.ndarray:
         """Undo the step of every agent that would penetrate something, until none does."""
+        if not (len(i) or near.any()):
+            return new
         kept = np.zeros(self.n, bool)
         while True:
             bad = self._penetrating(new, centers, near, i, j) & ~kept

@@ -13,7 +13,6 @@ from .scene import prepare
 X3DOM_JS = "https://www.x3dom.org/download/1.8.3/x3dom.js"
 X3DOM_CSS = "https://www.x3dom.org/download/1.8.3/x3dom.css"
 X_ITE_JS = "https://cdn.jsdelivr.net/npm/x_ite@15.0.1/dist/x_ite.min.js"
-INTERPOLATORS = ("PositionInterpolator", "OrientationInterpolator", "ColorInterpolator")
 
 
 def x3dom_page(world, path=None, *, js_url: str = X3DOM_JS, css_url: str = X3DOM_CSS, self_contained: bool = False,
@@ -27,16 +26,16 @@ def x3dom_page(world, path=None, *, js_url: str = X3DOM_JS, css_url: str = X3DOM
         js_inline, css_inline = text.script_text(_read(js_url)), _read(css_url).replace("</style", "<\\/style")
     return render("page_x3dom.html", title=text.html_text(world.title), generator=text.html_text(world.meta["generator"]),
                   js_url=text.html_text(js_url), css_url=text.html_text(css_url), js_inline=js_inline, css_inline=css_inline,
-                  nodes=prepare(plain.nodes, "x3d"), routes=plain.routes, width=width, height=height, options=_options(world))
+                  nodes=prepare(plain.nodes, "x3d"), routes=plain.routes, width=width, height=height, options=_options(world),
+                  interpolators=json.dumps(_driven(plain)))
 
 
 def xite_page(world, path=None, *, js_url: str = X_ITE_JS, width: int = 960, height: int = 600) -> str:
     """A page that loads the X3D document (a JavaScript string in the page) into X_ITE, scripts and
     all, with the same player."""
-    interpolators = sorted(_interpolators(world.nodes))
     return render("page_xite.html", title=text.html_text(world.title), generator=text.html_text(world.meta["generator"]),
                   js_url=text.html_text(js_url), document=text.script_text(json.dumps(x3d.document(world))), width=width, height=height,
-                  interpolators=json.dumps(interpolators), options=_options(world))
+                  interpolators=json.dumps(_driven(world)), options=_options(world))
 
 
 def notebook_frame(world) -> str:
@@ -50,13 +49,10 @@ def _options(world) -> str:
     return json.dumps({"duration": world.duration, "loop": bool(loop)})
 
 
-def _interpolators(nodes):
-    for node in nodes:
-        if node.type in INTERPOLATORS:
-            yield node.DEF
-        for value in getattr(node, "fields", {}).values():
-            if isinstance(value, list):
-                yield from _interpolators(value)
+def _driven(world) -> list[str]:
+    """The interpolators the run's CLOCK drives: the player drives them instead (not, say, an
+    anchor's own clock)."""
+    return sorted({r.to_node for r in world.routes if (r.from_node, r.from_field, r.to_field) == ("CLOCK", "fraction_changed", "set_fraction")})
 
 
 def _read(path: str) -> str:

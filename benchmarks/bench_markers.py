@@ -1,0 +1,85 @@
+"""Marker tool accuracy and speed on synthetic 1280x720 photos with known truth.
+
+Pose: a 0.1 m marker at 0.3-2.2 m, tilted 0-60 degrees about varied axes, rolled (upside down
+included), clean and with blur + noise; calibration: 18 ChArUco views. Prints the figures against
+the targets (median translation <= 1 mm, worst <= 5 mm; median rotation <= 0.1 deg, worst <= 1 deg;
+fx, fy, cx, cy within 0.5 px) and the time per frame. Run: python benchmarks/bench_markers.py
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from tests import markers_synth as S  # noqa: E402
+from vrmlgen.markers.board import Board  # noqa: E402
+from vrmlgen.markers.calibrate import calibrate  # noqa: E402
+from vrmlgen.markers.camera import Camera  # noqa: E402
+from vrmlgen.markers.detect import detect  # noqa: E402
+
+SIZE = 0.1
+
+
+def poses():
+    rng = np.random.default_rng(7)
+    for d in (0.3, 0.5, 0.8, 1.2, 1.7, 2.2):
+        for tilt in (0, 20, 40, 60):
+            for _ in range(2):
+                yield d, tilt, rng.uniform(0, 360), rng.choice([0, 180]) + rng.uniform(-30, 30), rng.uniform(-0.04, 0.04, 2) * d
+
+
+def pose_accuracy(K, camera, noisy: bool):
+    trans, rot, times, missed = [], [], [], 0
+    for k, (d, tilt, axis, roll, offset) in enumerate(poses()):
+        R, t = S.pose(d, tilt, axis, roll, offset=offset)
+        image = S.render([S.marker(k % 50, SIZE, R, t)], K, blur=0.7 if noisy else 0.0, noise=2.5 if noisy else 0.0, seed=k)
+        start = time.perf_counter()
+        found = detect(image, camera, SIZE)
+        times.append(time.perf_counter() - start)
+        if not found:
+            missed += 1
+            continue
+        trans.append(np.linalg.norm(found[0].translation - t) * 1000)
+        rot.append(S.rotation_error_deg(found[0].rotation, R))
+    return np.array(trans), np.array(rot), np.array(times), missed
+
+
+def calibration_accuracy():
+    board = Board()
+    grid, width = S.charuco_grid(board)
+    truth = S.camera_matrix(fx=1105.0, fy=1098.0, cx=631.0, cy=372.0)
+    places = ((-0.1, -0.06), (0.1, -0.06), (-0.1, 0.06), (0.1, 0.06), (0, 0), (0, -0.07), (0, 0.07), (-0.12, 0), (0.12, 0))
+    with tempfile.TemporaryDirectory() as tmp:
+        paths = []
+        for k, (axis, offset) in enumerate((a, o) for o in places for a in (30, 210)):
+            R, t = S.pose(0.42, 40, axis, 15 * (k % 3 - 1) + 180 * (k % 2), offset=offset)
+            paths.append(Path(tmp) / f"v{k}.png")
+            cv2.imwrite(str(paths[-1]), S.render([(grid, width, R, t)], truth, seed=k))
+        start = time.perf_counter()
+        c = calibrate(paths, board).camera
+        elapsed = time.perf_counter() - start
+    return np.array([c.fx - 1105.0, c.fy - 1098.0, c.cx - 631.0, c.cy - 372.0]), c.rms, elapsed, len(paths)
+
+
+def main():
+    K = S.camera_matrix()
+    camera = Camera((1280, 720), K, np.zeros(5))
+    print("pose of a 0.1 m marker at 0.3-2.2 m, tilt 0-60 deg, 1280x720 (targets: median <= 1 mm / 0.1 deg, worst <= 5 mm / 1 deg)")
+    for label, noisy in (("clean", False), ("blur 0.7 px + noise 2.5", True)):
+        trans, rot, times, missed = pose_accuracy(K, camera, noisy)
+        print(f"  {label:24s} n={len(trans):3d} missed={missed}  translation median {np.median(trans):.3f} mm, worst {trans.max():.3f} mm;"
+              f"  rotation median {np.median(rot):.4f} deg, worst {rot.max():.3f} deg;  {np.median(times) * 1000:.1f} ms per frame (median)")
+    errors, rms, elapsed, views = calibration_accuracy()
+    print(f"calibration from {views} ChArUco views (target: within 0.5 px): fx {errors[0]:+.3f}, fy {errors[1]:+.3f}, "
+          f"cx {errors[2]:+.3f}, cy {errors[3]:+.3f} px; RMS {rms:.4f} px; {elapsed:.2f} s")
+
+
+if __name__ == "__main__":
+    main()

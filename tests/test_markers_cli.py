@@ -1,0 +1,208 @@
+"""`vrmlgen marker ...` end to end: generated markers read back, bad input refused cleanly, video."""
+
+from __future__ import annotations
+
+import json
+import struct
+
+import cv2
+import numpy as np
+import pytest
+from lxml import etree
+
+from vrmlgen.markers.detect import find_markers
+from vrmlgen.markers.presets import PRESETS
+
+from . import markers_synth as S
+from .support import EXAMPLES, run_cli
+from .validators import castle_messages, xsd_errors
+
+K = S.camera_matrix()
+
+
+@pytest.fixture(scope="module")
+def setup(tmp_path_factory):
+    root = tmp_path_factory.mktemp("markercli")
+    camera = root / "camera.json"
+    camera.write_text(json.dumps({"image_size": [1280, 720], "camera_matrix": K.tolist(), "dist_coeffs": [0.0] * 5, "rms": 0.05}))
+    R, t = S.pose(0.7, 30, 20, 0, offset=(0.05, 0.02))
+    photo = root / "photo.jpg"
+    cv2.imwrite(str(photo), S.render([S.marker(1, 0.1, R, t), S.marker(9, 0.1, *S.pose(0.9, 10, 0, 0, offset=(-0.25, 0.0)))], K),
+                [cv2.IMWRITE_JPEG_QUALITY, 97])
+    return root, camera, photo, (R, t)
+
+
+def files_in(folder):
+    return sorted(p.name for p in folder.iterdir()) if folder.exists() else []
+
+
+def assert_refused(done, *words):
+    assert done.returncode == 2, done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("vrmlgen: error: ") and "Traceback" not in done.stderr, done.stderr
+    for word in words:
+        assert word in lines[0], lines[0]
+
+
+def test_detect_prints_poses_and_json(setup):
+    root, camera, photo, (R, t) = setup
+    done = run_cli("marker", "detect", photo, "--camera", camera, "--size", 0.1, "--json")
+    assert done.returncode == 0, done.stderr
+    (frame,) = json.loads(done.stdout)["frames"]
+    markers = {m["id"]: m for m in frame["markers"]}
+    assert sorted(markers) == [1, 9] and markers[1]["dictionary"] == "DICT_4X4_50"
+    assert np.allclose(markers[1]["tvec"], t, atol=2e-3)
+    assert S.rotation_error_deg(cv2.Rodrigues(np.array(markers[1]["rvec"]))[0], R) < 0.5
+    assert markers[1]["anchor"]["camera_fixed"]["viewpoint"]["orientation"] == [0, 0, 1, 0]
+    text = run_cli("marker", "detect", photo, "--camera", camera, "--size", 0.1)
+    assert text.returncode == 0 and text.stdout.count("id ") == 2
+
+
+def test_bake_writes_the_anchored_world(setup, tmp_path):
+    root, camera, photo, (R, t) = setup
+    out = tmp_path / "out"
+    done = run_cli("marker", "bake", EXAMPLES / "spd_demo.toml", "--photo", photo, "--camera", camera, "--size", 0.1, "--out", out)
+    assert done.returncode == 0, done.stderr
+    assert "marker 1" in done.stdout, "spd_demo.toml anchors on the SPD preset's marker when several are seen"
+    stem = "spd_demo"  # the scenario's name
+    assert files_in(out) == sorted(f"{stem}{e}" for e in (".anchor.json", ".backdrop.png", ".html", ".wrl", ".x3d"))
+    assert xsd_errors(out / f"{stem}.x3d") == [] and castle_messages(out / f"{stem}.wrl") == (0, "")
+    doc = etree.parse(str(out / f"{stem}.x3d"))
+    assert doc.find(".//Transform[@DEF='ANCHOR']/Transform[@DEF='SCENE']") is not None
+
+
+def test_generated_markers_read_back(tmp_path):
+    done = run_cli("marker", "generate", "preset", "all", "--kind", "all", "--out", tmp_path)
+    assert done.returncode == 0, done.stderr
+    for name, p in PRESETS.items():
+        image = cv2.imread(str(tmp_path / f"{name}.png"))
+        assert [i for i, _ in find_markers(image)] == [p.marker_id]
+        svg = etree.parse(str(tmp_path / f"{name}.svg")).getroot()
+        assert svg.get("width") == f"{50 + 2 * 2 * 50 / 6 :.4f}mm"  # 50 mm marker, quiet zone of two of its six cells
+        assert any(e in (svg.findtext("{*}text") or "") for e in p.examples)
+        for kind in ("pattern", "barcode3x3", "barcode4x4"):
+            assert (tmp_path / f"{name}_{kind}.png").exists() and (tmp_path / f"{name}_{kind}.svg").exists()
+        assert (tmp_path / f"{name}_pattern.patt").exists()
+    png = (tmp_path / "spd.png").read_bytes()
+    at = png.index(b"pHYs")
+    assert struct.unpack(">IIB", png[at + 4:at + 13]) == (11811, 11811, 1)  # 300 dpi in pixels per metre
+    assert cv2.imread(str(tmp_path / "spd.png")).shape[1] == round((50 + 2 * 2 * 50 / 6) / 25.4 * 300)
+
+
+def read_patt(text):
+    numbers = np.array(text.split(), int)
+    assert numbers.size == 4 * 3 * 16 * 16 and numbers.min() >= 0 and numbers.max() <= 255
+    return numbers.reshape(4, 3, 16, 16)
+
+
+def test_patt_file_holds_four_orientations_of_the_interior(tmp_path):
+    run_cli("marker", "generate", "pattern", "--text", "SPD", "--name", "p", "--size", 0.08, "--out", tmp_path)
+    patt = read_patt((tmp_path / "p.patt").read_text())
+    blocks = (tmp_path / "p.patt").read_text().split("\n\n")
+    assert len(blocks) == 4 and all(len(b.strip().splitlines()) == 48 for b in blocks)
+    for k in range(4):
+        assert (patt[k] == np.rot90(patt[0], k, axes=(1, 2))).all(), "each orientation a further quarter turn counter-clockwise"
+    assert (patt[0, 0] == patt[0, 1]).all() and (patt[0, 1] == patt[0, 2]).all(), "B, G and R of a black and white marker agree"
+    # independently: the printed interior (inside the quarter-width border), averaged over 16x16 blocks
+    sheet = cv2.imread(str(tmp_path / "p.png"), cv2.IMREAD_GRAYSCALE)
+    dots = 300 / 0.0254
+    quiet, side = round(0.02 * dots), round(0.08 * dots)
+    inner = sheet[quiet + side // 4:quiet + side - side // 4, quiet + side // 4:quiet + side - side // 4].astype(float)
+    blocks16 = cv2.resize(inner, (16, 16), interpolation=cv2.INTER_AREA)
+    assert np.abs(blocks16 - patt[0, 0]).mean() < 12 and patt[0, 0].min() < 60 and patt[0, 0].max() > 200
+
+
+def artoolkit_matrix_code(cells: np.ndarray):
+    """ARToolKit's get_matrix_code (no error correction) on a binary grid (True = black): (code, dir)."""
+    n = len(cells)
+    corner = [cells[0, 0], cells[n - 1, 0], cells[n - 1, n - 1], cells[0, n - 1]]
+    d = next(i for i in range(4) if corner[i] and corner[(i + 1) % 4] and not corner[(i + 2) % 4])
+    grid = np.rot90(cells, -d)  # undo the rotation, then read rows, skipping the three locators
+    skip = {(0, 0), (n - 1, 0), (n - 1, n - 1)}
+    code = 0
+    for r in range(n):
+        for c in range(n):
+            if (r, c) not in skip:
+                code = code << 1 | int(grid[r, c])
+    return code, d
+
+
+@pytest.mark.parametrize("matrix,code", [("3x3", 5), ("3x3", 63), ("4x4", 4097)])
+def test_barcode_markers_decode_as_artoolkit_does(tmp_path, matrix, code):
+    run_cli("marker", "generate", "barcode", code, "--matrix", matrix, "--out", tmp_path)
+    n = int(matrix[0])
+    sheet = cv2.imread(str(tmp_path / f"barcode_{matrix}_id{code}.png"), cv2.IMREAD_GRAYSCALE)
+    dots = 300 / 0.0254
+    quiet, side = round(0.02 * dots), round(0.08 * dots)
+    marker = sheet[quiet:quiet + side, quiet:quiet + side]
+    assert marker[: side // 8].mean() < 10, "black border"
+    centres = (np.arange(n) + 0.5) / n * side / 2 + side / 4
+    cells = marker[np.ix_(centres.astype(int), centres.astype(int))] < 128
+    for turn in range(4):
+        assert artoolkit_matrix_code(np.rot90(cells, turn))[0] == code
+
+
+@pytest.mark.parametrize("case", ["not-an-image", "truncated", "no-marker", "absent-id", "no-camera", "bad-camera", "few-views"])
+def test_bad_input_is_refused_cleanly(setup, tmp_path, case):
+    root, camera, photo, _ = setup
+    out = tmp_path / "out"
+    bake = ["marker", "bake", EXAMPLES / "ssd_demo.toml", "--camera", camera, "--size", 0.1, "--out", out]
+    if case == "not-an-image":
+        bad = tmp_path / "notes.png"
+        bad.write_text("hello")
+        done, words = run_cli(*bake, "--photo", bad), (str(bad), "not an image")
+    elif case == "truncated":
+        bad = tmp_path / "cut.jpg"
+        bad.write_bytes(photo.read_bytes()[: photo.stat().st_size // 2])
+        done, words = run_cli(*bake, "--photo", bad), (str(bad), "truncated")
+    elif case == "no-marker":
+        empty = tmp_path / "empty.png"
+        cv2.imwrite(str(empty), S.background((1280, 720)))
+        done, words = run_cli(*bake, "--photo", empty), (str(empty), "no marker found")
+    elif case == "absent-id":
+        done, words = run_cli(*bake, "--photo", photo, "--marker", 4), ("marker 4 not found", "found 1, 9")
+    elif case == "no-camera":
+        bake[bake.index(camera)] = tmp_path / "missing.json"
+        done, words = run_cli(*bake, "--photo", photo), ("missing.json", "cannot read the camera file")
+    elif case == "bad-camera":
+        wrong = tmp_path / "wrong.json"
+        wrong.write_text(json.dumps({"image_size": [1280, 720], "camera_matrix": [[1, 0], [0, 1]], "dist_coeffs": [0, 0, 0, 0, 0]}))
+        bake[bake.index(camera)] = wrong
+        done, words = run_cli(*bake, "--photo", photo), ("wrong.json", "camera_matrix", "3x3")
+    else:
+        out = tmp_path / "cam" / "camera.json"
+        done, words = run_cli("marker", "calibrate", photo, photo, "-o", out), ("at least 4 views", "got 0 of 2")
+        assert not out.exists()
+    assert_refused(done, *words)
+    assert files_in(out) == [], "no partial output"
+
+
+def test_video_anchor_is_keyed_per_frame_and_fills_lost_frames(setup, tmp_path):
+    root, camera, _, _ = setup
+    video = tmp_path / "clip.avi"
+    writer = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"MJPG"), 10, (1280, 720))
+    truth = []
+    for k in range(10):
+        R, t = S.pose(0.6 + 0.02 * k, 20 + 2 * k, 30, 5 * k, offset=(0.01 * k, 0.0))
+        truth.append(t)
+        markers = [] if k in (4, 5) else [S.marker(2, 0.1, R, t)]
+        writer.write(S.render(markers, K, seed=k))
+    writer.release()
+    out = tmp_path / "out"
+    done = run_cli("marker", "bake", EXAMPLES / "ssd_demo.toml", "--video", video, "--camera", camera, "--size", 0.1,
+                   "--smooth", 1, "--scale", 0.01, "--out", out)
+    assert done.returncode == 0, done.stderr
+    assert "lost in frames 4-5: interpolated" in done.stdout
+    report = json.loads((out / "ssd_demo.anchor.json").read_text())
+    assert report["times"] == pytest.approx([k / 10 for k in range(10)], abs=1e-6), "frame times from the video"
+    assert report["lost"] == [{"first": 4, "last": 5, "filled": "interpolated"}]
+    got = np.array(report["translations"])
+    assert np.abs(got[[0, 1, 2, 3, 6, 7, 8, 9]] - np.array(truth)[[0, 1, 2, 3, 6, 7, 8, 9]]).max() < 3e-3
+    assert np.abs(got[4:6] - np.array(truth)[4:6]).max() < 5e-3, "linear motion, linearly interpolated"
+    doc = etree.parse(str(out / "ssd_demo.x3d"))
+    pos = doc.find(".//PositionInterpolator[@DEF='ANCHOR_POS']")
+    assert len(pos.get("key").split()) == 10 and float(doc.find(".//TimeSensor[@DEF='ANCHOR_CLOCK']").get("cycleInterval")) == pytest.approx(1.0)
+    routes = {(r.get("fromNode"), r.get("toNode"), r.get("toField")) for r in doc.iter("ROUTE")}
+    assert {("ANCHOR_POS", "ANCHOR", "set_translation"), ("ANCHOR_ROT", "ANCHOR", "set_rotation")} <= routes
+    assert doc.find(".//MovieTexture").get("url") == '"ssd_demo.backdrop.webm"' and (out / "ssd_demo.backdrop.webm").stat().st_size > 0
+    assert xsd_errors(out / "ssd_demo.x3d") == [] and castle_messages(out / "ssd_demo.wrl") == (0, "")

@@ -1,0 +1,18 @@
+"""The AR marker tool: printable markers, camera calibration, detection with poses, and marker
+anchors baked into the exported worlds (`vrmlgen marker ...`). OpenCV loads on first use."""
+
+from importlib import import_module
+
+_LAZY = {
+    "aruco_marker": "generate", "preset_marker": "generate", "pattern_marker": "generate", "barcode_marker": "generate",
+    "charuco_board": "generate", "Board": "board", "load_board": "board", "calibrate": "calibrate", "Camera": "camera",
+    "load_camera": "camera", "detect": "detect", "Detection": "detect", "Anchor": "anchor", "bake": "bake", "fit_scale": "bake",
+    "Track": "video", "bake_photo": "pipeline", "bake_video": "pipeline", "detect_source": "pipeline", "PRESETS": "presets",
+}
+__all__ = list(_LAZY)
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        return getattr(import_module(f"{__name__}.{_LAZY[name]}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

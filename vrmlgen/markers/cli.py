@@ -1,0 +1,233 @@
+"""`vrmlgen marker generate|calibrate|detect|bake`: registered on the main parser by `add_commands`."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from ..errors import MarkerError
+
+
+def add_commands(subparsers) -> None:
+    marker = subparsers.add_parser("marker", help="AR markers: generate, calibrate a camera, detect, bake anchors into worlds")
+    commands = marker.add_subparsers(required=True, metavar="COMMAND")
+
+    generate = commands.add_parser("generate", help="printable markers (PNG + SVG), the calibration board, .patt files")
+    kinds = generate.add_subparsers(required=True, metavar="KIND")
+    aruco = _printable(kinds.add_parser("aruco", help="ArUco markers by id"), 0.05)
+    aruco.add_argument("ids", type=int, nargs="+", metavar="ID")
+    aruco.add_argument("--dictionary", default="DICT_4X4_50", help="ArUco dictionary (default DICT_4X4_50)")
+    aruco.add_argument("--quiet", type=float, metavar="M", help="white margin in metres (default two marker cells)")
+    aruco.add_argument("--caption", help="text under the marker (default: dictionary, id and size)")
+    aruco.set_defaults(run=_generate_aruco)
+    preset = _printable(kinds.add_parser("preset", help="the paper's markers: spd, ssd, repulsive, ar-repulsive (or all)"), 0.05)
+    preset.add_argument("names", nargs="+", metavar="NAME")
+    preset.add_argument("--kind", default="aruco", help="aruco, pattern, barcode3x3, barcode4x4 or all (default aruco)")
+    preset.set_defaults(run=_generate_preset)
+    board = kinds.add_parser("board", help="the ChArUco calibration board and its layout file")
+    board.add_argument("--out", type=Path, required=True, metavar="DIR")
+    board.add_argument("--dpi", type=float, default=300)
+    _board_options(board)
+    board.set_defaults(run=_generate_board)
+    pattern = _printable(kinds.add_parser("pattern", help="an ARToolKit / AR.js pattern marker and its .patt file"), 0.08)
+    source = pattern.add_mutually_exclusive_group(required=True)
+    source.add_argument("--text", help="letters to show inside the border")
+    source.add_argument("--image", type=Path, help="an image to show inside the border")
+    pattern.add_argument("--name", default="pattern", help="file stem (default pattern)")
+    pattern.set_defaults(run=_generate_pattern)
+    barcode = _printable(kinds.add_parser("barcode", help="ARToolKit / AR.js barcode markers (matrixCodeType 3x3 or 4x4)"), 0.08)
+    barcode.add_argument("ids", type=int, nargs="+", metavar="ID")
+    barcode.add_argument("--matrix", choices=("3x3", "4x4"), default="3x3")
+    barcode.set_defaults(run=_generate_barcode)
+
+    calibrate = commands.add_parser("calibrate", help="calibrate a camera from photos of the ChArUco board")
+    calibrate.add_argument("images", type=Path, nargs="+", metavar="IMAGE", help="photos of the board (or folders of them)")
+    calibrate.add_argument("-o", "--output", type=Path, required=True, metavar="CAMERA_JSON")
+    calibrate.add_argument("--board", type=Path, metavar="BOARD_JSON", help="the layout written by `generate board` (else the options below)")
+    _board_options(calibrate)
+    calibrate.set_defaults(run=_calibrate)
+
+    detect = commands.add_parser("detect", help="markers, poses and anchors in a photo, a folder or a video")
+    detect.add_argument("source", type=Path, metavar="IMAGE|VIDEO|FOLDER")
+    _camera_options(detect)
+    detect.add_argument("--json", action="store_true", help="print JSON instead of lines")
+    detect.add_argument("--scale", type=float, default=1.0, help="anchor scale: world metres per marker metre (default 1)")
+    detect.set_defaults(run=_detect)
+
+    bake = commands.add_parser("bake", help="a scenario's world anchored on the marker: .wrl, .x3d and an AR preview .html")
+    bake.add_argument("scenario", type=Path, metavar="SCENARIO")
+    seen = bake.add_mutually_exclusive_group(required=True)
+    seen.add_argument("--photo", type=Path, metavar="IMAGE")
+    seen.add_argument("--video", type=Path, metavar="VIDEO|FOLDER")
+    _camera_options(bake)
+    bake.add_argument("--marker", metavar="ID|PRESET", help="the marker to anchor on (default: the scenario's preset, or the only one seen)")
+    bake.add_argument("--scale", type=float, help="world metres per marker metre (default: the ground spans the marker)")
+    bake.add_argument("--form", choices=("camera", "marker"), default="camera", help="camera-fixed (default) or marker-fixed")
+    bake.add_argument("--result", type=Path, metavar="NPZ", help="a result saved by `vrmlgen simulate` instead of simulating")
+    bake.add_argument("--smooth", type=int, default=5, metavar="FRAMES", help="video: moving-average window (default 5; 1 = off)")
+    bake.add_argument("--out", type=Path, required=True, metavar="DIR")
+    bake.set_defaults(run=_bake)
+
+
+def _printable(parser, size: float):
+    parser.add_argument("--out", type=Path, required=True, metavar="DIR")
+    parser.add_argument("--size", type=float, default=size, metavar="M", help=f"printed side of the marker in metres (default {size})")
+    parser.add_argument("--dpi", type=float, default=300, help="PNG resolution (default 300)")
+    return parser
+
+
+def _board_options(parser):
+    parser.add_argument("--squares", default="7x5", help="squares across x down (default 7x5)")
+    parser.add_argument("--square-size", type=float, default=0.03, metavar="M")
+    parser.add_argument("--marker-size", type=float, default=0.022, metavar="M")
+    parser.add_argument("--board-dictionary", default="DICT_5X5_100", metavar="DICT")
+
+
+def _camera_options(parser):
+    parser.add_argument("--camera", type=Path, required=True, metavar="CAMERA_JSON")
+    parser.add_argument("--size", type=float, required=True, metavar="METRES", help="the marker's printed side (black square)")
+    parser.add_argument("--dictionary", default="DICT_4X4_50")
+    parser.add_argument("--fps", type=float, default=30.0, help="frame rate of a folder of frames (default 30)")
+
+
+def _board(args):
+    from .board import Board, load_board
+
+    if getattr(args, "board", None):
+        return load_board(args.board)
+    try:
+        sx, sy = (int(v) for v in args.squares.lower().split("x"))
+    except ValueError:
+        raise MarkerError(f"--squares: expected COLSxROWS such as 7x5, got {args.squares!r}") from None
+    return Board((sx, sy), args.square_size, args.marker_size, args.board_dictionary)
+
+
+def _write(out: Path, files: dict) -> int:
+    from ..atomic import write_files
+
+    write_files({out / name: content for name, content in files.items()})
+    for name in files:
+        print(out / name)
+    return 0
+
+
+def _generate_aruco(args) -> int:
+    from .generate import aruco_marker
+
+    files = {}
+    for marker_id in args.ids:
+        files |= aruco_marker(marker_id, args.dictionary, args.size, args.dpi, args.quiet, args.caption)
+    return _write(args.out, files)
+
+
+def _generate_preset(args) -> int:
+    from .generate import KINDS, preset_marker
+    from .presets import PRESETS
+
+    names = list(PRESETS) if args.names == ["all"] else args.names
+    kinds = KINDS if args.kind == "all" else [args.kind]
+    files = {}
+    for name in names:
+        for kind in kinds:
+            files |= preset_marker(name, kind, args.size, args.dpi)
+    return _write(args.out, files)
+
+
+def _generate_board(args) -> int:
+    from .generate import charuco_board
+
+    return _write(args.out, charuco_board(_board(args), args.dpi))
+
+
+def _generate_pattern(args) -> int:
+    from ..atomic import safe_stem
+    from .generate import pattern_marker
+    from .images import read_image
+
+    interior = read_image(args.image) if args.image else None
+    return _write(args.out, pattern_marker(args.text, interior, args.size, args.dpi, stem=safe_stem(args.name)))
+
+
+def _generate_barcode(args) -> int:
+    from .generate import barcode_marker
+
+    files = {}
+    for code in args.ids:
+        files |= barcode_marker(code, int(args.matrix[0]), args.size, args.dpi)
+    return _write(args.out, files)
+
+
+def _calibrate(args) -> int:
+    from ..atomic import write_files
+    from .calibrate import calibrate
+    from .images import image_paths
+
+    result = calibrate(image_paths(args.images), _board(args))
+    write_files({args.output: result.camera.to_json()})
+    print(result.report())
+    print(args.output)
+    return 0
+
+
+def _detect(args) -> int:
+    from .camera import load_camera
+    from .pipeline import detect_source
+
+    camera = load_camera(args.camera)
+    results = detect_source(args.source, camera, args.size, args.dictionary, args.fps)
+    if not any(found for *_, found in results):
+        raise MarkerError(f"{args.source}: no marker of {args.dictionary} found")
+    if args.json:
+        frames = [{"source": label, "time": t, "markers": [d.to_json(cam, args.scale) for d in found]} for label, t, cam, found in results]
+        print(json.dumps({"camera": str(args.camera), "size": args.size, "frames": frames}, indent=2))
+        return 0
+    for label, t, cam, found in results:
+        when = "" if t is None else f" t={t:.3f}s"
+        if not found:
+            print(f"{label}{when}: no marker")
+        for d in found:
+            x, y, z = d.translation
+            print(f"{label}{when}: id {d.marker_id} ({d.dictionary}) t=({x:.4f}, {y:.4f}, {z:.4f}) m, "
+                  f"rvec=({', '.join(f'{v:.4f}' for v in d.rvec)}), error {d.error:.3f} px (other solution {d.other_error:.3f} px)")
+    return 0
+
+
+def _bake(args) -> int:
+    from ..atomic import safe_stem
+    from ..errors import ExportError
+    from ..scenario import load_scenario
+    from ..sim import SimResult, simulate
+    from ..world import build_world
+    from .camera import load_camera
+    from .pipeline import bake_photo, bake_video
+    from .presets import PRESETS, preset_for
+
+    camera = load_camera(args.camera)
+    marker = _marker_id(args.marker, PRESETS)
+    scenario = load_scenario(args.scenario)
+    result = SimResult.load_npz(args.result) if args.result else simulate(scenario)
+    if args.result and result.agent_names != tuple(a.name for a in scenario.agents):
+        raise ExportError(f"{args.result}: the saved result's agents {list(result.agent_names)} are not the scenario's")
+    world = build_world(scenario, result)
+    preferred = getattr(preset_for(args.scenario), "marker_id", None)
+    options = dict(stem=safe_stem(scenario.name), marker=marker, preferred=preferred, scale=args.scale, form=args.form, dictionary=args.dictionary)
+    if args.photo:
+        files, report = bake_photo(world, args.photo, camera, args.size, **options)
+    else:
+        files, report = bake_video(world, args.video, camera, args.size, fps=args.fps, smooth=args.smooth, **options)
+    print("\n".join(report))
+    return _write(args.out, files)
+
+
+def _marker_id(value, presets) -> int | None:
+    if value is None:
+        return None
+    if value.strip().lower() in presets:
+        return presets[value.strip().lower()].marker_id
+    try:
+        return int(value)
+    except ValueError:
+        raise MarkerError(f"--marker: expected a marker id or one of {', '.join(presets)}, got {value!r}") from None
+
+
+__all__ = ["add_commands"]

@@ -1,0 +1,118 @@
+"""From photos or video to results: detection over every frame of a source, and the baked files."""
+
+from __future__ import annotations
+
+import json
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import MarkerError
+from . import dictionaries
+from .bake import bake, fit_scale
+from .detect import choose, detect
+from .images import image_paths, png_bytes, read_image
+from .video import frames, is_video, track
+
+BAKED = (".wrl", ".x3d", ".html")
+
+
+def detect_source(source, camera, size: float, dictionary: str = dictionaries.DEFAULT, fps: float = 30.0):
+    """[(label, time or None, camera for the frame, detections)] for a photo, a folder of photos or a video."""
+    source = Path(source)
+    if is_video(source):
+        out, previous = [], {}
+        for k, (t, image) in enumerate(frames(source, fps)):
+            cam = camera.for_image(image.shape[1::-1], source)
+            found = detect(image, cam, size, dictionary, previous)
+            previous = {d.marker_id: d.rotation for d in found} or previous
+            out.append((f"{source}#{k}", t, cam, found))
+        return out
+    out = []
+    for path in image_paths([source], "photo"):
+        image = read_image(path)
+        cam = camera.for_image(image.shape[1::-1], path)
+        out.append((str(path), None, cam, detect(image, cam, size, dictionary)))
+    return out
+
+
+def _undistorted(image: np.ndarray, camera) -> np.ndarray:
+    import cv2
+
+    image = cv2.cvtColor(image, cv2.COLOR_GRAY2BGR) if image.ndim == 2 else image
+    return cv2.undistort(image, camera.matrix, camera.dist)
+
+
+def _worlds(world, stem: str, camera) -> dict:
+    from ..writers import render
+
+    w, h = camera.image_size
+    return {f"{stem}{ending}": render(world, f"{stem}{ending}", **({"width": w, "height": h} if ending == ".html" else {})) for ending in BAKED}
+
+
+def bake_photo(world, photo, camera, size: float, *, stem: str, marker: int | None = None, preferred: int | None = None,
+               scale: float | None = None, form: str = "camera", dictionary: str = dictionaries.DEFAULT):
+    """({file name: content}, report lines): the world anchored on the marker in `photo`."""
+    image = read_image(photo)
+    camera = camera.for_image(image.shape[1::-1], photo)
+    chosen = choose(detect(image, camera, size, dictionary), marker, photo, preferred)
+    scale = fit_scale(world, size) if scale is None else _check_scale(scale)
+    anchor = chosen.anchor(scale)
+    texture = f"{stem}.backdrop.png"
+    baked = bake(world, anchor, camera, texture, form=form)
+    files = _worlds(baked, stem, camera)
+    files[texture] = png_bytes(_undistorted(image, camera))
+    files[f"{stem}.anchor.json"] = json.dumps({"source": str(photo), "form": form, "marker": chosen.to_json(camera, scale)}, indent=2) + "\n"
+    t = chosen.translation
+    report = [f"{photo}: marker {chosen.marker_id} at {np.linalg.norm(t):.3f} m, reprojection error {chosen.error:.3f} px, scale {scale:g}"]
+    return files, report
+
+
+def bake_video(world, source, camera, size: float, *, stem: str, marker: int | None = None, preferred: int | None = None,
+               scale: float | None = None, form: str = "camera", dictionary: str = dictionaries.DEFAULT, fps: float = 30.0, smooth: int = 5):
+    """({file name: content}, report lines): the world anchored on the marker through a video."""
+    import cv2
+
+    times, per_frame, cam = [], [], None
+    with tempfile.TemporaryDirectory() as tmp:
+        movie = Path(tmp) / "backdrop.webm"
+        writer = None
+        previous = {}
+        for t, image in frames(source, fps):
+            cam = camera.for_image(image.shape[1::-1], source)
+            found = detect(image, cam, size, dictionary, previous)
+            previous = {d.marker_id: d.rotation for d in found} or previous
+            times.append(t)
+            per_frame.append({d.marker_id: d for d in found})
+            if writer is None:
+                writer = cv2.VideoWriter(str(movie), cv2.VideoWriter_fourcc(*"VP90"), fps, cam.image_size)
+            writer.write(_undistorted(image, cam))
+        writer.release()
+        movie_bytes = movie.read_bytes()
+    seen = sorted({i for d in per_frame for i in d})
+    if marker is None:
+        marker = preferred if preferred in seen else (seen[0] if len(seen) == 1 else None)
+        if marker is None:
+            raise MarkerError(f"{source}: " + ("no marker found in any frame" if not seen else f"several markers ({', '.join(map(str, seen))}): choose one with --marker"))
+    elif marker not in seen:
+        raise MarkerError(f"{source}: marker {marker} not found in any frame" + (f" (found {', '.join(map(str, seen))})" if seen else ""))
+    scale = fit_scale(world, size) if scale is None else _check_scale(scale)
+    path = track(per_frame, times, marker, scale, smooth)
+    texture = f"{stem}.backdrop.webm"
+    files = _worlds(bake(world, path, cam, texture, form=form), stem, cam)
+    files[texture] = movie_bytes
+    lost = path.lost()
+    files[f"{stem}.anchor.json"] = json.dumps({
+        "source": str(source), "form": form, "marker": marker, "scale": scale, "times": np.round(path.times, 6).tolist(),
+        "found": path.found.tolist(), "lost": [{"first": a, "last": b, "filled": how} for a, b, how in lost],
+        "translations": np.round(path.translations, 6).tolist()}, indent=2) + "\n"
+    report = [f"{source}: {len(times)} frames, marker {marker} seen in {int(path.found.sum())}, scale {scale:g}"]
+    report += [f"  lost in frames {a}-{b}: {how}" for a, b, how in lost]
+    return files, report
+
+
+def _check_scale(scale: float) -> float:
+    if not scale > 0:
+        raise MarkerError(f"--scale: expected world metres per marker metre (> 0), got {scale}")
+    return float(scale)

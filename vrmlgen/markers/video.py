@@ -1,0 +1,124 @@
+"""Markers through a video (or a folder of frames): per-frame poses with continuity, lost frames
+held or interpolated, and the track smoothed for the anchor's interpolators."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import MarkerError
+from .anchor import Anchor
+from .images import image_paths, read_image
+
+VIDEO_ENDINGS = (".mp4", ".avi", ".mov", ".mkv", ".webm", ".m4v", ".mpg", ".mpeg")
+
+
+@dataclass(frozen=True)
+class Track:
+    marker_id: int
+    times: np.ndarray  # (F,) seconds
+    rotations: np.ndarray  # (F, 3, 3), after filling and smoothing
+    translations: np.ndarray  # (F, 3)
+    found: np.ndarray  # (F,) bool: the marker was seen in the frame
+    scale: float = 1.0
+
+    @property
+    def duration(self) -> float:
+        """Through the end of the last frame."""
+        step = float(np.median(np.diff(self.times))) if len(self.times) > 1 else 1.0
+        return float(self.times[-1] - self.times[0]) + step
+
+    def anchor(self, k: int) -> Anchor:
+        return Anchor(self.rotations[k], self.translations[k], self.scale)
+
+    def lost(self) -> list[tuple[int, int, str]]:
+        """Runs of frames without the marker: (first, last, "held" or "interpolated")."""
+        runs, k, n = [], 0, len(self.found)
+        while k < n:
+            if self.found[k]:
+                k += 1
+                continue
+            start = k
+            while k < n and not self.found[k]:
+                k += 1
+            runs.append((start, k - 1, "interpolated" if start > 0 and k < n else "held"))
+        return runs
+
+
+def is_video(path) -> bool:
+    return Path(path).suffix.lower() in VIDEO_ENDINGS
+
+
+def frames(source, fps: float = 30.0):
+    """(time, image) of every frame: a video file (times from the video) or a folder of images (at `fps`)."""
+    import cv2
+
+    source = Path(source)
+    if source.is_dir():
+        paths = image_paths([source])
+        if not paths:
+            raise MarkerError(f"{source}: no images in the folder")
+        for k, path in enumerate(paths):
+            yield k / fps, read_image(path)
+        return
+    if not source.is_file():
+        raise MarkerError(f"{source}: no such video file or folder")
+    capture = cv2.VideoCapture(str(source))
+    rate = capture.get(cv2.CAP_PROP_FPS) or fps
+    count, last = 0, -1.0
+    try:
+        while True:
+            ok, image = capture.read()
+            if not ok:
+                break
+            t = capture.get(cv2.CAP_PROP_POS_MSEC) / 1000.0
+            t = t if t > last else count / rate  # some containers report no timestamps
+            last = t
+            count += 1
+            yield t, image
+    finally:
+        capture.release()
+    if count == 0:
+        raise MarkerError(f"{source}: not a readable video (expected {', '.join(VIDEO_ENDINGS)} or a folder of frames)")
+
+
+def track(detections: list, times, marker_id: int, scale: float, smooth: int = 5) -> Track:
+    """The marker's track from per-frame detections ({id: Detection} per frame)."""
+    found = np.array([marker_id in d for d in detections])
+    if not found.any():
+        raise MarkerError(f"marker {marker_id} is not in any frame")
+    F = len(detections)
+    R = np.array([d[marker_id].rotation if marker_id in d else np.eye(3) for d in detections])
+    t = np.array([d[marker_id].translation if marker_id in d else np.zeros(3) for d in detections])
+    R, t = _fill(R, t, found, np.asarray(times, float))
+    if smooth > 1:
+        R, t = _smooth(R, t, smooth)
+    return Track(marker_id, np.asarray(times, float), R, t, found, scale)
+
+
+def _fill(R, t, found, times):
+    """Interpolate lost frames between seen ones (slerp, linear); hold at the ends."""
+    from scipy.spatial.transform import Rotation, Slerp
+
+    seen = np.flatnonzero(found)
+    if len(seen) == 1:
+        return np.repeat(R[seen], len(R), axis=0), np.repeat(t[seen], len(t), axis=0)
+    at = np.clip(times, times[seen[0]], times[seen[-1]])
+    rotations = Slerp(times[seen], Rotation.from_matrix(R[seen]))(at).as_matrix()
+    translations = np.column_stack([np.interp(at, times[seen], t[seen, k]) for k in range(3)])
+    return rotations, translations
+
+
+def _smooth(R, t, window: int):
+    """A centred moving average over `window` frames (rotations by their chordal mean)."""
+    from scipy.spatial.transform import Rotation
+
+    half = window // 2
+    rotations, translations = [], []
+    for k in range(len(R)):
+        lo, hi = max(0, k - half), min(len(R), k + half + 1)
+        rotations.append(Rotation.from_matrix(R[lo:hi]).mean().as_matrix())
+        translations.append(t[lo:hi].mean(axis=0))
+    return np.array(rotations), np.array(translations)
