@@ -1,11 +1,14 @@
 """Numbers to text in bulk: every writer's numbers go through here.
 
-A whole array is rounded to a fixed number of decimals and written digit by digit into a
-character matrix with numpy; the unused cells (leading blanks, trailing zeros) are then dropped.
+A whole array is rounded to a fixed number of decimals and its integer and fractional parts are
+looked up as ASCII in small digit tables, row by row of a character matrix; the unused cells
+(leading blanks, trailing zeros) are then dropped.
 No `-0`, no exponent, no trailing zeros, and the same array always gives the same bytes.
 """
 
 from __future__ import annotations
+
+from functools import cache
 
 import numpy as np
 
@@ -22,37 +25,62 @@ def join(values, decimals: int, item_sep: str = " ", row_sep: str = ", ") -> str
     if flat.size <= SMALL:
         return _join_small(flat.tolist(), decimals, width, item_sep, row_sep)
     scaled = np.rint(flat * 10.0**decimals)
-    negative = scaled < 0
-    rest = np.abs(scaled).astype(np.int32 if np.abs(scaled).max() < 2**31 else np.int64)  # int32 divides fast
-    digits = []  # least significant first
-    while True:
-        rest, digit = np.divmod(rest, 10)
-        digits.append(digit.astype(np.uint8))
-        if len(digits) > decimals and not rest.any():
-            break
-    digits.reverse()  # most significant first; the last `decimals` are the fraction
-    n_int = len(digits) - decimals
+    magnitude = np.abs(scaled)
+    top = float(magnitude.max())
+    whole_digits = len(str(int(top // 10**decimals)))
+    integer = np.int32 if top < 2**31 else np.int64
+    q = magnitude.astype(integer)
+    whole = (magnitude // 10**decimals).astype(integer)
+    frac = q - whole * integer(10**decimals)
     sep_width = max(len(item_sep), len(row_sep))
     count = len(flat)
-    matrix = np.zeros((count, 1 + len(digits) + 1 + sep_width), np.uint8)
-    zero = scaled == 0
-    matrix[:, 0] = np.where(negative & ~zero, ord("-"), 0)
-    leading = np.ones(count, bool)  # still inside the leading zeros of the integer part
-    for k in range(n_int):
-        d = digits[k]
-        leading &= (d == 0) & (k < n_int - 1)
-        matrix[:, 1 + k] = np.where(leading, 0, d + ord("0"))
-    fraction = np.stack(digits[n_int:], axis=1) if decimals else np.zeros((count, 0), np.uint8)
-    significant = np.flip(np.maximum.accumulate(np.flip(fraction, axis=1) != 0, axis=1), axis=1)
-    matrix[:, 1 + n_int] = np.where(significant[:, 0], ord("."), 0) if decimals else 0
-    matrix[:, 2 + n_int : 2 + n_int + decimals] = np.where(significant, fraction + ord("0"), 0)
-    row_end = (np.arange(count) % width) == width - 1
-    for c in range(sep_width):
-        item = ord(item_sep[c]) if c < len(item_sep) else 0
-        row = ord(row_sep[c]) if c < len(row_sep) else 0
-        matrix[:, -sep_width + c] = np.where(row_end, row, item)
+    matrix = np.empty((count, 1 + whole_digits + (1 + decimals if decimals else 0) + sep_width), np.uint8)  # every cell is written
+    np.multiply(scaled < 0, ord("-"), out=matrix[:, 0], dtype=np.uint8)  # rounded to zero is not negative
+    cut = 1 + whole_digits
+    if whole_digits <= 4:  # the common case: a table lookup per number
+        matrix[:, 1:cut] = _whole_table(whole_digits)[whole]
+    else:
+        matrix[:, 1:cut] = _digits(whole, whole_digits, leading_zeros=False)
+    if decimals:
+        matrix[:, cut : cut + 1 + decimals] = _fraction_table(decimals)[frac] if decimals <= 5 else _fraction_digits(frac, decimals)
+    separators = np.zeros((width, sep_width), np.uint8)  # after each item of a row, and after the row
+    separators[:-1, : len(item_sep)] = np.frombuffer(item_sep.encode(), np.uint8)
+    separators[-1, : len(row_sep)] = np.frombuffer(row_sep.encode(), np.uint8)
+    matrix[:, -sep_width:] = np.tile(separators, (count // width, 1))
     matrix[-1, -sep_width:] = 0
-    return matrix[matrix != 0].tobytes().decode("ascii")
+    return matrix.tobytes().translate(None, b"\0").decode("ascii")
+
+
+def _digits(values, width: int, leading_zeros: bool) -> np.ndarray:
+    """Decimal digits of non-negative integers as ASCII, right-aligned in `width` columns; with
+    `leading_zeros` False the leading zeros are blank (0 bytes), except a lone 0."""
+    out = np.zeros((len(values), width), np.uint8)
+    rest = values.copy()
+    for k in range(width - 1, -1, -1):
+        rest, digit = np.divmod(rest, 10)
+        out[:, k] = digit + ord("0")
+    if not leading_zeros:
+        significant = np.maximum.accumulate(out[:, :-1] != ord("0"), axis=1)
+        out[:, :-1][~significant] = 0
+    return out
+
+
+def _fraction_digits(frac, decimals: int) -> np.ndarray:
+    """`.ddd` with the trailing zeros blank (all blank for a zero fraction)."""
+    digits = _digits(frac, decimals, leading_zeros=True)
+    significant = np.flip(np.maximum.accumulate(np.flip(digits != ord("0"), axis=1), axis=1), axis=1)
+    digits[~significant] = 0
+    return np.column_stack([np.where(significant[:, 0], ord("."), 0).astype(np.uint8), digits])
+
+
+@cache
+def _whole_table(width: int) -> np.ndarray:
+    return _digits(np.arange(10**width), width, leading_zeros=False)
+
+
+@cache
+def _fraction_table(decimals: int) -> np.ndarray:
+    return _fraction_digits(np.arange(10**decimals), decimals)
 
 
 SMALL = 64  # below this many numbers, plain Python beats numpy's per-call overhead
