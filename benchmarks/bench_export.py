@@ -3,7 +3,8 @@
 1. A synthetic 1000-agent x 1000-step result (smooth random walks, no simulator run): build_world,
    render .x3d and .wrl, export (render + atomic write), unreduced and reduced.
 2. X3DPSAIL builds and serialises the same unreduced scene (a Transform, a 1001-key
-   PositionInterpolator and 2 ROUTEs per agent, one TimeSensor); ratio X3DPSAIL / vrmlgen.
+   PositionInterpolator and 2 ROUTEs per agent, one TimeSensor); vrmlgen builds that very scene in
+   its World model and renders it ("same scene"), and its full worlds; ratio X3DPSAIL / vrmlgen.
 3. Keyframe reduction on examples/paper_fig10.toml: .x3d size unreduced and reduced.
 4. CLI start-up: `vrmlgen export examples/paper_fig10.toml` against `python -c "import numpy"`.
 
@@ -37,7 +38,7 @@ import numpy as np
 from vrmlgen.writers import export, render
 from vrmlgen.scenario import from_dict, load_scenario
 from vrmlgen.sim import SimResult, simulate
-from vrmlgen.world import build_world
+from vrmlgen.world import Node, Route, World, build_world
 
 ROOT = Path(__file__).resolve().parent.parent
 FIG10 = ROOT / "examples" / "paper_fig10.toml"
@@ -119,15 +120,28 @@ def x3dpsail_scene(result):
     return X3D(profile="Immersive", version="4.0", Scene=Scene(children=children))
 
 
+def same_scene(result):
+    """X3DPSAIL's scene (above) in vrmlgen's World model: the like-for-like comparison."""
+    key = result.times / result.times[-1]
+    nodes, routes = [Node("TimeSensor", "CLOCK", cycleInterval=float(result.times[-1]), loop=True)], []
+    for a, name in enumerate(result.agent_names):
+        nodes += [Node("Transform", name, translation=result.positions[0, a], children=[
+                      Node("Shape", appearance=Node("Appearance", material=Node("Material", diffuseColor=(0.8, 0.2, 0.2))),
+                           geometry=Node("Sphere", radius=RADIUS))]),
+                  Node("PositionInterpolator", f"{name}_POS", key=key, keyValue=result.positions[:, a])]
+        routes += [Route("CLOCK", "fraction_changed", f"{name}_POS", "set_fraction"), Route(f"{name}_POS", "value_changed", name, "set_translation")]
+    return World(title=result.name, nodes=nodes, routes=routes, meta={"generator": "vrmlgen"}, duration=float(result.times[-1]))
+
+
 def bench_worlds(n: int, repeats: int) -> None:
     """Sections 1 and 2: vrmlgen's build, render and export steps and X3DPSAIL's, in one round robin."""
     scenario, result = synthetic(n)
     variants = {"unreduced": UNREDUCED, "reduced": {}, "unreduced, bare": UNREDUCED | {"sensors": False, "paths": False}}
-    worlds = {v: build_world(scenario, result, **options) for v, options in variants.items()}
+    worlds = {v: build_world(scenario, result, **options) for v, options in variants.items()} | {"same scene": same_scene(result)}
     out = Path(tempfile.mkdtemp(prefix="bench_export_"))
     tasks = {}
-    for k, (v, options) in enumerate(variants.items()):
-        tasks[v, "build_world"] = functools.partial(build_world, scenario, result, **options)
+    for k, v in enumerate(worlds):
+        tasks[v, "build_world"] = functools.partial(same_scene, result) if v == "same scene" else functools.partial(build_world, scenario, result, **variants[v])
         for fmt in ("x3d", "wrl"):
             tasks[v, f"render .{fmt}"] = functools.partial(render, worlds[v], f"bench.{fmt}")
             tasks[v, f"export .{fmt}"] = functools.partial(export, worlds[v], out / f"world{k}.{fmt}")
@@ -155,7 +169,7 @@ def bench_worlds(n: int, repeats: int) -> None:
         row = {"side": "X3DPSAIL" if variant == "X3DPSAIL" else "vrmlgen", "variant": variant, "step": step,
                "wall_s": round(wall, 4), "cpu_s": round(cpu, 4)}
         line = f"  {variant:<16} {step:<12} {wall:8.3f} {cpu:8.3f}"
-        if step == "build_world":
+        if step == "build_world" and worlds[variant].stats:
             row["position_keys"] = worlds[variant].stats["position_keys"]
             line += f"  position keys {row['position_keys'][0]} -> {row['position_keys'][1]}"
         elif (variant, step) in size:
@@ -169,7 +183,7 @@ def bench_worlds(n: int, repeats: int) -> None:
     for method, fmt in (("XML()", "x3d"), ("VRML()", "wrl")):
         if ("X3DPSAIL", method) not in times:
             continue
-        for variant in ("unreduced", "unreduced, bare"):
+        for variant in ("same scene", "unreduced", "unreduced, bare"):
             ratio = [(times["X3DPSAIL", "build"][i] + times["X3DPSAIL", method][i])
                      / (times[variant, "build_world"][i] + times[variant, f"render .{fmt}"][i]) for i in (0, 1)]
             emit({"measure": "ratio", "x3dpsail": method, "vrmlgen": f"{variant} .{fmt}", "wall": round(ratio[0], 2),
