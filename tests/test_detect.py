@@ -85,7 +85,9 @@ def test_repulsion_points_away_and_sidesteps_round_the_nearer_side():
     # an agent heading +x with a sphere 1 m ahead and a little to its left (-z is left of +x)
     direction = np.array([[1.0, 0.0, 0.0]])
     d, normal = detect.sphere_distance([[0, 0, 0]], [[1.0, 0, -0.5]], [0.2])
-    force = fields.obstacle_field(d, normal, np.array([2.0]), np.array([10.0]), direction, tangential=1.0)[0]
+    side = fields.choose_sides(np.zeros((1, 1)), d, normal, np.array([2.0]), direction)
+    assert side.tolist() == [[1.0]]  # pass it on the right: it lies to the left
+    force = fields.obstacle_field(d, normal, np.array([2.0]), np.array([10.0]), direction, tangential=1.0, side=side)[0]
     assert force[0] < 0  # pushed back, away from the sphere ...
     assert force[2] > 0  # ... and to the right, away from the sphere's side
     assert force[1] == 0
@@ -101,3 +103,13 @@ def test_agents_head_on_both_sidestep_to_their_right():
     assert f[0, 2] > 0 and f[1, 2] < 0
     assert f[0, 0] < 0 and f[1, 0] > 0
     assert f[0] == pytest.approx(-f[1])
+
+
+def test_the_side_is_kept_while_the_obstacle_is_in_range():
+    direction = np.array([[1.0, 0.0, 0.0]])
+    d, normal = detect.sphere_distance([[0, 0, 0]], [[1.0, 0, 0.5]], [0.2])  # to the right: pass left
+    side = fields.choose_sides(np.zeros((1, 1)), d, normal, np.array([2.0]), direction)
+    assert side.tolist() == [[-1.0]]
+    d2, normal2 = detect.sphere_distance([[0, 0, 0]], [[1.0, 0, -0.5]], [0.2])  # now to the left
+    assert fields.choose_sides(side, d2, normal2, np.array([2.0]), direction).tolist() == [[-1.0]]
+    assert fields.choose_sides(side, d2 + 5, normal2, np.array([2.0]), direction).tolist() == [[0.0]]  # out of range

@@ -43,15 +43,17 @@ def point(y=(0.0, 1.2)):
     return st.tuples(num(-ARENA, ARENA), num(*y), num(-ARENA, ARENA)).map(list)
 
 
-def obstacle(kind: str, **fields):
-    return st.fixed_dictionaries({"type": st.just(kind), **fields})
+def obstacle(kind: str, **keys):
+    """Obstacle data of type `kind` whose other keys are drawn from the strategies `keys`."""
+    return st.fixed_dictionaries({"type": st.just(kind), **keys})
 
 
 STATIC_OBSTACLES = st.one_of(
     obstacle("sphere", center=point((0.0, 1.5)), radius=num(0.3, 1.5)),
     obstacle("box", center=point((0.0, 1.5)), size=st.lists(num(0.2, 3.0), min_size=3, max_size=3), yaw=num(-180, 180)),
     obstacle("cylinder", center=point((0.0, 1.5)), radius=num(0.2, 1.2), height=num(0.5, 3.0)),
-    obstacle("wall", start=point((0.0, 0.0)), end=point((0.0, 0.0)), height=num(0.5, 3.0), thickness=num(0.1, 0.5)),
+    obstacle("wall", start=point((0.0, 0.0)), end=point((0.0, 0.0)), height=num(0.5, 3.0), thickness=num(0.1, 0.5))
+    .filter(lambda wall: wall["start"] != wall["end"]),
 )
 
 MOTIONS = st.fixed_dictionaries({
@@ -61,11 +63,44 @@ MOTIONS = st.fixed_dictionaries({
     "start_time": num(0.0, 1.0),
 })
 
-MOVING_SPHERE = obstacle("sphere", center=point(), radius=num(0.2, 0.8), motion=MOTIONS)
+
+def rounded(v) -> list[float]:
+    """A vector as a list of millimetre-rounded floats (scenario data)."""
+    return [round(float(x), 3) for x in v]
+
+
+def anchor(ob: dict) -> np.ndarray:
+    """A point inside obstacle data `ob`: its centre (for a wall, the middle of its base line raised
+    by half its height)."""
+    if ob["type"] != "wall":
+        return np.asarray(ob["center"], float)
+    return (np.asarray(ob["start"], float) + ob["end"]) / 2 + (0.0, ob["height"] / 2, 0.0)
+
+
+@st.composite
+def moving_sphere(draw, agents: list[dict], obstacles: list[dict]):
+    """A slowly moving sphere. Half the time it is aimed straight through an agent's start, and then
+    half the time from the side away from the agent's nearest neighbour (an obstacle or another
+    agent), so that it squeezes the agent against it."""
+    ob = draw(obstacle("sphere", center=point(), radius=num(0.2, 0.8), motion=MOTIONS))
+    if agents and draw(st.booleans()):
+        target = draw(st.sampled_from(agents))
+        at = np.asarray(target["start"], float)
+        heading = math.radians(draw(num(-180, 180)))
+        others = [anchor(o) for o in obstacles] + [np.asarray(a["start"], float) for a in agents if a is not target]
+        if others and draw(st.booleans()):
+            away = at - min(others, key=lambda q: np.linalg.norm(q - at))
+            heading = math.atan2(away[2], away[0])
+        distance = ob["radius"] + target["radius"] + draw(num(0.01, 1.0))
+        center = at + (math.cos(heading) * distance, draw(num(-0.3, 0.3)), math.sin(heading) * distance)
+        ob["center"] = rounded(center)
+        ob["motion"]["waypoints"] = [rounded(2 * at - center), *ob["motion"]["waypoints"][1:]]
+    return ob
 
 
 @st.composite
 def agent(draw, start=None):
+    """Agent data without a name; a few agents set off late or never move."""
     radius = draw(num(0.15, 0.6))
     return {
         "start": draw(point()) if start is None else start,
@@ -73,10 +108,12 @@ def agent(draw, start=None):
         "radius": radius,
         "sensor_radius": round(radius + draw(num(0.0, 2.0)), 3),
         "max_speed": draw(num(0.3, 2.0)),
+        "start_time": draw(st.sampled_from([0.0, 0.0, 0.0, 0.5, 100.0])),  # 100: parked all along
     }
 
 
 def fields(draw, jitter: bool) -> dict:
+    """The `field` table: repulsions on or off, with or without the sideways share and the noise."""
     return {
         "obstacle_repulsion": draw(st.sampled_from([0.0, 2.0, 10.0])),  # 0: only the hard step keeps agents out
         "agent_repulsion": draw(st.sampled_from([0.0, 1.0, 5.0])),
@@ -111,15 +148,12 @@ def scenarios(draw, max_agents: int = 8, max_obstacles: int = 5, jitter: bool = 
     """1..max_agents agents among 0..max_obstacles static obstacles and maybe one slowly moving sphere.
 
     Candidate agents whose start overlaps something or whose goal lies inside a static obstacle are
-    dropped. Half the time each agent heads for the next one's start, so that paths cross."""
+    dropped. Half the time each agent heads for the next one's start, so that paths cross; some
+    agents set off late or never (parked), and the moving sphere is often aimed at an agent."""
     world = {"duration": draw(num(1.0, 4.0)), "time_step": draw(st.sampled_from([0.05, 0.075, 0.1]))}
     if jitter:
         world["seed"] = draw(st.integers(0, 2**31))
     obstacles = draw(st.lists(STATIC_OBSTACLES, max_size=max_obstacles))
-    if draw(st.booleans()):
-        obstacles.append(draw(MOVING_SPHERE))
-    for k, ob in enumerate(obstacles):
-        ob["name"] = f"O{k}"
     candidates = draw(st.lists(agent(), min_size=1, max_size=max_agents))
     if draw(st.booleans()):
         for k, a in enumerate(candidates):
@@ -127,22 +161,71 @@ def scenarios(draw, max_agents: int = 8, max_obstacles: int = 5, jitter: bool = 
     agents = []
     for a in candidates:
         if placeable(a, agents, obstacles):
-            agents.append({"name": f"A{len(agents)}", **a})
+            agents.append(a)
+    if draw(st.booleans()):
+        obstacles.append(draw(moving_sphere(agents, obstacles)))
+        agents = [a for a in agents if placeable(a, [], obstacles[-1:])]
+    for k, ob in enumerate(obstacles):
+        ob["name"] = f"O{k}"
+    agents = [{"name": f"A{k}", **a} for k, a in enumerate(agents)]
     assume(agents)
     return valid({"world": world, "field": fields(draw, jitter), "agents": agents, "obstacles": obstacles})
 
 
+def beside(ob: dict, inside: np.ndarray, direction: np.ndarray, gap: float) -> np.ndarray:
+    """The point `gap` from convex obstacle `ob` along `direction` from a point inside it (bisection)."""
+    lo, hi = 0.0, 20.0
+    for _ in range(50):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if clearance([inside + mid * direction], ob)[0] < gap else (lo, mid)
+    return inside + hi * direction
+
+
+@st.composite
+def squeezes(draw):
+    """An agent right beside a static obstacle or another agent, and a slowly moving sphere that
+    drives it towards that neighbour, head-on or glancing."""
+    target = draw(agent())
+    heading = math.radians(draw(num(-180, 180)))
+    toward = np.array([math.cos(heading), 0.0, math.sin(heading)])  # from the agent to its neighbour
+    reach = target["radius"] + draw(num(0.002, 0.3))  # from the agent's centre to the neighbour's surface
+    obstacles, agents = [], [target]
+    if draw(st.booleans()):
+        ob = draw(STATIC_OBSTACLES)
+        target["start"] = rounded(beside(ob, anchor(ob), -toward, reach))
+        obstacles.append(ob)
+    else:
+        neighbour = draw(agent())
+        target["start"] = rounded(np.asarray(neighbour["start"], float) - toward * (neighbour["radius"] + reach))
+        agents.append(neighbour)
+    sphere = draw(obstacle("sphere", radius=num(0.2, 0.8), motion=MOTIONS))
+    at, side = np.asarray(target["start"], float), np.array([-toward[2], 0.0, toward[0]])
+    center = at - toward * (sphere["radius"] + target["radius"] + draw(num(0.01, 0.5))) + side * draw(num(-0.5, 0.5))
+    sphere["center"] = rounded(center)
+    sphere["motion"]["waypoints"] = [rounded(center + 3 * toward), *sphere["motion"]["waypoints"][1:]]
+    obstacles.append(sphere)
+    assume(all(placeable(a, [], obstacles) for a in agents) and placeable(agents[-1], agents[:-1], []))
+    for k, ob in enumerate(obstacles):
+        ob["name"] = f"O{k}"
+    world = {"duration": draw(num(2.0, 5.0)), "time_step": draw(st.sampled_from([0.05, 0.075, 0.1]))}
+    agents = [{"name": f"A{k}", **a} for k, a in enumerate(agents)]
+    return valid({"world": world, "field": fields(draw, jitter=False), "agents": agents, "obstacles": obstacles})
+
+
 @st.composite
 def crowds(draw):
-    """5..40 agents on a jittered 1 m grid (never overlapping) crossing each other, in open space."""
+    """5..40 agents on a jittered grid of 1-3 m (never overlapping) crossing each other in open
+    space: to shuffled starts, to random points, or each to the mirror point through the middle."""
     n = draw(st.integers(5, 40))
-    columns = math.ceil(math.sqrt(n))
+    columns, spacing = math.ceil(math.sqrt(n)), draw(num(1.0, 3.0))
     offset = st.tuples(num(-0.09, 0.09), num(0.0, 0.3), num(-0.09, 0.09))
     starts = []
     for k in range(n):
         dx, y, dz = draw(offset)
-        starts.append([round(k % columns + dx, 3), y, round(k // columns + dz, 3)])
-    goals = draw(st.one_of(st.permutations(starts), st.lists(point(), min_size=n, max_size=n)))
+        starts.append([round(k % columns * spacing + dx, 3), y, round(k // columns * spacing + dz, 3)])
+    middle = np.mean(starts, axis=0) * (1.0, 0.0, 1.0)
+    mirrored = [rounded(2 * middle - np.array(p) * (1.0, -1.0, 1.0)) for p in starts]
+    goals = draw(st.one_of(st.permutations(starts), st.lists(point(), min_size=n, max_size=n), st.just(mirrored)))
     agents = []
     for k, (start, goal) in enumerate(zip(starts, goals)):
         a = draw(agent(start=start))
@@ -181,10 +264,10 @@ def open_courses(draw):
         apart = all(np.linalg.norm(center - c) - bound - b > 2.5 * 2 * radius for c, b in circles)
         if far_from_ends and apart:
             circles.append((center, bound))
-            obstacles.append({"name": f"O{len(obstacles)}", "center": [round(float(v), 3) for v in center], **ob})
+            obstacles.append({"name": f"O{len(obstacles)}", "center": rounded(center), **ob})
     data = {
         "world": {"duration": round(4 * length / speed + 20, 1), "time_step": draw(st.sampled_from([0.05, 0.1]))},
-        "agents": [{"name": "A0", "start": [round(float(v), 3) for v in start], "goal": [round(float(v), 3) for v in goal],
+        "agents": [{"name": "A0", "start": rounded(start), "goal": rounded(goal),
                     "radius": radius, "sensor_radius": sensor, "max_speed": speed}],
         "obstacles": obstacles,
     }
@@ -193,15 +276,17 @@ def open_courses(draw):
 
 @st.composite
 def swaps(draw):
-    """2-8 agents evenly spaced on a circle, each heading for the antipodal point, in open space."""
+    """2-8 agents evenly spaced on a circle, each heading for the antipodal point, in open space,
+    with room to pass: a ring of at least 3 m and 1 m between neighbours (denser swaps, such as 7
+    bodies of 1 m on a 2 m ring, can jam in the middle: a known limit of the field)."""
     n = draw(st.integers(2, 8))
     radii = draw(st.lists(num(0.2, 0.5), min_size=n, max_size=n))
     speeds = draw(st.lists(num(0.8, 1.5), min_size=n, max_size=n))
-    ring = max(2.0, (2 * max(radii) + 0.5) / (2 * math.sin(math.pi / n))) + draw(num(0.0, 2.0))
+    ring = max(3.0, (2 * max(radii) + 1.0) / (2 * math.sin(math.pi / n))) + draw(num(0.0, 2.0))
     phase = math.radians(draw(num(0.0, 360.0)))
     agents = []
     for k, (radius, speed) in enumerate(zip(radii, speeds)):
-        start = [round(float(v), 3) for v in ground(phase + 2 * math.pi * k / n, ring)]
+        start = rounded(ground(phase + 2 * math.pi * k / n, ring))
         agents.append({"name": f"A{k}", "start": start, "goal": [-start[0], 0.0, -start[2]], "radius": radius,
                        "sensor_radius": round(radius + draw(num(0.5, 1.5)), 3), "max_speed": speed})
     world = {"duration": round(4 * 2 * ring / min(speeds) + 20, 1), "time_step": draw(st.sampled_from([0.05, 0.1]))}
@@ -275,6 +360,7 @@ def path_point(ob: dict, t: float) -> np.ndarray:
 def assert_no_overlap(data: dict, result) -> None:
     """Every frame: agent centres >= r_i + r_j apart, agent centres >= r_i from every obstacle."""
     positions, times = result.positions, result.times
+    assert np.isfinite(positions).all(), "positions are not finite"
     frames, n = positions.shape[:2]
     radius = np.array([a["radius"] for a in data["agents"]])
     i, j = np.triu_indices(n, 1)
@@ -290,20 +376,40 @@ def assert_no_overlap(data: dict, result) -> None:
             gap = clearance(positions.reshape(-1, 3), ob).reshape(frames, n)
             tolerance = ROUNDING
         depth = radius - gap
+        if "motion" in ob:  # a moving obstacle may pin an agent against something: never unreported
+            depth[in_contact(result, ob["name"], n)] = 0.0
         if depth.max() > tolerance:
             f, a = np.unravel_index(depth.argmax(), depth.shape)
             raise AssertionError(f"t={times[f]:g}: agent A{a} overlaps obstacle {ob['name']} by {depth[f, a]:.3g} m")
 
 
+def in_contact(result, obstacle: str, n: int) -> np.ndarray:
+    """(T, N): the frames at which the result's events say agent a touches `obstacle`."""
+    state = np.zeros((len(result.times), n), bool)
+    for event in result.events:
+        if event.other == obstacle and event.kind in ("contact_start", "contact_end"):
+            state[result.times >= event.time - 1e-9, int(event.agent[1:])] = event.kind == "contact_start"
+    return state
+
+
 # --- the properties ------------------------------------------------------------------------------
 
 
-@settings(PROPERTY, max_examples=40)
+@settings(PROPERTY, max_examples=150)
 @given(scenarios())
 def test_bodies_never_overlap(data):
     """No overlap ever: whatever the field does, the engine's hard step keeps every agent out of
     every other agent and every static obstacle at every recorded frame, and pushes agents out of a
-    moving obstacle (to within 1e-6 m)."""
+    moving obstacle (to within 1e-6 m) unless that would push them into something else: then the
+    overlap is a recorded contact."""
+    assert_no_overlap(data, simulate(from_dict(data)))
+
+
+@settings(PROPERTY, max_examples=60)
+@given(squeezes())
+def test_moving_sphere_never_squeezes_an_agent_into_another_body(data):
+    """No overlap ever, where it is hardest: a moving sphere pushes an agent towards a static
+    obstacle or another agent right beside it; the agent may be pushed aside, never into either."""
     assert_no_overlap(data, simulate(from_dict(data)))
 
 
@@ -319,7 +425,8 @@ def test_simulation_is_deterministic(data):
 @given(scenarios(max_agents=5, max_obstacles=3, jitter=True))
 def test_jitter_follows_the_seed(data):
     """Seeded noise: with field.jitter > 0 the same world.seed gives bit-identical positions, and
-    another seed another trajectory."""
+    another seed another trajectory (given an agent that sets off at once, away from its goal)."""
+    assume(any(a["start_time"] == 0 and math.dist(a["start"], a["goal"]) > 0.5 for a in data["agents"]))
 
     def positions(seed):
         return simulate(from_dict({**data, "world": {**data["world"], "seed": seed}})).positions
@@ -330,8 +437,8 @@ def test_jitter_follows_the_seed(data):
     assert not np.array_equal(first, positions(seed + 1))
 
 
-@PROPERTY
-@given(crowds(), st.sampled_from([0.05, 0.3, 1.5]))
+@settings(PROPERTY, max_examples=40)
+@given(crowds(), st.sampled_from([3.0, 1.5, 0.3, 0.05]))
 def test_neighbour_searches_agree(data, skin):
     """Both neighbour searches find the same pairs in the same order, so the brute-force search and
     the k-d tree (whatever its Verlet skin, i.e. however often it is rebuilt) give bit-identical

@@ -2,9 +2,11 @@
 
 Each sub-step (1) pushes agents out of dynamic obstacles that moved into them, (2) computes the
 velocity `attraction + Σ repulsion` clamped to the maximum speed, (3) proposes the step, relaxes
-it against obstacles and other agents (a few Jacobi projections) and (4) checks it with SPD/SSD:
-an agent whose step would still penetrate anything keeps its previous position, repeated until no
-step penetrates. Previous positions were valid, so no overlap can appear.
+it against obstacles and other agents (Jacobi projections; agents pushed by a moving obstacle push
+on) and (4) checks it with SPD/SSD: an agent whose step would still penetrate a static obstacle or
+another agent keeps its previous position, repeated until none does. Previous positions were valid,
+so no such overlap can appear. Only a moving obstacle that pins an agent against something can
+overlap it, and that contact is recorded.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from . import fields, neighbors
 from .obstacles import ObstacleSet
 
 SKIN = 1e-6  # projections aim this far beyond contact, so a resolved step passes the strict check
-RELAX_ITERATIONS = 4
+RELAX_ITERATIONS = 16  # passes at most; a pass that pushes nothing ends the relaxation
 
 
 class Simulation:
@@ -43,6 +45,7 @@ class Simulation:
         bounds = scenario.world.bounds
         self.bounds = None if bounds is None else (np.array([bounds[0], -np.inf, bounds[2]]), np.array([bounds[1], np.inf, bounds[3]]))
         self.arrived = np.zeros(self.n, bool)
+        self.sides = np.zeros((self.n, len(self.obstacles)))  # the side each agent passes each obstacle on
         self.t = 0.0
         self.rng = np.random.default_rng(scenario.world.seed)
         to_goal = self.goals - self.positions
@@ -58,6 +61,7 @@ class Simulation:
         self.obstacle_reach = np.maximum(self.sensor, self.radius + self.cap) + SKIN
         self.search = search or neighbors.for_size(self.n)
         self._any_dynamic = bool(self.obstacles.dynamic.any())
+        self._static = ~self.obstacles.dynamic
 
     def step(self) -> None:
         """Advance one time step (several sub-steps if the speeds demand it)."""
@@ -67,14 +71,15 @@ class Simulation:
     def _substep(self) -> None:
         t1 = self.t + self.h
         centers = self.obstacles.centers(t1)
-        pos = self.positions
+        previous = pos = self.positions  # free of any overlap with static obstacles and agents
         d, normal = self.obstacles.surface(pos, centers, self.obstacle_reach)
+        movable = active = (self.start_time <= self.t + 1e-12) & ~self.arrived
         if self._any_dynamic:
             depth = np.maximum(self.radius[:, None] + SKIN - d, 0.0)
-            if depth.any():  # a moving obstacle ran into agents: push them out along its normal
+            if depth.any():  # a moving obstacle ran into agents: push them out of its way
                 pos = pos + np.einsum("nm,nmi->ni", depth, normal)
+                movable = active | depth.any(axis=1)  # pushed agents may push on in the relaxation
                 d, normal = self.obstacles.surface(pos, centers, self.obstacle_reach)
-        active = (self.start_time <= self.t + 1e-12) & ~self.arrived
         i, j, delta, dist2 = self.search.pairs(pos, self.reach)
         velocity = self._velocity(pos, d, normal, active, i, j, delta, dist2)
         # only these agents can reach an obstacle within one relaxed step (at most `cap` long)
@@ -82,9 +87,9 @@ class Simulation:
         target = self.radius[i] + self.radius[j] + SKIN
         close = np.flatnonzero(dist2 <= (target + 2 * self.cap) ** 2)
         i, j, target = i[close], j[close], target[close]
-        new = self._relax(pos, pos + velocity * self.h, centers, active, near, i, j, target)
-        new = self._keep_valid(pos, new, centers, near, i, j)
-        moved = new - pos
+        new = self._relax(pos, pos + velocity * self.h, centers, movable, near, i, j, target)
+        new = self._keep_valid(previous, new, centers, near, i, j)
+        moved = new - previous
         turning = np.einsum("ij,ij->i", moved, moved) > 1e-18
         self.headings = np.where(turning, np.arctan2(-moved[:, 2], moved[:, 0]), self.headings)
         self.positions = new
@@ -96,8 +101,10 @@ class Simulation:
         fp = self.field
         direction, velocity, approach = fields.attraction(pos, self.goals, self.max_speed, fp.slowdown_distance, self.h)
         push = np.zeros_like(pos)
-        if len(self.obstacles) and (d <= self.sensor[:, None]).any():
-            push += fields.obstacle_field(d, normal, self.sensor, self.obstacles.repulsion, direction, fp.tangential)
+        if len(self.obstacles):
+            self.sides = fields.choose_sides(self.sides, d, normal, self.sensor, direction)
+            if self.sides.any():
+                push += fields.obstacle_field(d, normal, self.sensor, self.obstacles.repulsion, direction, fp.tangential, self.sides)
         if len(i) and self.agent_k.any():
             push += fields.pair_field(delta, np.sqrt(dist2), self.radius, self.sensor, self.agent_k, direction, i, j, fp.tangential)
         # repulsions fade over the last `slowdown_distance` so that a goal beside an object is reachable
@@ -109,7 +116,8 @@ class Simulation:
         return velocity
 
     def _relax(self, pos, new, centers, active, near, i, j, target) -> np.ndarray:
-        """A few Jacobi projections of the proposed step against obstacles, agents and bounds."""
+        """Jacobi projections of the proposed step against obstacles, agents and bounds, until
+        nothing penetrates (or RELAX_ITERATIONS passes); only `active` agents move."""
         rows = np.flatnonzero(active & near)
         if not (len(rows) or len(i)):  # nothing within reach: the step stands (it is at most `cap` long)
             return new if self.bounds is None else np.clip(new, *self.bounds)
@@ -147,26 +155,34 @@ class Simulation:
         return new
 
     def _keep_valid(self, pos, new, centers, near, i, j) -> np.ndarray:
-        """Undo the step of every agent that would penetrate something, until none does."""
+        """Undo the step of every agent that would penetrate a static obstacle or another agent,
+        until none does (`pos` is free of both). A moving obstacle that pins an agent against
+        something else overlaps it: the analysis records that contact."""
         if not (len(i) or near.any()):
             return new
         kept = np.zeros(self.n, bool)
         while True:
-            bad = self._penetrating(new, centers, near, i, j) & ~kept
+            bad = self._penetrating(pos, new, centers, near, i, j) & ~kept
             if not bad.any():
                 return new
             new = np.where(bad[:, None], pos, new)
             kept |= bad
 
-    def _penetrating(self, pos, centers, near, i, j) -> np.ndarray:
+    def _penetrating(self, before, pos, centers, near, i, j) -> np.ndarray:
+        """Agents to send back: those inside a static obstacle, and of each overlapping pair the one
+        that moved farther (sending back one at a time lets the other go on, so that a pressed
+        group does not freeze)."""
         bad = np.zeros(self.n, bool)
         rows = np.flatnonzero(near)
         if len(rows):
             d, _ = self.obstacles.surface(pos[rows], centers)
-            bad[rows] = (d < self.radius[rows, None]).any(axis=1)
+            bad[rows] = (d[:, self._static] < self.radius[rows, None]).any(axis=1)
         if len(i):
             delta = pos[j] - pos[i]
-            touching = np.einsum("ij,ij->i", delta, delta) < (self.radius[i] + self.radius[j]) ** 2
-            bad[i[touching]] = True
-            bad[j[touching]] = True
+            overlap = np.flatnonzero(np.einsum("ij,ij->i", delta, delta) < (self.radius[i] + self.radius[j]) ** 2)
+            if len(overlap):
+                step = pos - before
+                moved = np.einsum("ij,ij->i", step, step)
+                a, b = i[overlap], j[overlap]
+                bad[np.where(moved[a] > moved[b], a, b)] = True
         return bad

@@ -7,7 +7,8 @@ potential fields stall in (a symmetric head-on meeting, an obstacle straight in 
 - from another agent, always to the agent's right (about +Y): both sidestep the same way, and a
   crowd crossing itself turns into a roundabout instead of a jam;
 - from an obstacle, round its nearer side (away from its centre), to the right when it stands
-  within `BIAS` of dead ahead.
+  within `BIAS` of dead ahead; the side is chosen when the obstacle comes within range and kept
+  until it leaves it.
 """
 
 from __future__ import annotations
@@ -42,12 +43,21 @@ def attraction(positions, goals, max_speed, slowdown_distance, step):
     return direction, direction * speed[:, None], approach
 
 
-def obstacle_field(d, normal, reach, k, direction, tangential):
-    """Summed repulsion (N, 3) on N agents with ranges `reach (N,)` from M obstacles of values `k (M,)`."""
+def choose_sides(side, d, normal, reach, direction):
+    """The side (N, M) each agent passes each obstacle on, +1 right, -1 left, 0 out of range: chosen
+    when the obstacle comes within range and kept until it leaves it, so an agent sliding along a
+    face never dithers between the two."""
+    in_range = d <= reach[:, None]
+    lateral = np.einsum("nmi,ni->nm", normal, right_of(-direction))  # > 0: the obstacle lies to the left
+    fresh = in_range & (side == 0)
+    return np.where(fresh, np.where(lateral >= -BIAS, 1.0, -1.0), np.where(in_range, side, 0.0))
+
+
+def obstacle_field(d, normal, reach, k, direction, tangential, side):
+    """Summed repulsion (N, 3) on N agents with ranges `reach (N,)` from M obstacles of values `k (M,)`,
+    sidestepping on the chosen `side` (N, M)."""
     w = repulsion_magnitude(d, reach[:, None], k[None, :])
     ahead = np.maximum(-np.einsum("nmi,ni->nm", normal, direction), 0.0)
-    lateral = np.einsum("nmi,ni->nm", normal, right_of(-direction))  # > 0: the obstacle lies to the left
-    side = np.where(lateral >= -BIAS, 1.0, -1.0)  # +1: pass it on the right
     return np.einsum("nm,nmi->ni", w, normal + tangential * (side * ahead)[..., None] * right_of(normal))
 
 
