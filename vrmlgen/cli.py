@@ -7,6 +7,8 @@ import json
 import sys
 from pathlib import Path
 
+from .batch_cli import add_commands as add_batch_commands
+from .batch_cli import add_export_options
 from .errors import VrmlgenError
 from .markers.cli import add_commands as add_marker_commands
 
@@ -36,21 +38,12 @@ def _parser() -> argparse.ArgumentParser:
     export = commands.add_parser("export", help="simulate (or load a saved result) and write animated worlds")
     export.add_argument("scenario", type=Path)
     export.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
-    export.add_argument("--format", default="wrl,x3d,html", help="comma-separated: wrl, x3d, x3dv (ClassicVRML), html (X3DOM page), xite (X_ITE page)")
     export.add_argument("--result", type=Path, metavar="NPZ", help="use a result saved by `vrmlgen simulate` instead of simulating")
-    export.add_argument("--colors", choices=("baked", "live"), help="colour response: precomputed, or live Script nodes (default: the scenario's)")
-    export.add_argument("--no-loop", dest="loop", action="store_false", help="play the run once instead of looping")
-    export.add_argument("--no-sensors", dest="sensors", action="store_false", help="do not draw the sensor spheres")
-    export.add_argument("--no-paths", dest="paths", action="store_false", help="do not draw the trajectories")
-    export.add_argument("--tolerance", type=float, default=1e-3, metavar="M", help="keyframe tolerance for positions (default 0.001 m; 0 keeps every frame)")
-    export.add_argument("--heading-tolerance", type=float, default=0.5, metavar="DEG", help="keyframe tolerance for headings (default 0.5 degrees)")
-    export.add_argument("--x3d-version", choices=("4.0", "3.3"), default="4.0")
-    export.add_argument("--x3dom-js", default=None, metavar="URL", help="X3DOM script for the .html page (a local file with --self-contained)")
-    export.add_argument("--x3dom-css", default=None, metavar="URL", help="X3DOM style sheet for the .html page")
-    export.add_argument("--self-contained", action="store_true", help="inline the X3DOM script and style sheet into the page")
+    add_export_options(export)
     export.set_defaults(run=_export)
 
     add_marker_commands(commands)
+    add_batch_commands(commands)
     return parser
 
 
@@ -81,28 +74,18 @@ def _simulate(args) -> int:
 
 def _export(args) -> int:
     from .atomic import safe_stem, write_files
+    from .batch import ExportOptions
     from .errors import ExportError
-    from .writers import FORMATS, render
     from .scenario import load_scenario
     from .sim import SimResult, simulate
-    from .world import build_world
 
-    formats = [f.strip() for f in args.format.split(",") if f.strip()]
-    unknown = [f for f in formats if f not in FORMATS]
-    if unknown or not formats:
-        raise ExportError(f"--format: expected some of {', '.join(FORMATS)}, got {args.format!r}")
-    if args.tolerance < 0 or args.heading_tolerance < 0:
-        raise ExportError("--tolerance and --heading-tolerance: expected numbers of at least 0")
+    options = ExportOptions.from_args(args)
     scenario = load_scenario(args.scenario)
     result = SimResult.load_npz(args.result) if args.result else simulate(scenario)
     if args.result and result.agent_names != tuple(a.name for a in scenario.agents):
         raise ExportError(f"{args.result}: the saved result's agents {list(result.agent_names)} are not the scenario's")
-    world = build_world(scenario, result, colors=args.colors, loop=args.loop, sensors=args.sensors, paths=args.paths,
-                        position_tolerance=args.tolerance, heading_tolerance=args.heading_tolerance)
-    page = {k: v for k, v in (("js_url", args.x3dom_js), ("css_url", args.x3dom_css)) if v} | {"self_contained": args.self_contained}
-    options = {"x3d": {"version": args.x3d_version}, "x3dv": {"version": args.x3d_version}, "html": page}
-    stem = safe_stem(scenario.name)
-    files = {args.out / f"{stem}{FORMATS[f]}": render(world, f"{stem}{FORMATS[f]}", **options.get(f, {})) for f in formats}
+    world = options.world(scenario, result)
+    files = {args.out / name: text for name, text in options.render(world, safe_stem(scenario.name)).items()}
     write_files(files)
     for path in files:
         print(path)

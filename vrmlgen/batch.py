@@ -1,0 +1,333 @@
+"""Batch runs: many scenarios simulated and exported on any `concurrent.futures.Executor`.
+
+Workers only compute: `run_task` is a picklable top-level function that returns the files' bytes.
+The parent writes every file atomically and rewrites `manifest.json` (atomically) after each
+finished scenario, so a killed run leaves only complete files and the next run resumes: a scenario
+whose input, meshes and options are unchanged and whose outputs are all there is skipped.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import glob
+import hashlib
+import json
+from concurrent.futures import BrokenExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from . import __version__
+from .atomic import safe_stem, write_files
+from .errors import ExportError, ScenarioError, VrmlgenError
+from .scenario.load import PARSERS, load_scenario, read_data
+from .scenario.model import MeshObstacle, Scenario
+from .sim import SimResult, simulate
+from .world import build_world
+from .writers import FORMATS, render
+
+MANIFEST = "manifest.json"
+RESULT_ENDING = ".npz"  # every scenario's SimResult, beside its worlds: plots and reports read it
+
+
+@dataclass(frozen=True)
+class ExportOptions:
+    """What `vrmlgen export` makes of a result: the world's options and the formats to write."""
+
+    formats: tuple[str, ...] = ("wrl", "x3d", "html")
+    colors: str | None = None
+    loop: bool = True
+    sensors: bool = True
+    paths: bool = True
+    position_tolerance: float = 1e-3
+    heading_tolerance: float = 0.5
+    x3d_version: str = "4.0"
+    x3dom_js: str | None = None
+    x3dom_css: str | None = None
+    self_contained: bool = False
+
+    @classmethod
+    def from_args(cls, args) -> ExportOptions:
+        """The options of parsed export flags; ExportError for a bad format or tolerance."""
+        formats = tuple(dict.fromkeys(f.strip() for f in args.format.split(",") if f.strip()))
+        if not formats or any(f not in FORMATS for f in formats):
+            raise ExportError(f"--format: expected some of {', '.join(FORMATS)}, got {args.format!r}")
+        if args.tolerance < 0 or args.heading_tolerance < 0:
+            raise ExportError("--tolerance and --heading-tolerance: expected numbers of at least 0")
+        return cls(formats=formats, colors=args.colors, loop=args.loop, sensors=args.sensors, paths=args.paths,
+                   position_tolerance=args.tolerance, heading_tolerance=args.heading_tolerance, x3d_version=args.x3d_version,
+                   x3dom_js=args.x3dom_js, x3dom_css=args.x3dom_css, self_contained=args.self_contained)
+
+    def world(self, scenario: Scenario, result: SimResult):
+        return build_world(scenario, result, colors=self.colors, loop=self.loop, sensors=self.sensors, paths=self.paths,
+                           position_tolerance=self.position_tolerance, heading_tolerance=self.heading_tolerance)
+
+    def render(self, world, stem: str) -> dict[str, str]:
+        """`{file name: text}` of every format."""
+        page = {k: v for k, v in (("js_url", self.x3dom_js), ("css_url", self.x3dom_css)) if v} | {"self_contained": self.self_contained}
+        options = {"x3d": {"version": self.x3d_version}, "x3dv": {"version": self.x3d_version}, "html": page}
+        return {f"{stem}{FORMATS[f]}": render(world, f"{stem}{FORMATS[f]}", **options.get(f, {})) for f in self.formats}
+
+    def endings(self) -> list[str]:
+        return [FORMATS[f] for f in self.formats] + [RESULT_ENDING]
+
+
+@dataclass(frozen=True)
+class Input:
+    """One scenario of a batch: a file, or a sweep's variant of one (`scenario` built, `assignments` set)."""
+
+    key: str  # the file as the user named it
+    source: Path
+    name: str
+    sha256: str
+    scenario: Scenario | None = None
+    assignments: tuple[tuple[str, object], ...] = ()
+    error: str | None = None  # the file could not even be read
+
+    @property
+    def identity(self) -> tuple:
+        return self.key, json.dumps(dict(self.assignments), sort_keys=True)
+
+
+@dataclass(frozen=True)
+class Task:
+    """What a worker needs: everything picklable, no open files."""
+
+    source: Path
+    stem: str
+    options: ExportOptions
+    scenario: Scenario | None = None
+
+
+@dataclass(frozen=True)
+class Outcome:
+    files: dict[str, bytes] = field(default_factory=dict)
+    metrics: list[dict] = field(default_factory=list)
+    meshes: dict[str, str] = field(default_factory=dict)
+    error: str | None = None
+
+
+@dataclass(frozen=True)
+class Report:
+    """The manifest's entries in input order, with what this run did to each: ok, skipped or failed."""
+
+    entries: list[dict]
+    statuses: list[str]
+
+    def count(self, status: str) -> int:
+        return self.statuses.count(status)
+
+
+def run_task(task: Task) -> Outcome:
+    """Load (unless given), simulate and render one scenario; any failure comes back as its message."""
+    try:
+        scenario = task.scenario or load_scenario(task.source)
+        result = simulate(scenario)
+        files = {name: text.encode("utf-8") for name, text in task.options.render(task.options.world(scenario, result), task.stem).items()}
+        files[f"{task.stem}{RESULT_ENDING}"] = result.to_npz()
+        return Outcome(files=files, metrics=key_metrics(result), meshes=_mesh_hashes(scenario))
+    except Exception as error:  # one bad scenario never stops the others: its message is its record
+        return Outcome(error=describe(error))
+
+
+def key_metrics(result: SimResult) -> list[dict]:
+    """Per agent: reached, arrival, |V|, path length and the smallest gaps to obstacles and to agents (m)."""
+    return [{"agent": m.name, "reached": m.reached, "arrival_time": m.arrival_time, "V_norm": m.V_norm, "path_length": m.path_length,
+             "min_clearance_obstacles": min(m.min_clearance["obstacles"].values(), default=None),
+             "min_clearance_agents": m.min_clearance["agents"]} for m in result.metrics]
+
+
+def describe(error: Exception) -> str:
+    """One line: a user error as it reads, anything else with its type."""
+    text = str(error) if isinstance(error, VrmlgenError) else f"{type(error).__name__}: {error}"
+    return " ".join(text.split())
+
+
+def sha256_file(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def _mesh_hashes(scenario: Scenario) -> dict[str, str]:
+    files = [a.mesh for a in scenario.agents if a.mesh] + [o.file for o in scenario.obstacles if isinstance(o, MeshObstacle)]
+    base = scenario.source.parent if scenario.source else Path.cwd()
+    return {name: sha256_file(base / name) for name in sorted(set(files))}
+
+
+def find_scenarios(where: str, out: Path) -> list[Path]:
+    """Scenario files of a folder (not its subfolders), a glob (`**` recurses) or one file, sorted."""
+    path = Path(where)
+    if path.is_dir():
+        found = [p for p in path.iterdir() if p.is_file()]
+    elif glob.has_magic(where):
+        found = [Path(p) for p in glob.glob(where, recursive=True) if Path(p).is_file()]
+    elif path.is_file():
+        found = [path]
+    else:
+        raise ExportError(f"{where}: no such folder or file")
+    manifest = (Path(out) / MANIFEST).resolve()
+    files = sorted(p for p in found if p.suffix.lower() in PARSERS and p.resolve() != manifest)
+    if not files:
+        raise ExportError(f"{where}: expected scenario files ({', '.join(PARSERS)}), found none")
+    return files
+
+
+def file_inputs(paths) -> list[Input]:
+    """Each file's hash and name (the scenario's `world.name`, else its stem); unreadable ones carry their error."""
+    inputs = []
+    for path in paths:
+        digest = ""
+        try:
+            digest = sha256_file(path)
+            world = read_data(path).get("world")
+        except (OSError, ScenarioError) as error:
+            inputs.append(Input(key=path.as_posix(), source=path, name=path.stem, sha256=digest, error=describe(error)))
+            continue
+        name = world.get("name") if isinstance(world, dict) else None
+        inputs.append(Input(key=path.as_posix(), source=path, name=name if isinstance(name, str) and name.strip() else path.stem, sha256=digest))
+    return inputs
+
+
+def unique_stems(names, endings) -> list[str]:
+    """Safe stems, one per name in order; a stem whose files another already claims (ignoring case) gets `-2`, `-3`, ..."""
+    taken, stems = set(), []
+    for name in names:
+        base = stem = safe_stem(name)
+        k = 1
+        while any(f"{stem}{e}".casefold() in taken for e in endings):
+            k += 1
+            stem = f"{base}-{k}"
+        taken.update(f"{stem}{e}".casefold() for e in endings)
+        stems.append(stem)
+    return stems
+
+
+def read_manifest(out: Path) -> dict | None:
+    path = Path(out) / MANIFEST
+    if not path.exists():
+        return None
+    try:
+        manifest = json.loads(path.read_text(encoding="utf-8"))
+        if not isinstance(manifest.get("scenarios"), list):
+            raise ValueError("no list of scenarios")
+        return manifest
+    except (OSError, ValueError, AttributeError) as error:
+        raise ExportError(f"{path}: not a vrmlgen manifest ({error}); remove it or run with --force") from None
+
+
+def run_batch(inputs: list[Input], out, options: ExportOptions, executor, *, force: bool = False, progress=None) -> Report:
+    """Run every input not already done on `executor`; write outputs and the manifest as each finishes.
+
+    `progress(entry, status)` is called once per input: status "skipped", "ok" or "failed"."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ExportError(f"--out {out}: expected a folder, this is a file")
+    header = _header(options)
+    previous = None if force else read_manifest(out)
+    done = {_identity(e): e for e in previous["scenarios"]} if previous and _same_settings(previous, header) else {}
+    stems = unique_stems([i.name for i in inputs], options.endings())
+    entries, statuses, lines, todo = [None] * len(inputs), [None] * len(inputs), [None] * len(inputs), []
+
+    def record(k: int, entry: dict, status: str) -> None:
+        entries[k], statuses[k], lines[k] = entry, status, json.dumps(entry)
+
+    for k, (item, stem) in enumerate(zip(inputs, stems)):
+        old = done.get(item.identity)
+        if item.error:
+            record(k, _entry(item, stem, Outcome(error=item.error)), "failed")
+        elif old and _unchanged(old, item, stem, out):
+            record(k, old, "skipped")
+        else:
+            todo.append(k)
+    if out.is_dir():
+        _remove_stale_temps(out, {f"{stem}{e}" for stem in stems for e in options.endings()} | {MANIFEST})
+
+    def save() -> None:
+        write_files({out / MANIFEST: _manifest_text(header, [line for line in lines if line is not None])})
+
+    save()
+    for entry, status in zip(entries, statuses):
+        if entry is not None and progress:
+            progress(entry, status)
+    futures = {}
+    try:
+        for k in todo:
+            futures[executor.submit(run_task, Task(inputs[k].source, stems[k], options, inputs[k].scenario))] = k
+        for future in as_completed(futures):
+            k = futures[future]
+            outcome = _written(out, _outcome(future))
+            record(k, _entry(inputs[k], stems[k], outcome), "failed" if outcome.error else "ok")
+            save()
+            if progress:
+                progress(entries[k], statuses[k])
+    except BaseException as error:  # Ctrl-C: what is finished is on disk and in the manifest; drop what waits
+        for future in futures:
+            future.cancel()
+        if isinstance(error, BrokenExecutor):  # the pool broke before it took every task
+            raise ExportError(f"the workers cannot run: {describe(error)}") from None
+        raise
+    return Report(entries, statuses)
+
+
+def _remove_stale_temps(out: Path, names: set[str]) -> None:
+    """Delete the temporary files (`.NAME.XXXXXXXX.tmp`, see `atomic.write_files`) a killed run left for these names."""
+    for path in out.iterdir():
+        if path.name.startswith(".") and path.name.endswith(".tmp") and path.name[1:-4].rpartition(".")[0] in names:
+            path.unlink(missing_ok=True)
+
+
+def _outcome(future) -> Outcome:
+    try:
+        return future.result()
+    except Exception as error:  # the worker itself died (killed, out of memory) or the cluster failed it
+        return Outcome(error=f"the worker failed: {describe(error)}")
+
+
+def _written(out: Path, outcome: Outcome) -> Outcome:
+    if outcome.error is None:
+        try:
+            write_files({out / name: data for name, data in outcome.files.items()})
+        except OSError as error:
+            return Outcome(error=f"cannot write into {out}: {error.strerror or error}")
+    return outcome
+
+
+def _entry(item: Input, stem: str, outcome: Outcome) -> dict:
+    entry = {"input": item.key}
+    if item.assignments:
+        entry["set"] = dict(item.assignments)
+    entry |= {"sha256": item.sha256, "name": item.name, "stem": stem, "meshes": outcome.meshes,
+              "status": "failed" if outcome.error else "ok"}
+    if outcome.error:
+        return entry | {"error": outcome.error}
+    return entry | {"outputs": {name: hashlib.sha256(data).hexdigest() for name, data in sorted(outcome.files.items())},
+                    "metrics": outcome.metrics}
+
+
+def _manifest_text(header: dict, lines: list[str]) -> str:
+    """The manifest's JSON: the settings, then one scenario a line (each encoded once, when it finished)."""
+    scenarios = ",\n".join(f"    {line}" for line in lines)
+    return json.dumps(header, indent=2)[:-2] + f',\n  "scenarios": [\n{scenarios}\n  ]\n}}\n'
+
+
+def _header(options: ExportOptions) -> dict:
+    """The run's settings as the manifest records them (JSON types); a change of any redoes every scenario."""
+    return json.loads(json.dumps({"vrmlgen": __version__, "options": dataclasses.asdict(options)}))
+
+
+def _identity(entry: dict) -> tuple:
+    return entry.get("input"), json.dumps(entry.get("set", {}), sort_keys=True)
+
+
+def _same_settings(previous: dict, header: dict) -> bool:
+    return {k: v for k, v in previous.items() if k != "scenarios"} == header
+
+
+def _unchanged(entry: dict, item: Input, stem: str, out: Path) -> bool:
+    if entry.get("status") != "ok" or entry.get("sha256") != item.sha256 or entry.get("stem") != stem:
+        return False
+    base = item.source.parent
+    try:
+        if any(sha256_file(base / name) != digest for name, digest in entry.get("meshes", {}).items()):
+            return False
+    except OSError:
+        return False
+    return all((out / name).is_file() for name in entry.get("outputs", {}))

@@ -1,0 +1,83 @@
+"""What a plot shows: runs (a label, the scenario, its result) from scenario files, saved results or
+the folders `vrmlgen batch` and `vrmlgen sweep` write."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..batch import MANIFEST, RESULT_ENDING, read_manifest, sha256_file
+from ..errors import ExportError
+from ..scenario.load import load_scenario, read_data
+from ..scenario.model import Scenario
+from ..sim import SimResult, simulate
+from ..sim.analysis import obstacle_states
+from ..sim.obstacles import ObstacleSet
+from .. import sweep
+
+
+@dataclass(frozen=True, eq=False)
+class Run:
+    label: str
+    scenario: Scenario
+    result: SimResult
+
+
+def load_runs(where, scenario=None) -> list[Run]:
+    """A scenario file (simulated here), a saved `.npz` result (with `scenario` for its obstacles) or a
+    batch / sweep folder (or its manifest.json): every finished scenario in it."""
+    where = Path(where)
+    if where.is_dir() or where.name == MANIFEST:
+        return _from_folder(where if where.is_dir() else where.parent)
+    if where.suffix.lower() == RESULT_ENDING:
+        if scenario is None:
+            raise ExportError(f"{where}: a saved result needs --scenario SCENARIO for its obstacles")
+        return [Run(where.stem, *_matched(load_scenario(scenario), where))]
+    loaded = load_scenario(where)
+    return [Run(loaded.name, loaded, simulate(loaded))]
+
+
+def without_field_run(path) -> Run:
+    """The scenario file simulated with every repulsion off (the paper's Fig. 13b)."""
+    path = Path(path)
+    scenario = sweep.build(sweep.without_field(read_data(path), path), path)
+    return Run(f"{scenario.name} without field", scenario, simulate(scenario))
+
+
+def obstacle_distances(run: Run) -> np.ndarray:
+    """(T, N, M): from each agent's centre to each obstacle's surface, moving obstacles where they were."""
+    obstacles = ObstacleSet(run.scenario.obstacles, run.scenario.field.obstacle_repulsion)
+    result = run.result
+    track = np.repeat(obstacles.start[None], len(result.times), axis=0)
+    track[:, obstacles.dynamic] = result.obstacle_positions
+    radius = np.array([a.radius for a in run.scenario.agents])
+    sensor = np.array([a.sensor_radius for a in run.scenario.agents])
+    return obstacle_states(obstacles, result.positions, track, radius, sensor, run.scenario.field.contact_tolerance)[0]
+
+
+def _matched(scenario: Scenario, path: Path) -> tuple[Scenario, SimResult]:
+    try:
+        result = SimResult.load_npz(path)
+    except (OSError, ValueError, KeyError) as error:
+        raise ExportError(f"{path}: not a result saved by vrmlgen ({error})") from None
+    if result.agent_names != tuple(a.name for a in scenario.agents):
+        raise ExportError(f"{path}: the saved result's agents {list(result.agent_names)} are not the scenario's")
+    return scenario, result
+
+
+def _from_folder(folder: Path) -> list[Run]:
+    manifest = read_manifest(folder)
+    if manifest is None:
+        raise ExportError(f"{folder}: no {MANIFEST}: expected a folder written by `vrmlgen batch` or `vrmlgen sweep`")
+    runs = []
+    for entry in (e for e in manifest["scenarios"] if e["status"] == "ok"):
+        source = Path(entry["input"])
+        if not source.is_file() or sha256_file(source) != entry["sha256"]:
+            raise ExportError(f"{folder / MANIFEST}: {source} is missing or changed since the run; run it again")
+        scenario = sweep.build(sweep.changed(read_data(source), source, entry.get("set", {}).items()), source)
+        runs.append(Run(entry["name"], *_matched(scenario, folder / f"{entry['stem']}{RESULT_ENDING}")))
+    if not runs:
+        raise ExportError(f"{folder / MANIFEST}: no scenario finished")
+    return runs
