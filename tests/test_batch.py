@@ -14,6 +14,7 @@ import pytest
 from lxml import etree, html
 
 from vrmlgen import batch
+from vrmlgen.options import ExportOptions
 from vrmlgen.cli import main
 
 from .support import EXAMPLES, run_cli
@@ -215,7 +216,7 @@ def test_any_executor_and_dask_on_a_local_cluster(folder, tmp_path):
     (folder / "bad.toml").unlink()
     inputs = batch.file_inputs(batch.find_scenarios(str(folder), tmp_path / "threads"))
     with ThreadPoolExecutor(2) as pool:
-        report = batch.run_batch(inputs, tmp_path / "threads", batch.ExportOptions(), pool)
+        report = batch.run_batch(inputs, tmp_path / "threads", ExportOptions(), pool)
     assert report.statuses == ["failed", "ok", "ok"]
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None,
                       worker_dashboard_address=None) as cluster:

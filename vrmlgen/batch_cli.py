@@ -71,7 +71,8 @@ def _run_options(parser) -> None:
 
 
 def _batch(args) -> int:
-    from .batch import ExportOptions, file_inputs, find_scenarios
+    from .batch import file_inputs, find_scenarios
+    from .options import ExportOptions
 
     options = ExportOptions.from_args(args)
     report = _run(args, file_inputs(find_scenarios(args.scenarios, args.out)), options)
@@ -81,7 +82,7 @@ def _batch(args) -> int:
 def _sweep(args) -> int:
     from . import sweep
     from .atomic import write_files
-    from .batch import ExportOptions
+    from .options import ExportOptions
 
     options = ExportOptions.from_args(args)
     settings = [sweep.parse_setting(text) for text in args.settings]

@@ -74,7 +74,7 @@ def _simulate(args) -> int:
 
 def _export(args) -> int:
     from .atomic import safe_stem, write_files
-    from .batch import ExportOptions
+    from .options import ExportOptions
     from .errors import ExportError
     from .scenario import load_scenario
     from .sim import SimResult, simulate
