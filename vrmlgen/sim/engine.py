@@ -32,7 +32,6 @@ class Simulation:
         self.dt = scenario.world.time_step
         self.n = len(agents)
         self.positions = np.array([a.start for a in agents], float).reshape(-1, 3)
-        self.positions_at_start = self.positions.copy()
         self.goals = np.array([a.goal for a in agents], float).reshape(-1, 3)
         self.radius = np.array([a.radius for a in agents], float)
         self.sensor = np.array([a.sensor_radius for a in agents], float)

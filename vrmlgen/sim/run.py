@@ -44,7 +44,7 @@ def simulate(scenario: Scenario, search=None) -> SimResult:
         dynamic_names=tuple(name for name, dyn in zip(obstacles.names, obstacles.dynamic) if dyn),
         obstacle_positions=track[:, obstacles.dynamic], spd_detect=(detect & spd).any(axis=2), ssd_detect=ssd_detect,
         events=analysis.collect_events(times, names, obstacles.names, obstacles.methods, detect, contact, pair_frames),
-        metrics=analysis.agent_metrics(times, positions, sim.positions_at_start, sim.goals, sim.radius, names,
+        metrics=analysis.agent_metrics(times, positions, positions[0], sim.goals, sim.radius, names,
                                        obstacles.names, (d - sim.radius[None, :, None]).min(axis=0, initial=np.inf),
                                        agent_gap, scenario.field.arrival_tolerance),
     )
