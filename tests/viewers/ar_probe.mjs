@@ -18,14 +18,10 @@ import os from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 
+import { CHROMIUM, FLAGS, fileUnder, harmless, mime } from './chromium.mjs';
+
 const HERE = path.dirname(fileURLToPath(import.meta.url));
 const MODULES = path.join(HERE, 'node_modules');
-const CHROMIUM = process.env.CHROMIUM || '/usr/bin/chromium';
-const MIME = { '.html': 'text/html; charset=utf-8', '.png': 'image/png', '.jpg': 'image/jpeg', '.webm': 'video/webm',
-  '.x3d': 'model/x3d+xml', '.js': 'text/javascript', '.css': 'text/css' };
-const FLAGS = ['--no-sandbox', '--disable-gpu', '--disable-background-networking', '--disable-component-update',
-  '--disable-sync', '--no-first-run', '--disable-quic', '--use-angle=swiftshader', '--enable-unsafe-swiftshader'];
-const HARMLESS = /GL Driver Message \(OpenGL, Performance, GL_CLOSE_PATH_NV, High\): GPU stall due to ReadPixels/;
 
 const argv = process.argv.slice(2);
 if (argv.length < 2) { console.error('usage: ar_probe.mjs PAGE.html OUT_PREFIX [--hide DEF] [--timeout S]'); process.exit(2); }
@@ -36,10 +32,10 @@ for (let i = 2; i < argv.length; i += 2) opt[argv[i].replace(/^--/, '')] = argv[
 const root = path.dirname(pageFile);
 const server = http.createServer(async (req, res) => {
   const p = decodeURIComponent(new URL(req.url, 'http://127.0.0.1').pathname);
-  const file = path.resolve(root, '.' + path.posix.normalize(p));
   if (p === '/favicon.ico') { res.writeHead(204); res.end(); return; }
-  if (!file.startsWith(root + path.sep) || !fs.existsSync(file)) { res.writeHead(404); res.end(); return; }
-  res.writeHead(200, { 'Content-Type': MIME[path.extname(file)] || 'application/octet-stream', 'Cache-Control': 'no-store' });
+  const file = await fileUnder(root, p);
+  if (!file) { res.writeHead(404); res.end(); return; }
+  res.writeHead(200, { 'Content-Type': mime(file), 'Cache-Control': 'no-store' });
   fs.createReadStream(file).pipe(res);
 });
 await new Promise((ok) => server.listen(0, '127.0.0.1', ok));
@@ -55,13 +51,13 @@ try {
     const u = new URL(route.request().url());
     if (u.hostname === '127.0.0.1') return route.continue();
     const m = /\/x3dom\.(js|css)$/.exec(u.pathname);
-    if (m) return route.fulfill({ status: 200, contentType: MIME['.' + m[1]], body: fs.readFileSync(path.join(MODULES, 'x3dom', `x3dom.${m[1]}`)) });
+    if (m) return route.fulfill({ status: 200, contentType: mime(`x3dom.${m[1]}`), body: fs.readFileSync(path.join(MODULES, 'x3dom', `x3dom.${m[1]}`)) });
     result.aborted.push(u.href);
     return route.abort('blockedbyclient');
   });
   const page = context.pages()[0] || await context.newPage();
   page.on('console', (msg) => {
-    if (HARMLESS.test(msg.text())) return;
+    if (harmless(msg.text())) return;
     if (msg.type() === 'error') result.errors.push(msg.text());
     if (msg.type() === 'warning') result.warnings.push(msg.text());
   });

@@ -46,12 +46,13 @@ import os from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 
+import { CHROMIUM, FLAGS, fileUnder, harmless, mime } from './chromium.mjs';
+
 const HERE = path.dirname(fileURLToPath(import.meta.url));
 const MODULES = path.join(HERE, 'node_modules');
 const XITE_DIST = path.join(MODULES, 'x_ite', 'dist');
 const X3DOM_DIR = path.join(MODULES, 'x3dom');
 const version = (pkg) => JSON.parse(fs.readFileSync(path.join(MODULES, pkg, 'package.json'), 'utf8')).version;
-const CHROMIUM = process.env.CHROMIUM || '/usr/bin/chromium';
 
 // ---------------------------------------------------------------- arguments
 function parse(argv) {
@@ -77,19 +78,6 @@ function parse(argv) {
 }
 
 // ---------------------------------------------------------------- static server (127.0.0.1 only)
-const MIME = { '.html': 'text/html; charset=utf-8', '.js': 'text/javascript; charset=utf-8', '.mjs': 'text/javascript; charset=utf-8',
-  '.css': 'text/css; charset=utf-8', '.json': 'application/json', '.wasm': 'application/wasm', '.x3d': 'model/x3d+xml',
-  '.wrl': 'model/vrml', '.x3dv': 'model/x3d-vrml', '.png': 'image/png', '.jpg': 'image/jpeg', '.svg': 'image/svg+xml',
-  '.ttf': 'font/ttf', '.otf': 'font/otf', '.woff': 'font/woff', '.woff2': 'font/woff2', '.xml': 'application/xml', '.zip': 'application/zip' };
-const mime = (file) => MIME[path.extname(file).toLowerCase()] || 'application/octet-stream';
-
-// A file below root, or null (no escaping the root with "..").
-async function fileUnder(root, rel) {
-  const file = path.resolve(root, '.' + path.posix.normalize('/' + rel));
-  if (file !== root && !file.startsWith(root + path.sep)) return null;
-  try { return (await fsp.stat(file)).isFile() ? file : null; } catch { return null; }
-}
-
 async function serve(worldDir, pages) {
   const server = http.createServer(async (req, res) => {
     const p = decodeURIComponent(new URL(req.url, 'http://127.0.0.1').pathname);
@@ -107,22 +95,7 @@ async function serve(worldDir, pages) {
   return { base: `http://127.0.0.1:${server.address().port}`, close: () => new Promise((ok) => server.close(ok)) };
 }
 
-// ---------------------------------------------------------------- console classification
-// Messages that are NOT about the world and are dropped (each with its reason). Everything else
-// of type error/warning (and every page error, failed request and HTTP error) is reported.
-const HARMLESS = [
-  // ANGLE/SwiftShader (software WebGL, no GPU here) reports that reading pixels back stalls the
-  // pipeline; it is emitted for the screenshot/readPixels of any WebGL page and says nothing
-  // about the scene.
-  [/^\[\.WebGL-[0-9a-fx]+\]GL Driver Message \(OpenGL, Performance, GL_CLOSE_PATH_NV, High\): GPU stall due to ReadPixels( \(this message will no longer repeat\))?$/,
-    'SwiftShader performance note on ReadPixels (software rendering)'],
-];
-const harmless = (text) => { for (const [re, why] of HARMLESS) if (re.test(text)) return why; return null; };
-
 // ---------------------------------------------------------------- browser
-const FLAGS = ['--no-sandbox', '--disable-gpu', '--disable-background-networking', '--disable-component-update',
-  '--disable-sync', '--no-first-run', '--disable-quic', '--use-angle=swiftshader', '--enable-unsafe-swiftshader'];
-
 async function launch(viewport, requests, messages) {
   const { chromium } = await import(path.join(MODULES, 'playwright-core', 'index.mjs'));
   const profile = await fsp.mkdtemp(path.join(os.tmpdir(), 'vrmlgen-probe-'));
