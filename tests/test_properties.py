@@ -5,6 +5,8 @@
 3. Both neighbour searches (`AllPairs`, `KDTreePairs`) give bit-identical trajectories.
 4. Reachable goals are reached: a lone agent past a few well-spaced convex obstacles, and agents
    swapping places across a circle in open space.
+5. Ground agents never leave their height, and no step beats max_speed unless a moving obstacle
+   pushed the agent (a `pushed` event).
 
 Scenarios are drawn as the plain data of a scenario file (what `from_dict` reads), so a falsifying
 example prints as a readable scenario. The overlap oracle is plain numpy written here, independent
@@ -109,6 +111,7 @@ def agent(draw, start=None):
         "sensor_radius": round(radius + draw(num(0.0, 2.0)), 3),
         "max_speed": draw(num(0.3, 2.0)),
         "start_time": draw(st.sampled_from([0.0, 0.0, 0.0, 0.5, 100.0])),  # 100: parked all along
+        "motion": draw(st.sampled_from(["ground", "ground", "free"])),
     }
 
 
@@ -135,7 +138,11 @@ def placeable(candidate: dict, agents: list[dict], obstacles: list[dict]) -> boo
 
 
 def valid(data: dict) -> dict:
-    """The data, after checking that `from_dict` accepts it (hypothesis rejects the example otherwise)."""
+    """The data, after checking that `from_dict` accepts it (hypothesis rejects the example
+    otherwise); a ground agent's goal is put at its start height first."""
+    for a in data["agents"]:
+        if a.get("motion", "ground") == "ground":
+            a["goal"] = [a["goal"][0], a["start"][1], a["goal"][2]]
     try:
         from_dict(data)
     except ScenarioError:
@@ -405,12 +412,38 @@ def test_bodies_never_overlap(data):
     assert_no_overlap(data, simulate(from_dict(data)))
 
 
+def assert_on_the_ground_and_within_speed(data, result):
+    """Ground agents keep their start height exactly; no step beats `max_speed · dt` unless a
+    `pushed` event marks the frame where that stretch begins."""
+    for a, spec in enumerate(data["agents"]):
+        if spec.get("motion", "ground") == "ground":
+            assert (result.positions[:, a, 1] == spec["start"][1]).all(), f"{spec['name']} left the ground"
+    dt = np.diff(result.times)[:, None]
+    speeds = np.array([a["max_speed"] for a in data["agents"]])
+    fast = np.linalg.norm(np.diff(result.positions, axis=0), axis=2) > speeds * dt * (1 + 1e-9) + 1e-12
+    pushed = {(round(e.time, 6), e.agent) for e in result.events if e.kind == "pushed"}
+    before = np.vstack([np.zeros_like(fast[:1]), fast[:-1]])
+    for f, a in zip(*np.nonzero(fast & ~before)):
+        assert (round(float(result.times[f + 1]), 6), data["agents"][a]["name"]) in pushed, "faster than max_speed, not pushed"
+
+
+@settings(PROPERTY, max_examples=60)
+@given(scenarios())
+def test_ground_agents_stay_on_the_ground_and_nobody_outruns_max_speed(data):
+    """Never below (or above) the ground, never faster than max_speed: over random scenes with
+    obstacles at every height, free agents among ground ones and moving spheres aimed at agents."""
+    assert_on_the_ground_and_within_speed(data, simulate(from_dict(data)))
+
+
 @settings(PROPERTY, max_examples=60)
 @given(squeezes())
 def test_moving_sphere_never_squeezes_an_agent_into_another_body(data):
     """No overlap ever, where it is hardest: a moving sphere pushes an agent towards a static
-    obstacle or another agent right beside it; the agent may be pushed aside, never into either."""
-    assert_no_overlap(data, simulate(from_dict(data)))
+    obstacle or another agent right beside it; the agent may be pushed aside, never into either
+    (and faster than its max_speed only with a `pushed` event)."""
+    result = simulate(from_dict(data))
+    assert_no_overlap(data, result)
+    assert_on_the_ground_and_within_speed(data, result)
 
 
 @PROPERTY

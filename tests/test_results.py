@@ -12,7 +12,7 @@ from vrmlgen import SimResult
 
 from .support import EXAMPLES, run_cli
 
-KEYS = ["name", "radius", "start", "goal", "final", "V", "V_norm", "unit", "path_length", "arrival_time", "reached", "min_clearance"]
+KEYS = ["name", "radius", "start", "goal", "final", "V", "V_norm", "unit", "path_length", "arrival_time", "reached", "min_clearance", "status", "final_distance"]
 
 
 @pytest.fixture(scope="module")
@@ -27,7 +27,8 @@ def test_simulate_writes_three_files_and_a_table(outputs):
     out, stdout = outputs
     assert sorted(p.name for p in out.iterdir()) == ["paper_fig10.csv", "paper_fig10.metrics.json", "paper_fig10.npz"]
     lines = stdout.splitlines()
-    assert lines[0].split() == ["agent", "reached", "arrival", "s", "|V|", "m", "path", "m", "clearance", "m"]
+    assert lines[0].split() == ["agent", "reached", "arrival", "s", "|V|", "m", "path", "m", "clearance", "m", "status"]
+    assert [line.split()[-1] for line in lines[1:]] == ["arrived"] * 4
     assert [line.split()[:2] for line in lines[1:]] == [["A1", "yes"], ["B1", "yes"], ["C1", "yes"], ["D1", "yes"]]
 
 

@@ -50,8 +50,12 @@ def _parser() -> argparse.ArgumentParser:
 def _check(args) -> int:
     from .scenario import load_scenario
 
+    from .sim.navigation import unreachable_agents
+
     scenario = load_scenario(args.scenario)
     print(f"{args.scenario}: ok: '{scenario.name}', {len(scenario.agents)} agents, {len(scenario.obstacles)} obstacles")
+    for name in unreachable_agents(scenario):
+        print(f"{args.scenario}: warning: no way leads agent '{name}' to its goal (enclosed, or behind a gap narrower than its body)", file=sys.stderr)
     return 0
 
 
@@ -96,11 +100,11 @@ def _export(args) -> int:
 
 def metrics_table(result) -> str:
     """A short aligned table of the per-agent metrics."""
-    rows = [("agent", "reached", "arrival s", "|V| m", "path m", "clearance m")]
+    rows = [("agent", "reached", "arrival s", "|V| m", "path m", "clearance m", "status")]
     for m in result.metrics:
         gaps = list(m.min_clearance["obstacles"].values()) + ([m.min_clearance["agents"]] if m.min_clearance["agents"] is not None else [])
         rows.append((m.name, "yes" if m.reached else "no", "-" if m.arrival_time is None else f"{m.arrival_time:.2f}",
-                     f"{m.V_norm:.3f}", f"{m.path_length:.3f}", f"{min(gaps):.3f}" if gaps else "-"))
+                     f"{m.V_norm:.3f}", f"{m.path_length:.3f}", f"{min(gaps):.3f}" if gaps else "-", m.status))
     widths = [max(len(row[c]) for row in rows) for c in range(len(rows[0]))]
     return "\n".join("  ".join(cell.ljust(w) if c == 0 else cell.rjust(w) for c, (cell, w) in enumerate(zip(row, widths))) for row in rows)
 

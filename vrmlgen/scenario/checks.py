@@ -26,6 +26,8 @@ def check(scenario: Scenario) -> None:
             raise ScenarioError(f"expected a unique name, '{item.name}' is also {seen[item.name]}", field=f"{where}.name")
         seen[item.name] = where
     for k, agent in enumerate(scenario.agents):
+        if (agent.motion or world.motion) == "ground" and agent.goal[1] != agent.start[1]:
+            raise ScenarioError(f"a ground agent keeps its start height: expected the goal's y = {agent.start[1]:g} m, got {agent.goal[1]:g} (motion = \"free\" lets an agent fly)", field=f"agents[{k}].goal")
         if agent.sensor_radius < agent.radius:
             raise ScenarioError(f"expected a sensor radius of at least the radius {agent.radius:g} m, got {agent.sensor_radius:g}", field=f"agents[{k}].sensor_radius")
     for k, obstacle in enumerate(scenario.obstacles):
@@ -52,6 +54,7 @@ def _check_geometry(scenario: Scenario) -> None:
     from ..sim.obstacles import ObstacleSet
 
     agents = scenario.agents
+    tol = scenario.field.contact_tolerance  # as in the run: within it, bodies touch
     radius = np.array([a.radius for a in agents])
     starts = np.array([a.start for a in agents], float)
     goals = np.array([a.goal for a in agents], float)
@@ -59,13 +62,13 @@ def _check_geometry(scenario: Scenario) -> None:
     if len(obstacles):
         for key, points, centers in (("start", starts, obstacles.centers(0.0)), ("goal", goals, obstacles.start)):
             d, _ = obstacles.surface(points, centers)
-            for a, m in zip(*np.nonzero(d < radius[:, None])):
+            for a, m in zip(*np.nonzero(d < radius[:, None] - tol)):
                 if key == "goal" and obstacles.dynamic[m]:
                     continue
                 what = "overlaps" if key == "start" else "lies inside"
                 raise ScenarioError(f"the agent {what} obstacle '{obstacles.names[m]}' (centre {d[a, m]:.3g} m from its surface, radius {radius[a]:g} m)", field=f"agents[{a}].{key}")
     i, j, _, dist2 = neighbors.for_size(len(agents)).pairs(starts, 2 * float(radius.max()))
-    overlap = np.flatnonzero(dist2 < (radius[i] + radius[j]) ** 2)
+    overlap = np.flatnonzero(np.sqrt(dist2) < radius[i] + radius[j] - tol)
     if len(overlap):
         a, b = i[overlap[0]], j[overlap[0]]
         raise ScenarioError(f"the agent overlaps agent '{agents[a].name}' at the start ({np.sqrt(dist2[overlap[0]]):.3g} m apart, radii {radius[a]:g} + {radius[b]:g} m)", field=f"agents[{b}].start")

@@ -37,6 +37,7 @@ class World:
     ground_color: Color = spec((0.45, 0.6, 0.4), doc="Colour of the ground plane.")
     bounds: tuple[float, float, float, float] | None = spec(
         None, doc="Hard limits `[xmin, xmax, zmin, zmax]` for agent centres; none when absent.", unit="m")
+    motion: Literal["ground", "free"] = spec("ground", doc="Default motion of the agents: `ground` keeps each at its start height (it walks the x-z plane), `free` lets it fly in 3D.")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -46,7 +47,8 @@ class Field:
     agents_repel: bool = spec(True, doc="Whether agents repel each other.")
     tangential: float = spec(1.0, doc="Share of each repulsion added sideways when the object lies ahead (another agent: to the right; an obstacle: round its nearer side); breaks head-on and local-minimum dead-locks.", ge=0)
     slowdown_distance: float = spec(1.0, doc="Distance to the goal below which the attraction speed falls linearly.", unit="m", gt=0)
-    arrival_tolerance: float = spec(0.05, doc="An agent within this distance of its goal has arrived and stops.", unit="m", gt=0)
+    arrival_tolerance: float = spec(0.05, doc="An agent within this distance of its goal stops there (and has arrived).", unit="m", gt=0)
+    navigation: bool = spec(True, doc="Route the attraction of ground agents whose straight way is blocked by static obstacles along the shortest way round them (a navigation field).")
     contact_tolerance: float = spec(1e-3, doc="SSD/SPD touching band: `|d - (r1+r2)|` within it counts as touching.", unit="m", gt=0)
     jitter: float = spec(0.0, doc="Standard deviation of seeded random velocity noise.", unit="m/s", ge=0)
 
@@ -81,11 +83,13 @@ class Agent:
     name: str = spec(doc="Unique name; becomes the DEF name in exported worlds.")
     start: Vec3 = spec(doc="Start position of the centre.", unit="m")
     goal: Vec3 = spec(doc="Goal position of the centre.", unit="m")
+    goal_radius: float | None = spec(None, doc="Radius of the goal region (e.g. an exit): inside it the agent has arrived, and walks on towards the goal until it stops there or is held back; default `field.arrival_tolerance`.", unit="m", gt=0)
+    motion: Literal["ground", "free"] | None = spec(None, doc="`ground` or `free`; default `world.motion`.")
     shape: Literal["sphere", "cylinder", "mesh"] = spec("sphere", doc="Drawn shape; collisions always use the bounding sphere of `radius`.")
     radius: float = spec(0.5, doc="Radius of the body's bounding sphere (SSD/SPD radius r).", unit="m", gt=0)
     height: float | None = spec(None, doc="Cylinder height (shape `cylinder`, below `2·radius`); default `radius·√2`.", unit="m", gt=0)
     mesh: str | None = spec(None, doc="Mesh file (OBJ/STL/PLY/GLB) for shape `mesh`, relative to the scenario; scaled so its minimum bounding sphere has `radius`.")
-    sensor_radius: float = spec(2.0, doc="Radius of the sensor sphere: the range D of eq. 6, measured from the centre.", unit="m", gt=0)
+    sensor_radius: float = spec(2.0, doc="Radius of the sensor sphere: the range D of eq. 6, measured from the centre; at least `radius`.", unit="m", gt=0)
     max_speed: float = spec(1.0, doc="Maximum speed; the attraction to the goal has this speed.", unit="m/s", gt=0)
     color: Color = spec((0.2, 0.4, 1.0), doc="Colour when nothing is detected.")
     start_time: float = spec(0.0, doc="Time at which the agent sets off.", unit="s", ge=0)

@@ -17,10 +17,13 @@ import numpy as np
 
 from ..scenario.model import Scenario
 from . import fields, neighbors
+from .navigation import Navigation
 from .obstacles import ObstacleSet
 
 SKIN = 1e-6  # projections aim this far beyond contact, so a resolved step passes the strict check
 RELAX_ITERATIONS = 16  # passes at most; a pass that pushes nothing ends the relaxation
+WAIT_CONE = 0.7  # cos of the half-angle within which a standing agent counts as straight ahead (45 degrees)
+MIN_SLOPE = 0.04  # a ground agent pushed out along a surface this steep (|n_xz|² below it) moves at most 25 x the depth
 
 
 class Simulation:
@@ -40,11 +43,11 @@ class Simulation:
         self.agent_k = np.array(
             [0.0 if not (fp.agents_repel and a.repulsive) else (fp.agent_repulsion if a.repulsion is None else a.repulsion) for a in agents]
         )
+        self.ground = np.array([(a.motion or scenario.world.motion) == "ground" for a in agents], bool)
+        self.axes = np.where(self.ground[:, None], (1.0, 0.0, 1.0), 1.0)  # the directions each agent may move in
         self.obstacles = ObstacleSet(scenario.obstacles, fp.obstacle_repulsion)
         bounds = scenario.world.bounds
         self.bounds = None if bounds is None else (np.array([bounds[0], -np.inf, bounds[2]]), np.array([bounds[1], np.inf, bounds[3]]))
-        self.arrived = np.zeros(self.n, bool)
-        self.sides = np.zeros((self.n, len(self.obstacles)))  # the side each agent passes each obstacle on
         self.t = 0.0
         self.rng = np.random.default_rng(scenario.world.seed)
         to_goal = self.goals - self.positions
@@ -53,14 +56,36 @@ class Simulation:
         # no body moves more than its radius in a sub-step, so nothing tunnels through a wall
         self.substeps = max(1, math.ceil(fastest * self.dt / float(self.radius.min(initial=1.0)) - 1e-9))
         self.h = self.dt / self.substeps
-        self.cap = 2.0 * float(self.max_speed.max(initial=0.0)) * self.h  # longest move of a relaxed step
+        self.step_cap = self.max_speed * self.h  # the speed limit holds for the resolved step too
+        self.cap = float(self.step_cap.max(initial=0.0))
         r_max = float(self.radius.max(initial=0.0))
         self.reach = max(float(self.sensor.max(initial=0.0)) + r_max, 2 * r_max + 2 * self.cap) + SKIN
         # farther than this from an obstacle, an agent neither feels it nor can touch it this sub-step
         self.obstacle_reach = np.maximum(self.sensor, self.radius + self.cap) + SKIN
+        self.sides = np.zeros((self.n, len(self.obstacles)))  # the side each agent passes each obstacle on
+        self.waiting = np.zeros(self.n, bool)  # stands behind an agent that stands at (or waits for) the same goal
         self.search = search or neighbors.for_size(self.n)
         self._any_dynamic = bool(self.obstacles.dynamic.any())
         self._static = ~self.obstacles.dynamic
+        self.navigation = self._navigation(scenario) if fp.navigation and self._static.any() else None
+        self._route = None if self.navigation is None else self.navigation.directions
+        # the sidestep round obstacles unlocks a pure field's dead-locks; a routed agent has none
+        routed = np.zeros(self.n, bool) if self.navigation is None else self.navigation.routed
+        self._obstacle_sidestep = np.where(routed, 0.0, fp.tangential)[:, None]
+
+    def _navigation(self, scenario):
+        static, obstacles = self._static, self.obstacles
+
+        def static_surface(points):
+            return obstacles.surface(points, obstacles.start)[0][:, static].min(axis=1)
+
+        finite = static & np.isfinite(obstacles.bound)
+        extent = None
+        if finite.any():
+            lo = (obstacles.start[finite] - obstacles.bound[finite, None]).min(axis=0)
+            hi = (obstacles.start[finite] + obstacles.bound[finite, None]).max(axis=0)
+            extent = (lo[0], hi[0], lo[2], hi[2])
+        return Navigation.build(static_surface, extent, self.positions, self.goals, self.radius, self.sensor, self.ground, scenario.world.bounds)
 
     def step(self) -> None:
         """Advance one time step (several sub-steps if the speeds demand it)."""
@@ -72,15 +97,19 @@ class Simulation:
         centers = self.obstacles.centers(t1)
         previous = pos = self.positions  # free of any overlap with static obstacles and agents
         d, normal = self.obstacles.surface(pos, centers, self.obstacle_reach)
-        movable = active = (self.start_time <= self.t + 1e-12) & ~self.arrived
+        gap = self.goals - pos
+        settled = np.einsum("ij,ij->i", gap, gap) <= self.field.arrival_tolerance**2  # at the goal: stands
+        active = self.start_time <= self.t + 1e-12
+        standing = settled | self.waiting
+        movable = active & ~standing
         if self._any_dynamic:
             depth = np.maximum(self.radius[:, None] + SKIN - d, 0.0)
             if depth.any():  # a moving obstacle ran into agents: push them out of its way
-                pos = pos + np.einsum("nm,nmi->ni", depth, normal)
-                movable = active | depth.any(axis=1)  # pushed agents may push on in the relaxation
+                pos = pos + self._push_out(depth, normal, slice(None))
+                movable = movable | depth.any(axis=1)  # pushed agents may push on in the relaxation
                 d, normal = self.obstacles.surface(pos, centers, self.obstacle_reach)
         i, j, delta, dist2 = self.search.pairs(pos, self.reach)
-        velocity = self._velocity(pos, d, normal, active, i, j, delta, dist2)
+        velocity = self._velocity(pos, d, normal, movable, i, j, delta, dist2, standing)
         # only these agents can reach an obstacle within one relaxed step (at most `cap` long)
         near = (d < self.radius[:, None] + self.cap + SKIN).any(axis=1)
         target = self.radius[i] + self.radius[j] + SKIN
@@ -93,65 +122,134 @@ class Simulation:
         self.headings = np.where(turning, np.arctan2(-moved[:, 2], moved[:, 0]), self.headings)
         self.positions = new
         self.t = t1
-        gap = self.goals - new
-        self.arrived |= active & (np.einsum("ij,ij->i", gap, gap) <= self.field.arrival_tolerance**2)
 
-    def _velocity(self, pos, d, normal, active, i, j, delta, dist2) -> np.ndarray:
+    def _push_out(self, depth, normal, rows) -> np.ndarray:
+        """The moves (R, 3) that take agents `rows` out of obstacles by `depth (R, M)` along the
+        outward normals; a ground agent moves along the ground only, as far as that takes."""
+        flat = normal * self.axes[rows, None, :]
+        rise = np.einsum("nmi,nmi->nm", flat, flat)  # 1 for free agents; |n_xz|² for ground agents
+        return np.einsum("nm,nmi->ni", depth / np.maximum(rise, MIN_SLOPE), flat)
+
+    def _velocity(self, pos, d, normal, active, i, j, delta, dist2, standing) -> np.ndarray:
         fp = self.field
-        direction, velocity, approach = fields.attraction(pos, self.goals, self.max_speed, fp.slowdown_distance, self.h)
+        direction, velocity, approach = fields.attraction(pos, self.goals, self.max_speed, fp.slowdown_distance, self.h, self._route)
         push = np.zeros_like(pos)
         if len(self.obstacles):
             self.sides = fields.choose_sides(self.sides, d, normal, self.sensor, direction)
             if self.sides.any():
-                push += fields.obstacle_field(d, normal, self.sensor, self.obstacles.repulsion, direction, fp.tangential, self.sides)
+                push += fields.obstacle_field(d, normal, self.sensor, self.obstacles.repulsion, direction, self._obstacle_sidestep, self.sides)
+        # obstacles' repulsion may slow an agent down but never stop it or turn it back: only bodies block
+        push = fields.keep_progress(push, direction, velocity)
+        i_leads = self._leads(pos, i, j) if len(i) else np.zeros(0, np.int8)
         if len(i) and self.agent_k.any():
-            push += fields.pair_field(delta, np.sqrt(dist2), self.radius, self.sensor, self.agent_k, direction, i, j, fp.tangential)
+            # of two agents sharing a goal only the one behind gives way (and queues: `_contacts`)
+            push += fields.pair_field(delta, np.sqrt(dist2), self.radius, self.sensor, self.agent_k, direction, i, j,
+                                      np.where(i_leads == 0, fp.tangential, 0.0), i_leads == 1, i_leads == -1)
         # repulsions fade over the last `slowdown_distance` so that a goal beside an object is reachable
-        velocity = velocity + push * approach[:, None]
+        velocity = (velocity + push * approach[:, None]) * self.axes
         if fp.jitter:
             velocity = velocity + self.rng.normal(0.0, fp.jitter, (self.n, 3)) * (1.0, 0.0, 1.0)
+        if len(i):
+            velocity = self._contacts(velocity, delta, dist2, i, j, i_leads, direction, standing)
         velocity = fields.clamp(velocity, self.max_speed)
         velocity[~active] = 0.0
         return velocity
 
     def _relax(self, pos, new, centers, active, near, i, j, target) -> np.ndarray:
-        """Jacobi projections of the proposed step against obstacles, agents and bounds, until
-        nothing penetrates (or RELAX_ITERATIONS passes); only `active` agents move."""
+        """Jacobi projections of the proposed step against obstacles, agents and bounds, each pass
+        ending with the speed limit, until nothing penetrates (or RELAX_ITERATIONS passes); only
+        `active` agents move."""
         rows = np.flatnonzero(active & near)
         if not (len(rows) or len(i)):  # nothing within reach: the step stands (it is at most `cap` long)
             return new if self.bounds is None else np.clip(new, *self.bounds)
         if len(i):
-            move_i, move_j = active[i].astype(float), active[j].astype(float)
-            total = np.maximum(move_i + move_j, 1.0)
-            share_i, share_j = move_i / total, move_j / total
+            share_i, share_j = self._shares(pos, active, i, j)
+            # two ground agents keep their heights: they part along the ground, as far as their heights ask
+            planar = self.ground[i] & self.ground[j]
+            rise = np.where(planar, pos[j, 1] - pos[i, 1], 0.0)
+            target = np.sqrt(np.maximum(target**2 - rise**2, 0.0))
+            flat = np.where(planar[:, None], (1.0, 0.0, 1.0), 1.0)
         for _ in range(RELAX_ITERATIONS):
             pushed = False
             if len(rows):
                 d, normal = self.obstacles.surface(new[rows], centers)
                 depth = np.maximum(self.radius[rows, None] + SKIN - d, 0.0)
                 if depth.any():
-                    new[rows] += np.einsum("nm,nmi->ni", depth, normal)
+                    new[rows] += self._push_out(depth, normal, rows)
                     pushed = True
             if len(i):
-                delta = new[j] - new[i]
+                delta = (new[j] - new[i]) * flat
                 dist = np.sqrt(np.einsum("ij,ij->i", delta, delta))
                 hit = np.flatnonzero(dist < target)
                 if len(hit):
                     push = delta[hit] * ((target[hit] - dist[hit]) / np.maximum(dist[hit], 1e-12))[:, None]
                     a, b = i[hit], j[hit]
-                    np.subtract.at(new, a, push * share_i[hit, None])
-                    np.add.at(new, b, push * share_j[hit, None])
+                    np.subtract.at(new, a, push * share_i[hit, None] * self.axes[a])
+                    np.add.at(new, b, push * share_j[hit, None] * self.axes[b])
                     pushed = True
             if not pushed:
                 break
+            new = self._within_speed(pos, new)
         if self.bounds is not None:
             new = np.clip(new, *self.bounds)
+        return self._within_speed(pos, new)
+
+    def _within_speed(self, pos, new) -> np.ndarray:
+        """`new` with every step longer than the agent's `max_speed · h` shortened to it."""
         step = new - pos
         length = np.sqrt(np.einsum("ij,ij->i", step, step))
-        too_far = length > self.cap
+        too_far = length > self.step_cap
         if too_far.any():
-            new[too_far] = pos[too_far] + step[too_far] * (self.cap / length[too_far])[:, None]
+            new = new.copy()
+            new[too_far] = pos[too_far] + step[too_far] * (self.step_cap[too_far] / length[too_far])[:, None]
         return new
+
+    def _leads(self, pos, i, j) -> np.ndarray:
+        """Per pair: +1 when i leads j to their shared goal (it is nearer to it; ties go to i, the
+        lower index), -1 when j leads, 0 for different goals. The leader goes first: it neither feels
+        nor gives way to the agent behind it, so a crowd converging on one goal never locks into a
+        ring around it."""
+        same_goal = np.all(self.goals[i] == self.goals[j], axis=1)
+        if not same_goal.any():
+            return np.zeros(len(i), np.int8)
+        gap = self.goals - pos
+        left = np.einsum("ij,ij->i", gap, gap)
+        return np.where(same_goal, np.where(left[i] <= left[j], 1, -1), 0).astype(np.int8)
+
+    def _contacts(self, velocity, delta, dist2, i, j, i_leads, direction, standing) -> np.ndarray:
+        """An agent touching another stops pressing on it: its velocity loses the part towards the
+        other, so the two slide past each other instead of jamming (a leader to a shared goal keeps
+        its velocity: the one behind gives way). With a standing leader straight ahead, the one
+        behind waits (`waiting`) until that one moves on."""
+        self.waiting[:] = False
+        dist = np.sqrt(dist2)
+        touching = np.flatnonzero(dist - self.radius[i] - self.radius[j] <= self.cap + self.field.contact_tolerance)
+        if not len(touching):
+            return velocity
+        a, b, lead = i[touching], j[touching], i_leads[touching]
+        u = delta[touching] / np.maximum(dist[touching], 1e-12)[:, None]  # from a towards b
+        out = velocity.copy()
+        for agent, toward, exempt in ((a, u, lead == 1), (b, -u, lead == -1)):
+            pressing = np.where(exempt, 0.0, np.maximum(np.einsum("ij,ij->i", velocity[agent], toward), 0.0))
+            np.subtract.at(out, agent, toward * pressing[:, None])
+        follower = np.where(lead == 1, b, a)
+        leader = np.where(lead == 1, a, b)
+        toward_leader = np.where((lead == 1)[:, None], -u, u)
+        ahead = (lead != 0) & (np.einsum("ij,ij->i", toward_leader, direction[follower]) >= WAIT_CONE) & standing[leader]
+        self.waiting[follower[ahead]] = True
+        out[self.waiting] = 0.0
+        return out
+
+    def _shares(self, pos, active, i, j):
+        """How much of a pair's separation each agent takes: none for one that may not move, or that
+        leads the other to their shared goal."""
+        move_i, move_j = active[i].astype(float), active[j].astype(float)
+        i_leads = self._leads(pos, i, j)
+        both = move_i * move_j > 0
+        move_i = np.where(both & (i_leads == 1), 0.0, move_i)
+        move_j = np.where(both & (i_leads == -1), 0.0, move_j)
+        total = np.maximum(move_i + move_j, 1.0)
+        return move_i / total, move_j / total
 
     def _keep_valid(self, pos, new, centers, near, i, j) -> np.ndarray:
         """Undo the step of every agent that would penetrate a static obstacle or another agent,

@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 BIAS = 0.2  # |lateral share of the normal| below which an obstacle counts as dead ahead
+HOLD = 0.75  # the largest share of the attraction's speed that repulsions may take back
 
 
 def repulsion_magnitude(d, reach, k):
@@ -31,13 +32,16 @@ def right_of(normal):
     return right
 
 
-def attraction(positions, goals, max_speed, slowdown_distance, step):
-    """Unit direction to the goal, the attraction velocity (full speed, slowing inside
-    `slowdown_distance`, never overshooting the goal within one step) and the approach factor
-    `min(1, distance / slowdown_distance)` that scales the repulsions near the goal."""
+def attraction(positions, goals, max_speed, slowdown_distance, step, route=None):
+    """Unit direction to the goal (or along the way `route(positions, straight)` gives), the
+    attraction velocity (full speed, slowing inside `slowdown_distance`, never overshooting the goal
+    within one step) and the approach factor `min(1, distance / slowdown_distance)` that scales the
+    repulsions near the goal."""
     to_goal = goals - positions
     dist = np.sqrt(np.einsum("ij,ij->i", to_goal, to_goal))
     direction = to_goal / np.maximum(dist, 1e-12)[:, None]
+    if route is not None:
+        direction = route(positions, direction)
     approach = np.minimum(dist / slowdown_distance, 1.0)
     speed = np.minimum(max_speed * approach, dist / step)
     return direction, direction * speed[:, None], approach
@@ -55,19 +59,22 @@ def choose_sides(side, d, normal, reach, direction):
 
 def obstacle_field(d, normal, reach, k, direction, tangential, side):
     """Summed repulsion (N, 3) on N agents with ranges `reach (N,)` from M obstacles of values `k (M,)`,
-    sidestepping on the chosen `side` (N, M)."""
+    sidestepping on the chosen `side` (N, M) by the share `tangential` (a number, or (N, 1) per agent)."""
     w = repulsion_magnitude(d, reach[:, None], k[None, :])
     ahead = np.maximum(-np.einsum("nmi,ni->nm", normal, direction), 0.0)
-    return np.einsum("nm,nmi->ni", w, normal + tangential * (side * ahead)[..., None] * right_of(normal))
+    return np.einsum("nm,nmi->ni", w, normal + (tangential * side * ahead)[..., None] * right_of(normal))
 
 
-def pair_field(delta, dist, radius, reach, k, direction, i, j, tangential):
+def pair_field(delta, dist, radius, reach, k, direction, i, j, tangential, i_deaf=None, j_deaf=None):
     """Summed repulsion (N, 3) between agents over the pairs (i, j) with offsets `delta = p_j - p_i`:
-    each agent feels the other's body. Works per component on flat arrays (the hot loop of crowds)."""
+    each agent feels the other's body, except where `i_deaf`/`j_deaf` (per pair) say it does not.
+    Works per component on flat arrays (the hot loop of crowds)."""
     inv = 1.0 / np.maximum(dist, 1e-12)
     ux, uy, uz = delta[:, 0] * inv, delta[:, 1] * inv, delta[:, 2] * inv  # unit vector from i towards j
     w_i = repulsion_magnitude(dist - radius[j], reach[i], k[j])
     w_j = repulsion_magnitude(dist - radius[i], reach[j], k[i])
+    if i_deaf is not None:
+        w_i, w_j = np.where(i_deaf, 0.0, w_i), np.where(j_deaf, 0.0, w_j)
     d_i, d_j = direction[i], direction[j]
     side_i = tangential * w_i * np.maximum(ux * d_i[:, 0] + uy * d_i[:, 1] + uz * d_i[:, 2], 0.0)
     side_j = tangential * w_j * np.maximum(-(ux * d_j[:, 0] + uy * d_j[:, 1] + uz * d_j[:, 2]), 0.0)
@@ -77,6 +84,16 @@ def pair_field(delta, dist, radius, reach, k, direction, i, j, tangential):
     fy = np.bincount(j, w_j * uy, n) - np.bincount(i, w_i * uy, n)
     fz = np.bincount(j, w_j * uz - side_j * ux, n) - np.bincount(i, w_i * uz - side_i * ux, n)
     return np.stack([fx, fy, fz], axis=-1)
+
+
+def keep_progress(push, direction, attraction):
+    """The repulsion `push`, scaled down where its component against `direction` exceeds `HOLD` of
+    the attraction's speed: the field bends and slows an agent but never holds it still or turns it
+    back (scaling keeps the push's own direction, so a strong push adds no sideways swing)."""
+    speed = np.sqrt(np.einsum("ij,ij->i", attraction, attraction))
+    against = -np.einsum("ij,ij->i", push, direction)
+    scale = np.minimum(1.0, HOLD * speed / np.maximum(against, 1e-12))
+    return push * scale[:, None]
 
 
 def clamp(velocity, max_speed):

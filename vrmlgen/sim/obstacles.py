@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..scenario.model import MeshObstacle, Motion, Obstacle, PlaneObstacle, SphereObstacle, WallObstacle
-from . import detect
+from ..scenario.model import Motion, Obstacle, PlaneObstacle, WallObstacle
+from . import detect, meshes
 
 
 class Path:
@@ -131,17 +131,18 @@ def _groups(obstacles) -> list[_Group]:
     by_shape: dict[str, list[tuple[int, Obstacle]]] = {}
     for m, o in enumerate(obstacles):
         o = o.as_box() if isinstance(o, WallObstacle) else o
-        shape = "sphere" if isinstance(o, MeshObstacle) else o.KIND
-        by_shape.setdefault(shape, []).append((m, o))
+        by_shape.setdefault(o.KIND, []).append((m, o))
     groups = []
     for shape, members in by_shape.items():
         index = np.array([m for m, _ in members])
         items = [o for _, o in members]
         if shape == "sphere":
-            radii = [o.radius if isinstance(o, SphereObstacle) else o.scale * o.loaded_mesh.radius for o in items]
-            groups.append(_Group(index, (np.array(radii),), detect.sphere_distance))
+            groups.append(_Group(index, (np.array([o.radius for o in items]),), detect.sphere_distance))
         elif shape == "box":
             groups.append(_Group(index, (np.array([o.size for o in items]) / 2, np.array([o.yaw for o in items])), detect.box_distance))
+        elif shape == "mesh":
+            fields = tuple(meshes.field_of(o.loaded_mesh) for o in items)
+            groups.append(_Group(index, (fields, np.array([o.scale for o in items]), np.array([o.yaw for o in items])), meshes.mesh_distance))
         elif shape == "cylinder":
             groups.append(_Group(index, (np.array([o.radius for o in items]), np.array([o.height for o in items]) / 2), detect.cylinder_distance))
         else:
@@ -156,6 +157,9 @@ def _bounds(group) -> np.ndarray:
         return np.linalg.norm(group.params[0], axis=1)
     if group.distance is detect.cylinder_distance:
         return np.hypot(*group.params)
+    if group.distance is meshes.mesh_distance:
+        fields, scales, _ = group.params
+        return scales * np.array([f.radius for f in fields])
     return np.full(len(group.index), np.inf)  # planes are unbounded
 
 

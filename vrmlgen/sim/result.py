@@ -13,7 +13,8 @@ import numpy as np
 from ..atomic import write_bytes
 
 _ARRAYS = ("times", "positions", "headings", "obstacle_positions", "spd_detect", "ssd_detect")
-EVENT_KINDS = ("detect_start", "detect_end", "contact_start", "contact_end")
+EVENT_KINDS = ("detect_start", "detect_end", "contact_start", "contact_end", "pushed")
+STATUSES = ("arrived", "held back", "stopped", "en route", "no way")
 
 
 @dataclass(frozen=True)
@@ -23,7 +24,7 @@ class Event:
     time: float
     agent: str
     other: str
-    kind: str  # one of EVENT_KINDS
+    kind: str  # one of EVENT_KINDS; "pushed": a moving obstacle moved the agent faster than its max_speed
     method: str  # "SPD" (box, wall, plane) or "SSD" (sphere, cylinder, mesh, agent)
 
 
@@ -38,9 +39,11 @@ class AgentMetrics:
     V_norm: float
     unit: list[float]  # V / |V| (its norm is 1; its components do not add to 1)
     path_length: float
-    arrival_time: float | None
-    reached: bool
+    arrival_time: float | None  # when it last entered the goal region and stayed in it to the end
+    reached: bool  # in the goal region at the end
     min_clearance: dict  # {"obstacles": {name: gap}, "agents": gap}; gaps surface to surface, m
+    status: str = "arrived"  # one of STATUSES, at the end of the run
+    final_distance: float = 0.0  # from the goal at the end, m
 
 
 @dataclass(frozen=True, eq=False)

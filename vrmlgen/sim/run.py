@@ -38,13 +38,18 @@ def simulate(scenario: Scenario, search=None) -> SimResult:
         np.minimum.at(agent_gap, j, gap)
 
     names = tuple(a.name for a in scenario.agents)
+    goal_radius = np.array([a.goal_radius or scenario.field.arrival_tolerance for a in scenario.agents])
+    no_way = np.zeros(n, bool) if sim.navigation is None else sim.navigation.unreachable
+    events = analysis.collect_events(times, names, obstacles.names, obstacles.methods, detect, contact, pair_frames)
+    events += analysis.pushed_events(times, positions, sim.max_speed, names, obstacles, track)
+    order = {"detect_start": 0, "contact_start": 1, "pushed": 2, "contact_end": 3, "detect_end": 4}
     return SimResult(
         name=scenario.name, times=times, positions=positions, headings=headings, agent_names=names,
         obstacle_names=tuple(obstacles.names),
         dynamic_names=tuple(name for name, dyn in zip(obstacles.names, obstacles.dynamic) if dyn),
         obstacle_positions=track[:, obstacles.dynamic], spd_detect=(detect & spd).any(axis=2), ssd_detect=ssd_detect,
-        events=analysis.collect_events(times, names, obstacles.names, obstacles.methods, detect, contact, pair_frames),
-        metrics=analysis.agent_metrics(times, positions, positions[0], sim.goals, sim.radius, names,
+        events=tuple(sorted(events, key=lambda e: (e.time, e.agent, order[e.kind], e.other))),
+        metrics=analysis.agent_metrics(times, positions, positions[0], sim.goals, sim.radius, sim.sensor, goal_radius, names,
                                        obstacles.names, (d - sim.radius[None, :, None]).min(axis=0, initial=np.inf),
-                                       agent_gap, scenario.field.arrival_tolerance),
+                                       agent_gap, no_way),
     )
