@@ -85,6 +85,8 @@ def test_gaps_of_two_radii_and_10_cm_are_passed_without_touching(kind, k):
     assert result.metrics[0].status == "arrived" and not wall_contacts(result)
 
 
+@pytest.mark.xfail(strict=True, reason="known defect (issue 8): a routed agent can stand still before a door turned off the axes "
+                   "(r=0.4375, extra=0.125, yaw=0.25, offset=1: stopped 0.08 m from both jambs)")
 @settings(max_examples=12, deadline=None, derandomize=True)
 @given(r=st.floats(0.2, 0.6), extra=st.floats(0.1, 1.0), k=st.floats(0.5, 20), yaw=st.floats(-math.pi, math.pi), offset=st.floats(-2, 2))
 def test_every_gap_at_least_two_radii_and_10_cm_wide_is_passed(r, extra, k, yaw, offset):

@@ -69,9 +69,9 @@ class Simulation:
         self._static = ~self.obstacles.dynamic
         self.navigation = self._navigation(scenario) if fp.navigation and self._static.any() else None
         self._route = None if self.navigation is None else self.navigation.directions
-        # the sidestep round obstacles unlocks a pure field's dead-locks; a routed agent has none
-        routed = np.zeros(self.n, bool) if self.navigation is None else self.navigation.routed
-        self._obstacle_sidestep = np.where(routed, 0.0, fp.tangential)[:, None]
+        # the sidestep round obstacles unlocks a pure field's dead-locks; with navigation a ground
+        # agent has none (its way is clear or routed), and the sidestep could only push it at a wall
+        self._obstacle_sidestep = np.where(self.ground & fp.navigation, 0.0, fp.tangential)[:, None]
 
     def _navigation(self, scenario):
         static, obstacles = self._static, self.obstacles
@@ -238,7 +238,7 @@ class Simulation:
         ahead = (lead != 0) & (np.einsum("ij,ij->i", toward_leader, direction[follower]) >= WAIT_CONE) & standing[leader]
         self.waiting[follower[ahead]] = True
         out[self.waiting] = 0.0
-        return out
+        return out * self.axes
 
     def _shares(self, pos, active, i, j):
         """How much of a pair's separation each agent takes: none for one that may not move, or that
