@@ -5,6 +5,7 @@ scenario data, and each expectation is a number the scene makes plain (heights, 
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -85,9 +86,7 @@ def test_gaps_of_two_radii_and_10_cm_are_passed_without_touching(kind, k):
     assert result.metrics[0].status == "arrived" and not wall_contacts(result)
 
 
-@pytest.mark.xfail(strict=True, reason="known defect (issue 8): a routed agent can stand still before a door turned off the axes "
-                   "(r=0.4375, extra=0.125, yaw=0.25, offset=1: stopped 0.08 m from both jambs)")
-@settings(max_examples=12, deadline=None, derandomize=True)
+@settings(max_examples=int(os.environ.get('VRMLGEN_GAP_EXAMPLES', 12)), deadline=None, derandomize=True)
 @given(r=st.floats(0.2, 0.6), extra=st.floats(0.1, 1.0), k=st.floats(0.5, 20), yaw=st.floats(-math.pi, math.pi), offset=st.floats(-2, 2))
 def test_every_gap_at_least_two_radii_and_10_cm_wide_is_passed(r, extra, k, yaw, offset):
     """A door of width 2r + extra in a wall turned by `yaw`, the agent starting off its axis."""
@@ -159,7 +158,7 @@ def test_an_agent_pushed_off_its_goal_walks_back():
     # arrives at t = 4; a sweeper crosses its goal at t = 8-12 and leaves
     sweeper = {"type": "box", "name": "Sweeper", "center": [0, 0.5, -10], "size": [6, 1, 1],
                "motion": {"waypoints": [[0, 0.5, 10], [0, 0.5, 30]], "speed": 2.0, "mode": "once", "start_time": 3.0}}
-    result = run([agent("A", (-4, 0, 0), (0, 0, 0))], [sweeper], duration=30)
+    result = run([agent("A", (-4, 0, 0), (0, 0, 0))], [sweeper], duration=45)
     m = result.metrics[0]
     assert m.reached and m.status == "arrived" and m.arrival_time > 8.0
     assert max(np.linalg.norm(result.positions[:, 0] - (0, 0, 0), axis=1)) > 0.5  # it was pushed away

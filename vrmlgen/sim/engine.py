@@ -67,14 +67,19 @@ class Simulation:
         self.search = search or neighbors.for_size(self.n)
         self._any_dynamic = bool(self.obstacles.dynamic.any())
         self._static = ~self.obstacles.dynamic
-        self.navigation = self._navigation(scenario) if fp.navigation and self._static.any() else None
+        # the route goes round what the field is meant to avoid: static obstacles that are repulsive
+        walls = self._static & np.array([o.repulsive for o in scenario.obstacles], bool)
+        self.navigation = self._navigation(scenario, walls) if fp.navigation and walls.any() and self.ground.any() else None
+        self._walls = walls
         self._route = None if self.navigation is None else self.navigation.directions
         # the sidestep round obstacles unlocks a pure field's dead-locks; with navigation a ground
-        # agent has none (its way is clear or routed), and the sidestep could only push it at a wall
-        self._obstacle_sidestep = np.where(self.ground & fp.navigation, 0.0, fp.tangential)[:, None]
+        # agent has none among the static obstacles (its way is clear or routed round them), and the
+        # sidestep could only push it at a wall: it is kept for the moving obstacles the route ignores
+        routed_past = (self.ground & fp.navigation)[:, None] & self._static[None, :]
+        self._obstacle_sidestep = np.where(routed_past, 0.0, fp.tangential)
 
-    def _navigation(self, scenario):
-        static, obstacles = self._static, self.obstacles
+    def _navigation(self, scenario, static):
+        obstacles = self.obstacles
 
         def static_surface(points):
             return obstacles.surface(points, obstacles.start)[0][:, static].min(axis=1)
@@ -85,12 +90,16 @@ class Simulation:
             lo = (obstacles.start[finite] - obstacles.bound[finite, None]).min(axis=0)
             hi = (obstacles.start[finite] + obstacles.bound[finite, None]).max(axis=0)
             extent = (lo[0], hi[0], lo[2], hi[2])
-        return Navigation.build(static_surface, extent, self.positions, self.goals, self.radius, self.sensor, self.ground, scenario.world.bounds)
+        return Navigation(static_surface, extent, self.positions, self.goals, self.radius, self.sensor, self.ground, scenario.world.bounds)
 
     def step(self) -> None:
-        """Advance one time step (several sub-steps if the speeds demand it)."""
+        """Advance one time step (several sub-steps if the speeds demand it); then bring the routes up
+        to date with where the agents stand."""
         for _ in range(self.substeps):
             self._substep()
+        if self.navigation is not None:
+            d, _ = self.obstacles.surface(self.positions, self.obstacles.start, self.sensor)
+            self.navigation.refresh(self.positions, (d[:, self._walls] <= self.sensor[:, None]).any(axis=1))
 
     def _substep(self) -> None:
         t1 = self.t + self.h

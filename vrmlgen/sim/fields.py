@@ -59,7 +59,7 @@ def choose_sides(side, d, normal, reach, direction):
 
 def obstacle_field(d, normal, reach, k, direction, tangential, side):
     """Summed repulsion (N, 3) on N agents with ranges `reach (N,)` from M obstacles of values `k (M,)`,
-    sidestepping on the chosen `side` (N, M) by the share `tangential` (a number, or (N, 1) per agent)."""
+    sidestepping on the chosen `side` (N, M) by the share `tangential` (a number, or (N, M))."""
     w = repulsion_magnitude(d, reach[:, None], k[None, :])
     ahead = np.maximum(-np.einsum("nmi,ni->nm", normal, direction), 0.0)
     return np.einsum("nm,nmi->ni", w, normal + (tangential * side * ahead)[..., None] * right_of(normal))

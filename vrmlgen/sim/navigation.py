@@ -2,7 +2,8 @@
 
 Eq. 6 only sees what is near, so a pure potential field stops in front of a U-shaped wall or a room
 whose door faces away from the goal. For the ground agents whose straight way to the goal is blocked
-by a static obstacle, one field per (goal, radius, height) gives the time T(x, z) to walk to the goal,
+by a static obstacle (at the start, or later, once the field has pushed them off a clear line), one
+field per (goal, radius, height) gives the time T(x, z) to walk to the goal,
 computed once by fast marching (scikit-fmm) on a grid of the ground. Walking is slower where the
 clearance is small, so routes keep to the middle of doors and corridors. The attraction follows -∇T;
 eq. 6 still does the avoiding and the engine's no-overlap step has the last word. A start that the
@@ -21,46 +22,66 @@ CHUNK = 8192  # grid points per distance query (bounds the (points, obstacles, 3
 
 
 class Navigation:
-    """Route directions for the agents that need them; `directions(pos, straight)` applies them."""
+    """Routes for the ground agents whose straight way is blocked: `route(agents, positions)` gives
+    them one (checked at the start and again whenever an agent near a wall finds its way blocked),
+    `directions(positions, straight)` applies them."""
 
-    def __init__(self, fields: list[tuple[np.ndarray, "_Field"]], unreachable: np.ndarray):
-        self.fields = fields  # (agent indices, field)
-        self.unreachable = unreachable  # (N,) bool: the field does not reach the start
-        self.routed = np.zeros(len(unreachable), bool)  # (N,) bool: follows a field
-        for index, _ in fields:
-            self.routed[index] = ~unreachable[index]
-
-    @classmethod
-    def build(cls, static_surface, bounded_extent, starts, goals, radius, sensor, ground, world_bounds=None) -> Navigation | None:
-        """Fields for the ground agents whose straight way is blocked; None when no agent needs one.
-
-        `static_surface(points) -> (P,)` is the distance to the nearest static obstacle's surface;
+    def __init__(self, static_surface, bounded_extent, starts, goals, radius, sensor, ground, world_bounds=None):
+        """`static_surface(points) -> (P,)` is the distance to the nearest static obstacle's surface;
         `bounded_extent` the (xmin, xmax, zmin, zmax) of the bounded static obstacles (or None)."""
-        blocked = np.flatnonzero(ground & _blocked_straight(static_surface, starts, goals, radius))
-        if not len(blocked):
-            return None
-        groups: dict[tuple, list[int]] = {}
-        for a in blocked:
-            groups.setdefault((*np.round(goals[a], 6), radius[a], sensor[a]), []).append(int(a))
-        grid = _Grid.around(np.vstack([starts[blocked], goals[blocked]]), bounded_extent, float(sensor[blocked].max()) + 1.0,
-                            float(radius[blocked].min()), world_bounds)
-        clearances: dict[float, np.ndarray] = {}
-        fields, unreachable = [], np.zeros(len(starts), bool)
-        for (gx, gy, gz, r, reach), members in groups.items():
-            if gy not in clearances:
-                clearances[gy] = grid.distances(static_surface, gy)
-            field = _Field.solve(grid, clearances[gy], np.array([gx, gz]), r, reach)
-            index = np.array(members)
-            unreachable[index] = ~field.reaches(starts[index])
-            fields.append((index, field))
-        return cls(fields, unreachable)
+        self.static_surface, self.goals, self.radius, self.sensor = static_surface, goals, radius, sensor
+        self.ground = ground
+        walkers = np.flatnonzero(ground)
+        self.grid = _Grid.around(np.vstack([starts[walkers], goals[walkers]]), bounded_extent, float(sensor[walkers].max()) + 1.0,
+                                 float(radius[walkers].min()), world_bounds)
+        self._clearances: dict[float, np.ndarray] = {}
+        self._fields: dict[tuple, _Field] = {}
+        self._members: dict[tuple, list[int]] = {}
+        self.routed = np.zeros(len(starts), bool)  # (N,) has a field
+        self.unreachable = np.zeros(len(starts), bool)  # (N,) the field does not reach where it stands
+        self.direct = np.zeros(len(starts), bool)  # (N,) routed, but the straight way is clear now
+        self.route(self.blocked(walkers, starts), starts)
+
+    def refresh(self, positions, near_walls) -> None:
+        """Route the agents near a wall whose straight way has become blocked; let the routed ones
+        whose straight way is clear again walk it (the field is coarser than the exact repulsion that
+        centres them in a door)."""
+        fresh = np.flatnonzero(self.ground & ~self.routed & ~self.unreachable & near_walls)
+        self.route(self.blocked(fresh, positions), positions)
+        routed = np.flatnonzero(self.routed)
+        self.direct[routed] = True
+        self.direct[self.blocked(routed, positions)] = False
+
+    def blocked(self, agents, positions) -> np.ndarray:
+        """Those of `agents` whose straight way from `positions` to the goal meets a static obstacle."""
+        agents = np.asarray(agents, int)
+        if not len(agents):
+            return agents
+        return agents[_blocked_straight(self.static_surface, positions[agents], self.goals[agents], self.radius[agents])]
+
+    def route(self, agents, positions) -> None:
+        """Give each of `agents` the field of its (goal, radius, height, sensor)."""
+        for a in agents:
+            key = (*np.round(self.goals[a], 6), float(self.radius[a]), float(self.sensor[a]))
+            if key not in self._fields:
+                gx, gy, gz, r, reach = key
+                if gy not in self._clearances:
+                    self._clearances[gy] = self.grid.distances(self.static_surface, gy)
+                self._fields[key] = _Field.solve(self.grid, self._clearances[gy], np.array([gx, gz]), r, reach)
+                self._members[key] = []
+            reaches = bool(self._fields[key].reaches(positions[a : a + 1])[0])
+            self.unreachable[a], self.routed[a] = not reaches, reaches
+            if reaches:
+                self._members[key].append(int(a))
 
     def directions(self, positions, straight) -> np.ndarray:
         """`straight` (N, 3) unit directions to the goals, with the routed agents' replaced by -∇T."""
         out = straight.copy()
-        for index, field in self.fields:
-            index = index[~self.unreachable[index]]
-            out[index] = field.direction(positions[index], straight[index])
+        for key, members in self._members.items():
+            index = np.array(members, int)
+            index = index[~self.direct[index]]
+            if len(index):
+                out[index] = self._fields[key].direction(positions[index], straight[index])
         return out
 
 
@@ -105,7 +126,7 @@ class _Grid:
             lo = np.maximum(lo, (world_bounds[0] - radius, world_bounds[2] - radius))
             hi = np.minimum(hi, (world_bounds[1] + radius, world_bounds[3] + radius))
         size = hi - lo
-        cell = max(radius / 4, math.sqrt(size[0] * size[1] / MAX_CELLS))
+        cell = max(radius / 8, math.sqrt(size[0] * size[1] / MAX_CELLS))
         shape = (int(math.ceil(size[1] / cell)) + 1, int(math.ceil(size[0] / cell)) + 1)
         return cls(float(lo[0]), float(lo[1]), cell, shape)
 
@@ -175,7 +196,7 @@ def _filled(time, reached, cell) -> np.ndarray:
     if reached.all() or not reached.any():
         return np.where(reached, values, 0.0)
     depth, (r, c) = ndimage.distance_transform_edt(~reached, return_indices=True)
-    return np.where(reached, values, values[r, c] + depth * cell / SLOWEST)
+    return np.where(reached, values, values[r, c] + depth * cell)
 
 
 def _bilinear(grid, rows, cols) -> np.ndarray:
