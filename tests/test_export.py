@@ -210,3 +210,14 @@ def test_cli_export_from_a_saved_result(tmp_path):
     assert (tmp_path / "a" / "ssd_demo.x3d").read_bytes() == (tmp_path / "b" / "ssd_demo.x3d").read_bytes()
     wrong = run_cli("export", EXAMPLES / "spd_demo.toml", "--out", tmp_path / "c", "--result", tmp_path / "ssd_demo.npz")
     assert wrong.returncode == 2 and "are not the scenario's" in wrong.stderr
+
+
+@pytest.mark.parametrize("example", ["corridor", "doorway", "evacuation", "u_trap", "city_blocks"])
+def test_the_real_world_examples_export_valid_worlds(tmp_path, example):
+    """The examples of walls, doors, crowds and city blocks export like the paper's: X3D valid against
+    the Web3D schema, VRML97 and X3D read by Castle without a message."""
+    done = run_cli("export", EXAMPLES / f"{example}.toml", "--out", tmp_path, "--format", "wrl,x3d")
+    assert done.returncode == 0, done.stderr
+    assert xsd_errors(tmp_path / f"{example}.x3d") == []
+    for ext in ("wrl", "x3d"):
+        assert castle_messages(tmp_path / f"{example}.{ext}") == (0, "")
