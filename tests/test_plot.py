@@ -134,3 +134,19 @@ def test_cli_plot_errors(write, tmp_path):
     assert not (tmp_path / "out").exists()
     ok = run_cli("plot", saved / "scenario.npz", "--scenario", path, "--out", tmp_path / "out", "--format", "png")
     assert ok.returncode == 0 and (tmp_path / "out" / "scenario-paths.png").stat().st_size > 10_000
+
+
+def test_a_mesh_is_drawn_by_its_shadow_with_its_hole_open(tmp_path):
+    import trimesh
+
+    from vrmlgen.plots.figures import _footprint
+
+    ring = trimesh.creation.torus(major_radius=2, minor_radius=0.5)  # the hole's axis is +Z: turn it to +Y
+    ring.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0]))
+    ring.export(tmp_path / "ring.obj")
+    scenario = from_dict({"agents": [{"name": "A", "start": [-6, 0, 0], "goal": [-6, 0, 5]}],
+                          "obstacles": [{"type": "mesh", "name": "Ring", "file": "ring.obj", "center": [1, 0, 2], "scale": 2}]},
+                         source=tmp_path / "s.toml")
+    shadow = _footprint(scenario.obstacles[0], 1.0, 2.0).get_path()
+    assert shadow.contains_point((1 + 4, 2)) and shadow.contains_point((1, 2 - 4))  # on the ring (radius 2 x scale 2)
+    assert not shadow.contains_point((1, 2)) and not shadow.contains_point((1 + 5.5, 2))  # the hole, and beyond the rim

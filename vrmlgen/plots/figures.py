@@ -13,7 +13,8 @@ import math
 import numpy as np
 from matplotlib import rc_context
 from matplotlib.figure import Figure
-from matplotlib.patches import Circle, Polygon, Rectangle
+from matplotlib.patches import Circle, PathPatch, Polygon, Rectangle
+from matplotlib.path import Path
 
 from ..batch import unique_stems
 from ..scenario.model import BoxObstacle, CylinderObstacle, MeshObstacle, PlaneObstacle, SphereObstacle, WallObstacle
@@ -236,17 +237,31 @@ def _obstacles(ax, run: Run) -> None:
 
 
 def _footprint(shape, x: float, z: float, **style):
-    """The obstacle's outline on the x-z plane: circles for round shapes (a mesh by its bounding
-    sphere, as detection uses), the turned rectangle of a box."""
+    """The obstacle's outline on the x-z plane: circles for round shapes, the turned rectangle of a
+    box, the shadow of a mesh's triangles (its holes stay open, as detection sees them)."""
     if isinstance(shape, (SphereObstacle, CylinderObstacle)):
         return Circle((x, z), shape.radius, **style)
+    c, s = math.cos(shape.yaw), math.sin(shape.yaw)
     if isinstance(shape, MeshObstacle):
-        return Circle((x, z), shape.scale * shape.loaded_mesh.radius, **style)
+        return _mesh_shadow(shape.loaded_mesh.vertices * shape.scale, shape.loaded_mesh.faces, x, z, c, s, **style)
     assert isinstance(shape, BoxObstacle)
-    half_x, half_z, c, s = shape.size[0] / 2, shape.size[2] / 2, math.cos(shape.yaw), math.sin(shape.yaw)
+    half_x, half_z = shape.size[0] / 2, shape.size[2] / 2
     local = [(-half_x, -half_z), (half_x, -half_z), (half_x, half_z), (-half_x, half_z)]
     # a turn by yaw about +Y takes (x, z) to (x·cos + z·sin, -x·sin + z·cos)
     return Polygon([(x + u * c + v * s, z - u * s + v * c) for u, v in local], closed=True, **style)
+
+
+def _mesh_shadow(vertices, faces, x: float, z: float, c: float, s: float, **style):
+    """The union of a turned mesh's triangles seen from above, as one patch: every triangle wound
+    the same way, so that the fill (non-zero rule) covers each point they cover once."""
+    ground = np.stack([x + vertices[:, 0] * c + vertices[:, 2] * s, z - vertices[:, 0] * s + vertices[:, 2] * c], axis=-1)
+    tri = ground[faces]  # (F, 3, 2)
+    e1, e2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
+    clockwise = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0] < 0
+    tri[clockwise] = tri[clockwise][:, ::-1]
+    points = np.concatenate([tri, tri[:, :1]], axis=1).reshape(-1, 2)
+    codes = np.tile([Path.MOVETO, Path.LINETO, Path.LINETO, Path.CLOSEPOLY], len(tri))
+    return PathPatch(Path(points, codes), **style)
 
 
 def _plane(ax, plane: PlaneObstacle, height: float) -> None:

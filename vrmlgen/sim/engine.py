@@ -64,6 +64,9 @@ class Simulation:
         self.obstacle_reach = np.maximum(self.sensor, self.radius + self.cap) + SKIN
         self.sides = np.zeros((self.n, len(self.obstacles)))  # the side each agent passes each obstacle on
         self.waiting = np.zeros(self.n, bool)  # stands behind an agent that stands at (or waits for) the same goal
+        _, self.goal_id = np.unique(self.goals, axis=0, return_inverse=True)  # agents with one goal share an id
+        self.goal_id = self.goal_id.reshape(-1)
+        self._shared_goals = len(np.unique(self.goal_id)) < self.n
         self.search = search or neighbors.for_size(self.n)
         self._any_dynamic = bool(self.obstacles.dynamic.any())
         self._static = ~self.obstacles.dynamic
@@ -178,6 +181,7 @@ class Simulation:
             rise = np.where(planar, pos[j, 1] - pos[i, 1], 0.0)
             target = np.sqrt(np.maximum(target**2 - rise**2, 0.0))
             flat = np.where(planar[:, None], (1.0, 0.0, 1.0), 1.0)
+        moving = np.union1d(rows, np.concatenate([i, j]))  # only these can be pushed past the speed limit
         for _ in range(RELAX_ITERATIONS):
             pushed = False
             if len(rows):
@@ -198,27 +202,28 @@ class Simulation:
                     pushed = True
             if not pushed:
                 break
-            new = self._within_speed(pos, new)
-        if self.bounds is not None:
+            self._within_speed(pos, new, moving)
+        if self.bounds is not None:  # clipping only shortens a step
             new = np.clip(new, *self.bounds)
-        return self._within_speed(pos, new)
-
-    def _within_speed(self, pos, new) -> np.ndarray:
-        """`new` with every step longer than the agent's `max_speed · h` shortened to it."""
-        step = new - pos
-        length = np.sqrt(np.einsum("ij,ij->i", step, step))
-        too_far = length > self.step_cap
-        if too_far.any():
-            new = new.copy()
-            new[too_far] = pos[too_far] + step[too_far] * (self.step_cap[too_far] / length[too_far])[:, None]
         return new
+
+    def _within_speed(self, pos, new, rows) -> None:
+        """Shorten in place every step of agents `rows` longer than the agent's `max_speed · h`."""
+        step = new[rows] - pos[rows]
+        length = np.sqrt(np.einsum("ij,ij->i", step, step))
+        too_far = length > self.step_cap[rows]
+        if too_far.any():
+            k = rows[too_far]
+            new[k] = pos[k] + step[too_far] * (self.step_cap[k] / length[too_far])[:, None]
 
     def _leads(self, pos, i, j) -> np.ndarray:
         """Per pair: +1 when i leads j to their shared goal (it is nearer to it; ties go to i, the
         lower index), -1 when j leads, 0 for different goals. The leader goes first: it neither feels
         nor gives way to the agent behind it, so a crowd converging on one goal never locks into a
         ring around it."""
-        same_goal = np.all(self.goals[i] == self.goals[j], axis=1)
+        if not self._shared_goals:
+            return np.zeros(len(i), np.int8)
+        same_goal = self.goal_id[i] == self.goal_id[j]
         if not same_goal.any():
             return np.zeros(len(i), np.int8)
         gap = self.goals - pos
