@@ -22,6 +22,7 @@ from .obstacles import ObstacleSet
 
 SKIN = 1e-6  # projections aim this far beyond contact, so a resolved step passes the strict check
 RELAX_ITERATIONS = 16  # passes at most; a pass that pushes nothing ends the relaxation
+CONTACT_PASSES = 4  # velocity passes over the touching pairs
 WAIT_CONE = 0.7  # cos of the half-angle within which a standing agent counts as straight ahead (45 degrees)
 MIN_SLOPE = 0.04  # a ground agent pushed out along a surface this steep (|n_xz|² below it) moves at most 25 x the depth
 
@@ -45,6 +46,8 @@ class Simulation:
         )
         self.ground = np.array([(a.motion or scenario.world.motion) == "ground" for a in agents], bool)
         self.axes = np.where(self.ground[:, None], (1.0, 0.0, 1.0), 1.0)  # the directions each agent may move in
+        # every agent walks at one height: no pair of agents is offset in y, nor pushes along it
+        self._level = bool(self.ground.all() and (self.positions[:, 1] == self.positions[:1, 1]).all())
         self.obstacles = ObstacleSet(scenario.obstacles, fp.obstacle_repulsion)
         bounds = scenario.world.bounds
         self.bounds = None if bounds is None else (np.array([bounds[0], -np.inf, bounds[2]]), np.array([bounds[1], np.inf, bounds[3]]))
@@ -150,8 +153,8 @@ class Simulation:
             self.sides = fields.choose_sides(self.sides, d, normal, self.sensor, direction)
             if self.sides.any():
                 push += fields.obstacle_field(d, normal, self.sensor, self.obstacles.repulsion, direction, self._obstacle_sidestep, self.sides)
-        # obstacles' repulsion may slow an agent down but never stop it or turn it back: only bodies block
-        push = fields.keep_progress(push, direction, velocity)
+                # obstacles' repulsion may slow an agent down but never stop it or turn it back: only bodies block
+                push = fields.keep_progress(push, direction, velocity)
         i_leads = self._leads(pos, i, j) if len(i) else np.zeros(0, np.int8)
         if len(i) and self.agent_k.any():
             # of two agents sharing a goal only the one behind gives way (and queues: `_contacts`)
@@ -177,11 +180,15 @@ class Simulation:
         if len(i):
             share_i, share_j = self._shares(pos, active, i, j)
             # two ground agents keep their heights: they part along the ground, as far as their heights ask
-            planar = self.ground[i] & self.ground[j]
-            rise = np.where(planar, pos[j, 1] - pos[i, 1], 0.0)
-            target = np.sqrt(np.maximum(target**2 - rise**2, 0.0))
-            flat = np.where(planar[:, None], (1.0, 0.0, 1.0), 1.0)
-        moving = np.union1d(rows, np.concatenate([i, j]))  # only these can be pushed past the speed limit
+            level = self._level
+            if not level:
+                planar = self.ground[i] & self.ground[j]
+                rise = np.where(planar, pos[j, 1] - pos[i, 1], 0.0)
+                target = np.sqrt(np.maximum(target**2 - rise**2, 0.0))
+                flat = np.where(planar[:, None], (1.0, 0.0, 1.0), 1.0)
+        moving = np.zeros(self.n, bool)  # only these can be pushed past the speed limit
+        moving[rows] = moving[i] = moving[j] = True
+        moving = np.flatnonzero(moving)
         for _ in range(RELAX_ITERATIONS):
             pushed = False
             if len(rows):
@@ -191,14 +198,17 @@ class Simulation:
                     new[rows] += self._push_out(depth, normal, rows)
                     pushed = True
             if len(i):
-                delta = (new[j] - new[i]) * flat
+                delta = new[j] - new[i] if level else (new[j] - new[i]) * flat
                 dist = np.sqrt(np.einsum("ij,ij->i", delta, delta))
                 hit = np.flatnonzero(dist < target)
                 if len(hit):
                     push = delta[hit] * ((target[hit] - dist[hit]) / np.maximum(dist[hit], 1e-12))[:, None]
                     a, b = i[hit], j[hit]
-                    np.subtract.at(new, a, push * share_i[hit, None] * self.axes[a])
-                    np.add.at(new, b, push * share_j[hit, None] * self.axes[b])
+                    push_a, push_b = push * share_i[hit, None], push * share_j[hit, None]
+                    if not level:
+                        push_a, push_b = push_a * self.axes[a], push_b * self.axes[b]
+                    np.subtract.at(new, a, push_a)
+                    np.add.at(new, b, push_b)
                     pushed = True
             if not pushed:
                 break
@@ -231,9 +241,9 @@ class Simulation:
         return np.where(same_goal, np.where(left[i] <= left[j], 1, -1), 0).astype(np.int8)
 
     def _contacts(self, velocity, delta, dist2, i, j, i_leads, direction, standing) -> np.ndarray:
-        """An agent touching another stops pressing on it: its velocity loses the part towards the
-        other, so the two slide past each other instead of jamming (a leader to a shared goal keeps
-        its velocity: the one behind gives way). With a standing leader straight ahead, the one
+        """Agents touching each other stop closing in on each other: their velocities lose the
+        closing part (shared, or all from the one behind a leader to a shared goal), so they slide
+        past each other or follow instead of jamming. With a standing leader straight ahead, the one
         behind waits (`waiting`) until that one moves on."""
         self.waiting[:] = False
         dist = np.sqrt(dist2)
@@ -242,17 +252,25 @@ class Simulation:
             return velocity
         a, b, lead = i[touching], j[touching], i_leads[touching]
         u = delta[touching] / np.maximum(dist[touching], 1e-12)[:, None]  # from a towards b
+        # each touching pair's closing speed is taken off, shared (or all from the one behind), a few
+        # Jacobi passes so that an agent touching several others ends up pressing on none of them
+        take_a = np.where(lead == 1, 0.0, np.where(lead == -1, 1.0, 0.5))
         out = velocity.copy()
-        for agent, toward, exempt in ((a, u, lead == 1), (b, -u, lead == -1)):
-            pressing = np.where(exempt, 0.0, np.maximum(np.einsum("ij,ij->i", velocity[agent], toward), 0.0))
-            np.subtract.at(out, agent, toward * pressing[:, None])
-        follower = np.where(lead == 1, b, a)
-        leader = np.where(lead == 1, a, b)
-        toward_leader = np.where((lead == 1)[:, None], -u, u)
-        ahead = (lead != 0) & (np.einsum("ij,ij->i", toward_leader, direction[follower]) >= WAIT_CONE) & standing[leader]
-        self.waiting[follower[ahead]] = True
-        out[self.waiting] = 0.0
-        return out * self.axes
+        for _ in range(CONTACT_PASSES):
+            closing = np.maximum(np.einsum("ij,ij->i", out[a] - out[b], u), 0.0)
+            if not closing.any():
+                break
+            on_a, on_b = closing * take_a, closing * (1 - take_a)
+            for k in (0, 1, 2):
+                out[:, k] += np.bincount(b, u[:, k] * on_b, self.n) - np.bincount(a, u[:, k] * on_a, self.n)
+        if self._shared_goals:
+            follower = np.where(lead == 1, b, a)
+            leader = np.where(lead == 1, a, b)
+            toward_leader = np.where((lead == 1)[:, None], -u, u)
+            ahead = (lead != 0) & (np.einsum("ij,ij->i", toward_leader, direction[follower]) >= WAIT_CONE) & standing[leader]
+            self.waiting[follower[ahead]] = True
+            out[self.waiting] = 0.0
+        return out if self._level else out * self.axes
 
     def _shares(self, pos, active, i, j):
         """How much of a pair's separation each agent takes: none for one that may not move, or that
