@@ -88,8 +88,10 @@ def run_task(task: Task) -> Outcome:
 
 
 def key_metrics(result: SimResult) -> list[dict]:
-    """Per agent: reached, arrival, |V|, path length and the smallest gaps to obstacles and to agents (m)."""
-    return [{"agent": m.name, "reached": m.reached, "arrival_time": m.arrival_time, "V_norm": m.V_norm, "path_length": m.path_length,
+    """Per agent: reached, how the run ended, arrival, |V|, path length, the final distance from the
+    goal and the smallest gaps to obstacles and to agents (m)."""
+    return [{"agent": m.name, "reached": m.reached, "status": m.status, "arrival_time": m.arrival_time, "V_norm": m.V_norm,
+             "path_length": m.path_length, "final_distance": m.final_distance,
              "min_clearance_obstacles": min(m.min_clearance["obstacles"].values(), default=None),
              "min_clearance_agents": m.min_clearance["agents"]} for m in result.metrics]
 

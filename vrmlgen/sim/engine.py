@@ -1,12 +1,16 @@
-"""The engine: attraction plus repulsive fields, then a step that never lets bodies overlap.
+"""The engine: attraction along the way (straight, or routed round walls), repulsive fields, then a
+step that never lets bodies overlap or outrun their speed.
 
-Each sub-step (1) pushes agents out of dynamic obstacles that moved into them, (2) computes the
-velocity `attraction + Σ repulsion` clamped to the maximum speed, (3) proposes the step, relaxes
-it against obstacles and other agents (Jacobi projections; agents pushed by a moving obstacle push
-on) and (4) checks it with SPD/SSD: an agent whose step would still penetrate a static obstacle or
-another agent keeps its previous position, repeated until none does. Previous positions were valid,
-so no such overlap can appear. Only a moving obstacle that pins an agent against something can
-overlap it, and that contact is recorded.
+Ground agents move in the x-z plane at their start height; free agents in 3D. Each sub-step
+(1) pushes agents out of dynamic obstacles that moved into them, (2) computes the velocity
+`attraction + Σ repulsion` (the obstacles' share never holding an agent still), takes the closing
+speed off touching pairs (queues at shared goals) and clamps it to the maximum speed, (3) proposes
+the step and relaxes it against obstacles and other agents (Jacobi projections, each pass ending
+with the speed limit; agents pushed by a moving obstacle push on) and (4) checks it with SPD/SSD:
+an agent whose step would still penetrate a static obstacle or another agent keeps its previous
+position, repeated until none does. Previous positions were valid, so no such overlap can appear.
+Only a moving obstacle that pins an agent against something can overlap it, and that contact is
+recorded.
 """
 
 from __future__ import annotations
@@ -67,8 +71,7 @@ class Simulation:
         self.obstacle_reach = np.maximum(self.sensor, self.radius + self.cap) + SKIN
         self.sides = np.zeros((self.n, len(self.obstacles)))  # the side each agent passes each obstacle on
         self.waiting = np.zeros(self.n, bool)  # stands behind an agent that stands at (or waits for) the same goal
-        _, self.goal_id = np.unique(self.goals, axis=0, return_inverse=True)  # agents with one goal share an id
-        self.goal_id = self.goal_id.reshape(-1)
+        self.goal_id = np.unique(self.goals, axis=0, return_inverse=True)[1].reshape(-1)  # one id per goal point
         self._shared_goals = len(np.unique(self.goal_id)) < self.n
         self.search = search or neighbors.for_size(self.n)
         self._any_dynamic = bool(self.obstacles.dynamic.any())
