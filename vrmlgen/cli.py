@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from contextlib import contextmanager
 from pathlib import Path
 
 from .batch_cli import add_commands as add_batch_commands
@@ -33,12 +34,14 @@ def _parser() -> argparse.ArgumentParser:
     simulate = commands.add_parser("simulate", help="simulate a scenario: trajectories (CSV, NPZ) and metrics (JSON)")
     simulate.add_argument("scenario", type=Path)
     simulate.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    simulate.add_argument("--quiet", action="store_true", help="no progress bar (there is none when stderr is not a terminal)")
     simulate.set_defaults(run=_simulate)
 
     export = commands.add_parser("export", help="simulate (or load a saved result) and write animated worlds")
     export.add_argument("scenario", type=Path)
     export.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
     export.add_argument("--result", type=Path, metavar="NPZ", help="use a result saved by `vrmlgen simulate` instead of simulating")
+    export.add_argument("--quiet", action="store_true", help="no progress bar (there is none when stderr is not a terminal)")
     add_export_options(export)
     export.set_defaults(run=_export)
 
@@ -65,7 +68,8 @@ def _simulate(args) -> int:
     from .sim import simulate
 
     scenario = load_scenario(args.scenario)
-    result = simulate(scenario)
+    with progress_bar(args, "simulate") as progress:
+        result = simulate(scenario, progress=progress)
     stem = safe_stem(scenario.name)
     write_files({
         args.out / f"{stem}.csv": result.to_csv(),
@@ -85,7 +89,11 @@ def _export(args) -> int:
 
     options = ExportOptions.from_args(args)
     scenario = load_scenario(args.scenario)
-    result = SimResult.load_npz(args.result) if args.result else simulate(scenario)
+    if args.result:
+        result = SimResult.load_npz(args.result)
+    else:
+        with progress_bar(args, "simulate") as progress:
+            result = simulate(scenario, progress=progress)
     if args.result and result.agent_names != tuple(a.name for a in scenario.agents):
         raise ExportError(f"{args.result}: the saved result's agents {list(result.agent_names)} are not the scenario's")
     world = options.world(scenario, result)
@@ -96,6 +104,23 @@ def _export(args) -> int:
     for what, (before, after) in world.stats.items():
         print(f"{what.replace('_', ' ')}: {before} -> {after}")
     return 0
+
+
+@contextmanager
+def progress_bar(args, label: str):
+    """A `progress(done, total)` callback drawing a bar on a terminal's stderr (tqdm), or None when
+    stderr is no terminal or `--quiet` is given."""
+    if args.quiet or not sys.stderr.isatty():
+        yield None
+        return
+    from tqdm import tqdm
+
+    with tqdm(desc=label, unit="step", file=sys.stderr, leave=False) as bar:
+        def progress(done: int, total: int) -> None:
+            bar.total = total
+            bar.update(done - bar.n)
+
+        yield progress
 
 
 def metrics_table(result) -> str:

@@ -10,8 +10,9 @@ from .engine import Simulation
 from .result import SimResult
 
 
-def simulate(scenario: Scenario, search=None) -> SimResult:
-    """Precompute every agent's trajectory with the repulsive field, and what its sensor detected."""
+def simulate(scenario: Scenario, search=None, progress=None) -> SimResult:
+    """Precompute every agent's trajectory with the repulsive field, and what its sensor detected;
+    `progress(done, total)`, if given, hears of every step."""
     sim = Simulation(scenario, search)
     steps = max(1, int(round(scenario.world.duration / scenario.world.time_step)))
     positions = np.empty((steps + 1, sim.n, 3))
@@ -20,6 +21,8 @@ def simulate(scenario: Scenario, search=None) -> SimResult:
     for k in range(1, steps + 1):
         sim.step()
         positions[k], headings[k] = sim.positions, sim.headings
+        if progress is not None:
+            progress(k, steps)
     times = np.round(np.arange(steps + 1) * scenario.world.time_step, 9)
 
     obstacles, tol = sim.obstacles, scenario.field.contact_tolerance
