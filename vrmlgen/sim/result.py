@@ -65,13 +65,15 @@ class SimResult:
         return {"agents": [asdict(m) for m in self.metrics]}
 
     def to_csv(self) -> str:
-        """`t,name,x,y,z` rows, time-major, to the micrometre."""
-        n = len(self.agent_names)
-        times = np.char.mod("%.6f", np.repeat(self.times, n))
-        xyz = np.char.mod("%.6f", self.positions.reshape(-1, 3) + 0.0)
-        names = np.tile(np.array(self.agent_names, dtype=object), len(self.times))
-        rows = [",".join(row) for row in zip(times, names, xyz[:, 0], xyz[:, 1], xyz[:, 2])]
-        return "t,name,x,y,z\n" + "".join(f"{row}\n" for row in rows)
+        """`t,name,x,y,z` rows, time-major, to the micrometre (numbers formatted in bulk)."""
+        from ..writers.numbers import join
+
+        names = [f",{name}," for name in self.agent_names]
+        times = join(self.times, 6, row_sep="\n").split("\n")
+        xyz = join(self.positions.reshape(-1, 3), 6, ",", "\n").split("\n")
+        n = len(names)
+        rows = (f"{times[k // n]}{names[k % n]}{row}\n" for k, row in enumerate(xyz))
+        return "t,name,x,y,z\n" + "".join(rows)
 
     def to_npz(self) -> bytes:
         """Every array, the names, events and metrics as one `.npz` archive (deterministic bytes)."""
