@@ -52,7 +52,6 @@ def _parser() -> argparse.ArgumentParser:
 
 def _check(args) -> int:
     from .scenario import load_scenario
-
     from .sim.navigation import unreachable_agents
 
     scenario = load_scenario(args.scenario)

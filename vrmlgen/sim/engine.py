@@ -79,7 +79,6 @@ class Simulation:
         # the route goes round what the field is meant to avoid: static obstacles that are repulsive
         walls = self._static & np.array([o.repulsive for o in scenario.obstacles], bool)
         self.navigation = self._navigation(scenario, walls) if fp.navigation and walls.any() and self.ground.any() else None
-        self._walls = walls
         self._route = None if self.navigation is None else self.navigation.directions
         # the sidestep round obstacles unlocks a pure field's dead-locks; with navigation a ground
         # agent has none among the static obstacles (its way is clear or routed round them), and the
@@ -107,8 +106,7 @@ class Simulation:
         for _ in range(self.substeps):
             self._substep()
         if self.navigation is not None:
-            d, _ = self.obstacles.surface(self.positions, self.obstacles.start, self.sensor)
-            self.navigation.refresh(self.positions, (d[:, self._walls] <= self.sensor[:, None]).any(axis=1))
+            self.navigation.refresh(self.positions)
 
     def _substep(self) -> None:
         t1 = self.t + self.h
@@ -127,13 +125,14 @@ class Simulation:
                 movable = movable | depth.any(axis=1)  # pushed agents may push on in the relaxation
                 d, normal = self.obstacles.surface(pos, centers, self.obstacle_reach)
         i, j, delta, dist2 = self.search.pairs(pos, self.reach)
-        velocity = self._velocity(pos, d, normal, movable, i, j, delta, dist2, standing)
+        i_leads = self._leads(pos, i, j)
+        velocity = self._velocity(pos, d, normal, movable, i, j, delta, dist2, i_leads, standing)
         # only these agents can reach an obstacle within one relaxed step (at most `cap` long)
         near = (d < self.radius[:, None] + self.cap + SKIN).any(axis=1)
         target = self.radius[i] + self.radius[j] + SKIN
         close = np.flatnonzero(dist2 <= (target + 2 * self.cap) ** 2)
         i, j, target = i[close], j[close], target[close]
-        new = self._relax(pos, pos + velocity * self.h, centers, movable, near, i, j, target)
+        new = self._relax(pos, pos + velocity * self.h, centers, movable, near, i, j, target, i_leads[close])
         new = self._keep_valid(previous, new, centers, near, i, j)
         moved = new - previous
         turning = np.einsum("ij,ij->i", moved, moved) > 1e-18
@@ -148,7 +147,7 @@ class Simulation:
         rise = np.einsum("nmi,nmi->nm", flat, flat)  # 1 for free agents; |n_xz|² for ground agents
         return np.einsum("nm,nmi->ni", depth / np.maximum(rise, MIN_SLOPE), flat)
 
-    def _velocity(self, pos, d, normal, active, i, j, delta, dist2, standing) -> np.ndarray:
+    def _velocity(self, pos, d, normal, active, i, j, delta, dist2, i_leads, standing) -> np.ndarray:
         fp = self.field
         direction, velocity, approach = fields.attraction(pos, self.goals, self.max_speed, fp.slowdown_distance, self.h, self._route)
         push = np.zeros_like(pos)
@@ -158,7 +157,6 @@ class Simulation:
                 push += fields.obstacle_field(d, normal, self.sensor, self.obstacles.repulsion, direction, self._obstacle_sidestep, self.sides)
                 # obstacles' repulsion may slow an agent down but never stop it or turn it back: only bodies block
                 push = fields.keep_progress(push, direction, velocity)
-        i_leads = self._leads(pos, i, j) if len(i) else np.zeros(0, np.int8)
         if len(i) and self.agent_k.any():
             # of two agents sharing a goal only the one behind gives way (and queues: `_contacts`)
             push += fields.pair_field(delta, np.sqrt(dist2), self.radius, self.sensor, self.agent_k, direction, i, j,
@@ -173,7 +171,7 @@ class Simulation:
         velocity[~active] = 0.0
         return velocity
 
-    def _relax(self, pos, new, centers, active, near, i, j, target) -> np.ndarray:
+    def _relax(self, pos, new, centers, active, near, i, j, target, i_leads) -> np.ndarray:
         """Jacobi projections of the proposed step against obstacles, agents and bounds, each pass
         ending with the speed limit, until nothing penetrates (or RELAX_ITERATIONS passes); only
         `active` agents move."""
@@ -181,7 +179,7 @@ class Simulation:
         if not (len(rows) or len(i)):  # nothing within reach: the step stands (it is at most `cap` long)
             return new if self.bounds is None else np.clip(new, *self.bounds)
         if len(i):
-            share_i, share_j = self._shares(pos, active, i, j)
+            share_i, share_j = self._shares(active, i, j, i_leads)
             # two ground agents keep their heights: they part along the ground, as far as their heights ask
             level = self._level
             if not level:
@@ -275,11 +273,10 @@ class Simulation:
             out[self.waiting] = 0.0
         return out if self._level else out * self.axes
 
-    def _shares(self, pos, active, i, j):
+    def _shares(self, active, i, j, i_leads):
         """How much of a pair's separation each agent takes: none for one that may not move, or that
         leads the other to their shared goal."""
         move_i, move_j = active[i].astype(float), active[j].astype(float)
-        i_leads = self._leads(pos, i, j)
         both = move_i * move_j > 0
         move_i = np.where(both & (i_leads == 1), 0.0, move_i)
         move_j = np.where(both & (i_leads == -1), 0.0, move_j)

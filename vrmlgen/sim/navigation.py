@@ -42,12 +42,14 @@ class Navigation:
         self.direct = np.zeros(len(starts), bool)  # (N,) routed, but the straight way is clear now
         self.route(self.blocked(walkers, starts), starts)
 
-    def refresh(self, positions, near_walls) -> None:
-        """Route the agents near a wall whose straight way has become blocked; let the routed ones
-        whose straight way is clear again walk it (the field is coarser than the exact repulsion that
-        centres them in a door)."""
-        fresh = np.flatnonzero(self.ground & ~self.routed & ~self.unreachable & near_walls)
-        self.route(self.blocked(fresh, positions), positions)
+    def refresh(self, positions) -> None:
+        """Route the agents within their sensor range of a wall whose straight way has become
+        blocked; let the routed ones whose straight way is clear again walk it (the field is coarser
+        than the exact repulsion that centres them in a door)."""
+        fresh = np.flatnonzero(self.ground & ~self.routed & ~self.unreachable)
+        if len(fresh):
+            fresh = fresh[self.static_surface(positions[fresh]) <= self.sensor[fresh]]
+            self.route(self.blocked(fresh, positions), positions)
         routed = np.flatnonzero(self.routed)
         self.direct[routed] = True
         self.direct[self.blocked(routed, positions)] = False
