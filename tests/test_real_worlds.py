@@ -123,6 +123,14 @@ def test_the_way_round_a_concave_obstacle_is_found(walls, start, goal):
     assert trapped.metrics[0].status == "stopped"
 
 
+def test_the_way_out_of_a_u_round_its_outer_side_is_on_the_grid():
+    """Starting deep inside a U whose bottom faces the goal, the way leads out of the opening and round
+    an arm's outer face, 0.1 m beyond the walls' extent: the navigation grid reaches past them."""
+    u = [wall("B", (-2.5, 3), (2.5, 3)), wall("L", (-2.5, 3), (-2.5, -3)), wall("R", (2.5, 3), (2.5, -3))]
+    result = run([agent("A", (0, 0, 1), (0, 0, 8))], u, duration=60)
+    assert result.metrics[0].status == "arrived" and not wall_contacts(result)
+
+
 def test_an_enclosed_goal_is_reported(tmp_path):
     box = [wall("N", (-2, 2), (2, 2)), wall("S", (-2, -2), (2, -2)), wall("W", (-2, -2), (-2, 2)), wall("E", (2, -2), (2, 2))]
     result = run([agent("Out", (0, 0, -6), (0, 0, 0)), agent("Free", (-6, 0, -6), (-6, 0, 6))], box, duration=20)

@@ -120,10 +120,13 @@ class _Grid:
 
     @classmethod
     def around(cls, points, bounded_extent, margin, radius, world_bounds) -> _Grid:
-        lo, hi = points[:, [0, 2]].min(axis=0) - margin, points[:, [0, 2]].max(axis=0) + margin
+        """The rectangle round the points and the bounded obstacles, with `margin` beyond both (so
+        that the way round the outermost obstacle is on the grid), within the world's bounds."""
+        lo, hi = points[:, [0, 2]].min(axis=0), points[:, [0, 2]].max(axis=0)
         if bounded_extent is not None:
             lo = np.minimum(lo, (bounded_extent[0], bounded_extent[2]))
             hi = np.maximum(hi, (bounded_extent[1], bounded_extent[3]))
+        lo, hi = lo - margin, hi + margin
         if world_bounds is not None:
             lo = np.maximum(lo, (world_bounds[0] - radius, world_bounds[2] - radius))
             hi = np.minimum(hi, (world_bounds[1] + radius, world_bounds[3] + radius))
