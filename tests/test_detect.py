@@ -13,11 +13,22 @@ def test_spd_eq3_signed_distance_to_a_plane():
     offset = detect.plane_offset(normal, [0, 2, 0])  # eq. 2: D = -P0·n = -2
     assert offset == -2
     d, n = detect.spd_distance([[1, 5, 3], [0, 1.5, 0]], normal, offset)
-    assert d[:, 0].tolist() == [3.0, -0.5]  # eq. 3: n·C + D
-    assert n[0, 0].tolist() == [0, 1, 0]
+    assert d.tolist() == [3.0, -0.5]  # eq. 3: n·C + D
+    assert n[0].tolist() == [0, 1, 0]
     tilted = np.array([1.0, 1.0, 0.0]) / math.sqrt(2)
     d, _ = detect.spd_distance([[3, 1, 0]], tilted, detect.plane_offset(tilted, [0, 0, 0]))
-    assert d[0, 0] == pytest.approx(4 / math.sqrt(2))
+    assert d[0] == pytest.approx(4 / math.sqrt(2))
+
+
+def test_pairs_and_tables_are_one_call():
+    points = np.array([[3.0, 0, 0], [0, 2, 0], [1, 1, 1]])
+    centers, half, yaw = np.array([[0.0, 0, 0], [1, 0, 0]]), np.array([[1.0, 1, 1], [0.5, 0.5, 0.5]]), np.array([0.0, 0.3])
+    table, _ = detect.box_distance(points[:, None], centers, half, yaw)  # every point against both boxes
+    assert table.shape == (3, 2)
+    for m in range(2):
+        pairs, _ = detect.box_distance(points, centers[[m] * 3], half[[m] * 3], yaw[[m] * 3])
+        assert pairs.tolist() == table[:, m].tolist()
+    assert table[:2, 0].tolist() == [2.0, 1.0]  # by hand: the faces x = 1 and y = 1 of the first box
 
 
 def test_spd_hit_when_distance_at_most_radius():
@@ -27,37 +38,37 @@ def test_spd_hit_when_distance_at_most_radius():
 def test_box_distance_face_edge_and_inside():
     center, half, yaw = [[0.0, 0.0, 0.0]], [[1.0, 1.0, 1.0]], [0.0]
     d, n = detect.box_distance([[3, 0, 0], [2, 2, 0], [0.5, 0, 0], [0, -0.2, 0]], center, half, yaw)
-    assert d[:, 0] == pytest.approx([2.0, math.sqrt(2), -0.5, -0.8])
-    assert n[0, 0] == pytest.approx([1, 0, 0])
-    assert n[1, 0] == pytest.approx([1 / math.sqrt(2), 1 / math.sqrt(2), 0])
-    assert n[2, 0] == pytest.approx([1, 0, 0])
+    assert d == pytest.approx([2.0, math.sqrt(2), -0.5, -0.8])
+    assert n[0] == pytest.approx([1, 0, 0])
+    assert n[1] == pytest.approx([1 / math.sqrt(2), 1 / math.sqrt(2), 0])
+    assert n[2] == pytest.approx([1, 0, 0])
 
 
 def test_box_yaw_turns_the_long_side():
     # a 4 x 2 x 2 box turned 90 degrees about +Y: +X goes to -Z, so its long side lies along z
     d, n = detect.box_distance([[0, 0, 3], [2, 0, 0]], [[0, 0, 0]], [[2, 1, 1]], [math.pi / 2])
-    assert d[:, 0] == pytest.approx([1.0, 1.0])
-    assert n[0, 0] == pytest.approx([0, 0, 1])
-    assert n[1, 0] == pytest.approx([1, 0, 0])
+    assert d == pytest.approx([1.0, 1.0])
+    assert n[0] == pytest.approx([0, 0, 1])
+    assert n[1] == pytest.approx([1, 0, 0])
 
 
 def test_spd_demo_box_of_table_1():
     # the spd_demo box: centre (2, 0.25, 0), size 1 x 1 x 1.5; its near face is x = 1.5
     d, _ = detect.box_distance([[0.9, 0, 0]], [[2, 0.25, 0]], [[0.5, 0.5, 0.75]], [0.0])
-    assert d[0, 0] == pytest.approx(0.6)  # the 0.6 m sensor just touches: Table I, scene 2
+    assert d[0] == pytest.approx(0.6)  # the 0.6 m sensor just touches: Table I, scene 2
 
 
 def test_cylinder_distance_side_cap_and_rim():
     d, n = detect.cylinder_distance([[3, 0, 0], [0, 3, 0], [2, 2, 0], [0, 0, -0.25]], [[0, 0, 0]], [1.0], [1.0])
-    assert d[:, 0] == pytest.approx([2.0, 2.0, math.sqrt(2), -0.75])
-    assert n[1, 0] == pytest.approx([0, 1, 0])
-    assert n[3, 0] == pytest.approx([0, 0, -1])
+    assert d == pytest.approx([2.0, 2.0, math.sqrt(2), -0.75])
+    assert n[1] == pytest.approx([0, 1, 0])
+    assert n[3] == pytest.approx([0, 0, -1])
 
 
 def test_sphere_distance_and_normal():
     d, n = detect.sphere_distance([[0, 0, 5]], [[0, 0, 1]], [1.5])
-    assert d[0, 0] == pytest.approx(2.5)
-    assert n[0, 0] == pytest.approx([0, 0, 1])
+    assert d[0] == pytest.approx(2.5)
+    assert n[0] == pytest.approx([0, 0, 1])
 
 
 # Table V of the paper, recomputed with eq. 5; the paper prints 67, 2 and 4.4
@@ -85,9 +96,9 @@ def test_repulsion_points_away_and_sidesteps_round_the_nearer_side():
     # an agent heading +x with a sphere 1 m ahead and a little to its left (-z is left of +x)
     direction = np.array([[1.0, 0.0, 0.0]])
     d, normal = detect.sphere_distance([[0, 0, 0]], [[1.0, 0, -0.5]], [0.2])
-    side = fields.choose_sides(np.zeros((1, 1)), d, normal, np.array([2.0]), direction)
-    assert side.tolist() == [[1.0]]  # pass it on the right: it lies to the left
-    force = fields.obstacle_field(d, normal, np.array([2.0]), np.array([10.0]), direction, tangential=1.0, side=side)[0]
+    side = fields.choose_sides(np.zeros(1), d, normal, np.array([2.0]), direction)
+    assert side.tolist() == [1.0]  # pass it on the right: it lies to the left
+    force = fields.obstacle_field(np.array([0]), d, normal, np.array([2.0]), np.array([10.0]), direction, tangential=1.0, side=side)[0]
     assert force[0] < 0  # pushed back, away from the sphere ...
     assert force[2] > 0  # ... and to the right, away from the sphere's side
     assert force[1] == 0
@@ -108,8 +119,8 @@ def test_agents_head_on_both_sidestep_to_their_right():
 def test_the_side_is_kept_while_the_obstacle_is_in_range():
     direction = np.array([[1.0, 0.0, 0.0]])
     d, normal = detect.sphere_distance([[0, 0, 0]], [[1.0, 0, 0.5]], [0.2])  # to the right: pass left
-    side = fields.choose_sides(np.zeros((1, 1)), d, normal, np.array([2.0]), direction)
-    assert side.tolist() == [[-1.0]]
+    side = fields.choose_sides(np.zeros(1), d, normal, np.array([2.0]), direction)
+    assert side.tolist() == [-1.0]
     d2, normal2 = detect.sphere_distance([[0, 0, 0]], [[1.0, 0, -0.5]], [0.2])  # now to the left
-    assert fields.choose_sides(side, d2, normal2, np.array([2.0]), direction).tolist() == [[-1.0]]
-    assert fields.choose_sides(side, d2 + 5, normal2, np.array([2.0]), direction).tolist() == [[0.0]]  # out of range
+    assert fields.choose_sides(side, d2, normal2, np.array([2.0]), direction).tolist() == [-1.0]
+    assert fields.choose_sides(side, d2 + 5, normal2, np.array([2.0]), direction).tolist() == [0.0]  # out of range

@@ -39,16 +39,16 @@ def test_box_mesh_matches_the_analytic_box(tmp_path):
     center, yaw, scale = np.array([1.0, 2.0, -3.0]), 0.7, 2.0
     # by hand (local frame, then x2): a face 1 m out, an edge (1, 1) out, 0.2 m in under the top face
     local = np.array([[2.5, 0, 0], [2.5, 1.5, 0], [0, 0.3, 0]])
-    d, n = meshes.mesh_distance(center + scale * _turn(yaw, local), [center], (field,), [scale], [yaw])
-    assert d[:, 0] == pytest.approx([2.0, 2 * math.sqrt(2), -0.4], abs=1e-6)
-    assert n[:, 0] == pytest.approx(_turn(yaw, [[1, 0, 0], [1 / math.sqrt(2), 1 / math.sqrt(2), 0], [0, 1, 0]]), abs=1e-6)
+    d, n = meshes.mesh_distance(center + scale * _turn(yaw, local), center, field, scale, yaw)
+    assert d == pytest.approx([2.0, 2 * math.sqrt(2), -0.4], abs=1e-6)
+    assert n == pytest.approx(_turn(yaw, [[1, 0, 0], [1 / math.sqrt(2), 1 / math.sqrt(2), 0], [0, 1, 0]]), abs=1e-6)
     # many points, inside and out (to 4 half-widths away), against detect.box_distance
     local = np.random.default_rng(1).uniform(-4, 4, (20000, 3))
     world = center + scale * _turn(yaw, local)
-    d, n = meshes.mesh_distance(world, [center], (field,), [scale], [yaw])
+    d, n = meshes.mesh_distance(world, center, field, scale, yaw)
     d_box, n_box = detect.box_distance(world, [center], [scale * half], [yaw])
-    error = np.abs(d - d_box)[:, 0] / (scale * field.step)  # in cells
-    dot = np.einsum("ni,ni->n", n[:, 0], n_box[:, 0])
+    error = np.abs(d - d_box) / (scale * field.step)  # in cells
+    dot = np.einsum("ni,ni->n", n, n_box)
     q = np.abs(local) - half
     inside = (q < 0).all(axis=1)
     # inside, 2 cells from the medial surface (the faces' bisectors and the mid-planes) the field is linear:
@@ -69,11 +69,11 @@ def test_torus_hole_is_free_space(tmp_path):
     center, yaw, scale = np.array([3.0, 1.0, -2.0]), math.radians(30), 2.0
     # local: the hole's centre (1.5 m from the inner rim), 1 m above it, 0.3 m in from the rim, the tube's core
     local = np.array([[0, 0, 0], [0, 1, 0], [1.2, 0, 0], [2, 0, 0]])
-    d, n = meshes.mesh_distance(center + scale * _turn(yaw, local), [center], (field,), [scale], [yaw])
-    assert d[:3, 0] == pytest.approx(scale * np.array([1.5, math.sqrt(5) - 0.5, 0.3]), abs=0.02 * scale)  # faceted: 64 x 32 sections
+    d, n = meshes.mesh_distance(center + scale * _turn(yaw, local), center, field, scale, yaw)
+    assert d[:3] == pytest.approx(scale * np.array([1.5, math.sqrt(5) - 0.5, 0.3]), abs=0.02 * scale)  # faceted: 64 x 32 sections
     # away from the tube into the hole, as the facet there (a 64th of a turn wide, the exact normal is either of two) faces
-    assert n[2, 0] @ _turn(yaw, [-1, 0, 0]) > math.cos(math.pi / 64) - 1e-6
-    assert d[3, 0] == pytest.approx(-0.5 * scale, abs=scale * field.step)  # the core is a crest of the field: within a cell
+    assert n[2] @ _turn(yaw, [-1, 0, 0]) > math.cos(math.pi / 64) - 1e-6
+    assert d[3] == pytest.approx(-0.5 * scale, abs=scale * field.step)  # the core is a crest of the field: within a cell
 
 
 def test_wall_mesh_counts_by_its_surface_not_its_bounding_sphere(tmp_path):
@@ -82,29 +82,32 @@ def test_wall_mesh_counts_by_its_surface_not_its_bounding_sphere(tmp_path):
     obstacles = ObstacleSet([wall], 10.0)
     assert obstacles.bound == pytest.approx([math.sqrt(10**2 + 1 + 0.1**2)])  # the broad phase keeps the bounding sphere
     points = np.array([[0, 1, 1.0], [11, 1, 0], [5, 1, -0.05]])  # 1 m in front of its middle, 1 m past its end, inside
-    d, n = obstacles.surface(points, obstacles.start)
-    assert d[:, 0] == pytest.approx([0.9, 1.0, -0.05], abs=1e-6)  # the bounding sphere said -9.15, -0.05 and -5.1
-    assert n[0, 0] == pytest.approx([0, 0, 1]) and n[1, 0] == pytest.approx([1, 0, 0])
-    assert obstacles.surface_of(0, points) == pytest.approx(d[:, 0])
+    d, n = obstacles.pair_surface(points, np.zeros(3, int), obstacles.start)
+    assert d == pytest.approx([0.9, 1.0, -0.05], abs=1e-6)  # the bounding sphere said -9.15, -0.05 and -5.1
+    assert n[0] == pytest.approx([0, 0, 1]) and n[1] == pytest.approx([1, 0, 0])
+    assert obstacles.surface_of(0, points) == pytest.approx(d)
+    rows, _, near, _ = obstacles.within(points, obstacles.start, 0.95)  # the broad phase keeps what the surface is near
+    assert rows.tolist() == [0, 2] and near == pytest.approx([0.9, -0.05], abs=1e-6)
 
 
 def test_open_mesh_has_unsigned_distances(tmp_path):
     quad = trimesh.Trimesh([[-1, 0, -1], [1, 0, -1], [1, 0, 1], [-1, 0, 1]], [[0, 2, 1], [0, 3, 2]])
     field = meshes.field_of(_load(tmp_path, quad))
-    d, n = meshes.mesh_distance([[0.3, 0.5, 0], [0.3, -0.5, 0], [2, 0, 0]], [[0, 0, 0]], (field,), [1.0], [0.0])
+    d, n = meshes.mesh_distance([[0.3, 0.5, 0], [0.3, -0.5, 0], [2, 0, 0]], [0, 0, 0], field, 1.0, 0.0)
     assert field.values.shape[2] == 2 * meshes.MARGIN + 1  # flat: the grid is thin, these points lie outside it
-    assert d[:, 0] == pytest.approx([0.5, 0.5, 1.0], abs=1e-4)
+    assert d == pytest.approx([0.5, 0.5, 1.0], abs=1e-4)
     # outside the grid the nearest node's surface point stands in for the point's, up to half a cell aside
-    assert n[:, 0] == pytest.approx(np.array([[0, 1, 0], [0, -1, 0], [1, 0, 0]]), abs=field.step / 2 / 0.5)
+    assert n == pytest.approx(np.array([[0, 1, 0], [0, -1, 0], [1, 0, 0]]), abs=field.step / 2 / 0.5)
 
 
-def test_a_mesh_used_twice_bakes_once(tmp_path):
+def test_a_mesh_used_twice_bakes_once(tmp_path, monkeypatch):
     mesh = _load(tmp_path, trimesh.creation.box((1, 1, 1)))
+    baked = []
+    monkeypatch.setattr(meshes, "bake", lambda m, bake=meshes.bake: baked.append(m) or bake(m))
     obstacles = ObstacleSet([MeshObstacle(name=f"B{k}", file="m.obj", center=(3.0 * k, 0.5, 0.0), loaded_mesh=mesh) for k in range(2)], 10.0)
-    fields = obstacles._groups[0].params[0]
-    assert fields[0] is fields[1] is meshes.field_of(mesh)
-    d, _ = obstacles.surface([[1.5, 0.5, 0]], obstacles.start)
-    assert d[0] == pytest.approx([1.0, 1.0], abs=1e-6)
+    assert baked == [mesh]
+    d, _ = obstacles.pair_surface([[1.5, 0.5, 0]] * 2, np.array([0, 1]), obstacles.start)
+    assert d == pytest.approx([1.0, 1.0], abs=1e-6)
 
 
 def _nodes(node):

@@ -57,7 +57,7 @@ def test_a_turned_box_is_drawn_where_detection_puts_it():
     corners = np.array(box.get_xy())[:4]
     points = np.column_stack([corners[:, 0], np.zeros(4), corners[:, 1]])
     d, _ = detect.box_distance(points, [[1, 0, 1]], [[2, 0.5, 1]], [np.radians(30)])
-    assert d[:, 0] == pytest.approx([0, 0, 0, 0], abs=1e-12)  # every drawn corner lies on the box SPD measures
+    assert d == pytest.approx([0, 0, 0, 0], abs=1e-12)  # every drawn corner lies on the box SPD measures
     assert sorted(np.round(np.linalg.norm(np.diff(corners, axis=0, append=corners[:1]), axis=1), 9)) == [2, 2, 4, 4]
     (plane,) = [line for line in ax.lines if line.get_linewidth() == 3]
     assert list(plane.get_xdata()) == [6, 6] and sorted(plane.get_ydata()) == [-2, 2]  # the trace x = 6, 4 m long

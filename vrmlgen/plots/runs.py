@@ -13,7 +13,6 @@ from ..errors import ExportError
 from ..scenario.load import load_scenario, read_data
 from ..scenario.model import Scenario
 from ..sim import SimResult, simulate
-from ..sim.analysis import obstacle_states
 from ..sim.obstacles import ObstacleSet
 from .. import sweep
 
@@ -49,12 +48,14 @@ def without_field_run(path) -> Run:
 def obstacle_distances(run: Run) -> np.ndarray:
     """(T, N, M): from each agent's centre to each obstacle's surface, moving obstacles where they were."""
     obstacles = ObstacleSet(run.scenario.obstacles, run.scenario.field.obstacle_repulsion)
-    result = run.result
-    track = np.repeat(obstacles.start[None], len(result.times), axis=0)
-    track[:, obstacles.dynamic] = result.obstacle_positions
-    radius = np.array([a.radius for a in run.scenario.agents])
-    sensor = np.array([a.sensor_radius for a in run.scenario.agents])
-    return obstacle_states(obstacles, result.positions, track, radius, sensor, run.scenario.field.contact_tolerance)[0]
+    positions = run.result.positions
+    track = np.repeat(obstacles.start[None], len(positions), axis=0)
+    track[:, obstacles.dynamic] = run.result.obstacle_positions
+    d = np.empty((*positions.shape[:2], len(obstacles)))
+    for m in range(len(obstacles)):
+        shifted = positions - (track[:, m] - obstacles.start[m])[:, None, :]
+        d[:, :, m] = obstacles.surface_of(m, shifted.reshape(-1, 3)).reshape(positions.shape[:2])
+    return d
 
 
 def _matched(scenario: Scenario, path: Path) -> tuple[Scenario, SimResult]:

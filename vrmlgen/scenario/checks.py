@@ -61,12 +61,12 @@ def _check_geometry(scenario: Scenario) -> None:
     obstacles = ObstacleSet(scenario.obstacles, scenario.field.obstacle_repulsion)
     if len(obstacles):
         for key, points, centers in (("start", starts, obstacles.centers(0.0)), ("goal", goals, obstacles.start)):
-            d, _ = obstacles.surface(points, centers)
-            for a, m in zip(*np.nonzero(d < radius[:, None] - tol)):
-                if key == "goal" and obstacles.dynamic[m]:
+            rows, which, d, _ = obstacles.within(points, centers, radius - tol)
+            for a, m, gap in zip(rows, which, d):
+                if gap >= radius[a] - tol or (key == "goal" and obstacles.dynamic[m]):
                     continue
                 what = "overlaps" if key == "start" else "lies inside"
-                raise ScenarioError(f"the agent {what} obstacle '{obstacles.names[m]}' (centre {d[a, m]:.3g} m from its surface, radius {radius[a]:g} m)", field=f"agents[{a}].{key}")
+                raise ScenarioError(f"the agent {what} obstacle '{obstacles.names[m]}' (centre {gap:.3g} m from its surface, radius {radius[a]:g} m)", field=f"agents[{a}].{key}")
     i, j, _, dist2 = neighbors.for_size(len(agents)).pairs(starts, 2 * float(radius.max()))
     overlap = np.flatnonzero(np.sqrt(dist2) < radius[i] + radius[j] - tol)
     if len(overlap):

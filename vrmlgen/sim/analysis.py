@@ -8,14 +8,98 @@ from . import neighbors
 from .result import AgentMetrics, Event
 
 
-def obstacle_states(obstacles, positions, centers_track, radius, sensor, tol):
-    """Per frame, agent and obstacle: surface distance d (T, N, M), sensor detection and body contact."""
-    t_count, n = positions.shape[:2]
-    d = np.empty((t_count, n, len(obstacles)))
-    for m in range(len(obstacles)):
-        shifted = positions - (centers_track[:, m] - obstacles.start[m])[:, None, :]
-        d[:, :, m] = obstacles.surface_of(m, shifted.reshape(-1, 3)).reshape(t_count, n)
-    return d, d <= sensor[None, :, None], d <= radius[None, :, None] + tol
+REDUCE_EVERY = 64  # frames of pair gaps gathered before they are reduced to the smallest per pair
+
+
+class Detections:
+    """One pass over the recorded frames: each agent's sensor states (SPD-like and SSD-like objects),
+    every start and end of a detection or contact, and the smallest gaps, from the pairs within
+    reach only (obstacles through `NearObstacles`, agents through the neighbour search): memory
+    grows with frames x agents and the events, never with the number of obstacles."""
+
+    def __init__(self, times, positions, track, obstacles, radius, sensor, tol, agent_names):
+        """`track (T, M_dynamic, 3)`: the moving obstacles' centres in each frame."""
+        t_count, n = positions.shape[:2]
+        self.spd = np.zeros((t_count, n), bool)
+        self.ssd = np.zeros((t_count, n), bool)
+        self.events: list[Event] = []
+        self.agent_gap = np.full(n, np.inf)
+        spd = np.array([method == "SPD" for method in obstacles.methods], bool)
+        m_count = len(obstacles)
+        near = neighbors.NearObstacles(obstacles, np.maximum(sensor, radius + tol)) if m_count else None
+        pairs = agent_pairs(positions, radius, sensor, tol)
+        centers = obstacles.start.copy()
+        seen, gaps = [], []  # (agent, obstacle) keys and gaps, reduced every REDUCE_EVERY frames
+        previous = {"obstacle": (np.empty(0, np.int64),) * 2, "agent": (np.empty(0, np.int64),) * 2}
+        for f, (detect_keys, contact_keys, (i, j, gap)) in enumerate(pairs):
+            self.ssd[f, detect_keys // n] = True
+            np.minimum.at(self.agent_gap, i, gap)
+            np.minimum.at(self.agent_gap, j, gap)
+            self._changes(times[f], (detect_keys, contact_keys), previous, "agent", agent_names, agent_names, None)
+            if near is None:
+                continue
+            centers[obstacles.dynamic] = track[f]
+            a, m, d, _ = near.pairs(positions[f], centers)
+            keys = a.astype(np.int64) * m_count + m
+            sensed = d <= sensor[a]
+            self.spd[f, a[sensed & spd[m]]] = True
+            self.ssd[f, a[sensed & ~spd[m]]] = True
+            self._changes(times[f], (keys[sensed], keys[d <= radius[a] + tol]), previous, "obstacle", agent_names, obstacles.names, obstacles.methods)
+            seen.append(keys), gaps.append(d - radius[a])
+            if len(seen) >= REDUCE_EVERY:
+                keys, smallest = _smallest(seen, gaps)
+                seen, gaps = [keys], [smallest]
+        keys, smallest = _smallest(seen, gaps) if seen else (np.empty(0, np.int64), np.empty(0))
+        self.obstacle_gaps = [dict() for _ in range(n)]  # per agent: {obstacle: smallest gap}
+        for key, gap in zip(keys.tolist(), smallest.tolist()):
+            self.obstacle_gaps[key // m_count][key % m_count] = gap
+        alone = [a for a in range(n) if not self.obstacle_gaps[a]]
+        if m_count and alone:
+            for a, m, gap in zip(alone, *nearest_obstacle(obstacles, positions[:, alone], track, radius[alone])):
+                self.obstacle_gaps[a][m] = gap
+
+    def _changes(self, time, now, previous, what, agent_names, other_names, methods) -> None:
+        """The events of the keyed (`a·count + other`) detect and contact sets `now` against the last frame's."""
+        count = len(other_names)
+        for state, keys_now, keys_before in zip(("detect", "contact"), now, previous[what]):
+            for suffix, keys in (("start", np.setdiff1d(keys_now, keys_before, True)), ("end", np.setdiff1d(keys_before, keys_now, True))):
+                self.events += [Event(float(time), agent_names[k // count], other_names[k % count], f"{state}_{suffix}",
+                                      "SSD" if methods is None else methods[k % count]) for k in keys.tolist()]
+        previous[what] = now
+
+
+def _smallest(keys, gaps):
+    """The distinct keys of the lists `keys` and the smallest of their `gaps`."""
+    keys, gaps = np.concatenate(keys), np.concatenate(gaps)
+    order = np.lexsort((gaps, keys))
+    keys, gaps = keys[order], gaps[order]
+    first = np.flatnonzero(np.r_[True, keys[1:] != keys[:-1]]) if len(keys) else np.empty(0, int)
+    return keys[first], gaps[first]
+
+
+def nearest_obstacle(obstacles, positions, track, radius):
+    """For each agent of `positions (T, K, 3)`: the obstacle that came nearest over the run and the
+    smallest gap to it (moving obstacles where they were; static ones found with a doubling reach)."""
+    t_count, k = positions.shape[:2]
+    best, which = np.full(k, np.inf), np.full(k, -1)
+    for column, m in enumerate(np.flatnonzero(obstacles.dynamic)):
+        shifted = positions - (track[:, column] - obstacles.start[m])[:, None, :]
+        d = obstacles.surface_of(m, shifted.reshape(-1, 3)).reshape(t_count, k).min(axis=0)
+        closer = d < best
+        best[closer], which[closer] = d[closer], m
+    static = ~obstacles.dynamic
+    if static.any():
+        owner = np.tile(np.arange(k), t_count)
+        missing, reach = np.ones(k, bool), 1.0
+        while missing.any():
+            rows = np.flatnonzero(missing[owner])
+            found, m, d, _ = obstacles.within(positions.reshape(-1, 3)[rows], obstacles.start, reach, static)
+            for agent, obstacle, gap in zip(owner[rows][found].tolist(), m.tolist(), d.tolist()):
+                if gap < best[agent]:
+                    best[agent], which[agent] = gap, obstacle
+                missing[agent] = False
+            reach *= 2
+    return which.tolist(), (best - radius).tolist()
 
 
 def agent_pairs(positions, radius, sensor, tol):
@@ -44,24 +128,7 @@ def transitions(states: np.ndarray):
     return np.nonzero(states & ~before), np.nonzero(~states & before)
 
 
-def collect_events(times, agent_names, obstacle_names, methods, detect, contact, pair_frames) -> list[Event]:
-    """Every start and end of a detection or contact."""
-    events = []
-    for states, (on, off) in (("detect", transitions(detect)), ("contact", transitions(contact))):
-        for suffix, (frame, a, m) in (("start", on), ("end", off)):
-            events += [Event(float(times[f]), agent_names[x], obstacle_names[y], f"{states}_{suffix}", methods[y])
-                       for f, x, y in zip(frame, a, m)]
-    n = len(agent_names)
-    previous = (np.empty(0, np.int64), np.empty(0, np.int64))
-    for f, (detect_keys, contact_keys, _) in enumerate(pair_frames):
-        for states, now, before in (("detect", detect_keys, previous[0]), ("contact", contact_keys, previous[1])):
-            for suffix, keys in (("start", np.setdiff1d(now, before, True)), ("end", np.setdiff1d(before, now, True))):
-                events += [Event(float(times[f]), agent_names[k // n], agent_names[k % n], f"{states}_{suffix}", "SSD") for k in keys]
-        previous = (detect_keys, contact_keys)
-    return events
-
-
-def agent_metrics(times, positions, starts, goals, radius, sensor, goal_radius, names, obstacle_names, obstacle_gap, agent_gap, no_way):
+def agent_metrics(times, positions, starts, goals, radius, sensor, goal_radius, names, obstacle_names, obstacle_gaps, agent_gap, no_way):
     """The per-agent figures of the paper (|V|, unit vector) and of a simulation (path, arrival,
     clearance), and how each run ended (`STATUSES`)."""
     final = positions[-1]
@@ -74,7 +141,7 @@ def agent_metrics(times, positions, starts, goals, radius, sensor, goal_radius, 
         v, v_norm = displacement(starts[a], final[a])
         outside = np.flatnonzero(~within[:, a])
         entered = 0 if not len(outside) else outside[-1] + 1  # the final stretch in the goal region
-        clearance = {"obstacles": {o: _round(obstacle_gap[a, m]) for m, o in enumerate(obstacle_names)},
+        clearance = {"obstacles": {obstacle_names[m]: _round(gap) for m, gap in sorted(obstacle_gaps[a].items())},
                      "agents": None if not np.isfinite(agent_gap[a]) else _round(agent_gap[a])}
         metrics.append(AgentMetrics(
             name=name, radius=float(radius[a]), start=_vec(starts[a]), goal=_vec(goals[a]), final=_vec(final[a]),
@@ -117,7 +184,7 @@ def pushed_events(times, positions, max_speed, agent_names, obstacles, track) ->
     dynamic = np.flatnonzero(obstacles.dynamic)
     events = []
     for f, a in zip(*on):
-        gaps = [obstacles.surface_of(m, positions[f + 1, a][None] - (track[f + 1, m] - obstacles.start[m]))[0] for m in dynamic]
+        gaps = [obstacles.surface_of(m, positions[f + 1, a][None] - (track[f + 1, k] - obstacles.start[m]))[0] for k, m in enumerate(dynamic)]
         m = dynamic[int(np.argmin(gaps))]
         events.append(Event(float(times[f + 1]), agent_names[a], obstacles.names[m], "pushed", obstacles.methods[m]))
     return events

@@ -1,10 +1,11 @@
 """Collision detection: the paper's SPD (eqs. 1-3) and SSD (eqs. 4-5), vectorised.
 
-Every `*_distance` function takes sphere centres `points (N, 3)` and K objects, and returns the
-distance from each centre to each object's surface `d (N, K)` (negative inside) with the unit
-normal `n (N, K, 3)` at the nearest surface point, pointing away from the object: the direction
-of the repulsive field (eq. 6, "180 degrees" from the object). A sphere of radius r hits an
-object when `d <= r`.
+Every `*_distance` function takes sphere centres `points (..., 3)` and objects broadcast against
+them (their `centers (..., 3)` and sizes), and returns the distance from each centre to its object's
+surface `d (...)` (negative inside) with the unit normal `n (..., 3)` at the nearest surface point,
+pointing away from the object: the direction of the repulsive field (eq. 6, "180 degrees" from the
+object). Pairs (P points against P objects) and tables (`points[:, None]` against K objects: N x K)
+are the same call. A sphere of radius r hits an object when `d <= r`.
 """
 
 from __future__ import annotations
@@ -30,10 +31,15 @@ def plane_offset(normal, point) -> np.ndarray:
 
 
 def spd_distance(points, normals, offsets):
-    """Eq. 3: signed distance `d = n·C + D` of each centre to each plane."""
-    normals = np.asarray(normals, float).reshape(-1, 3)
-    d = np.asarray(points, float).reshape(-1, 3) @ normals.T + np.asarray(offsets, float).reshape(-1)
+    """Eq. 3: signed distance `d = n·C + D` of each centre to its plane."""
+    normals = np.asarray(normals, float)
+    d = np.einsum("...i,...i->...", np.asarray(points, float), normals) + np.asarray(offsets, float)
     return d, np.broadcast_to(normals, (*d.shape, 3))
+
+
+def plane_distance(points, centers, normals):
+    """SPD against the planes through `centers` (their P0)."""
+    return spd_distance(points, normals, plane_offset(normals, centers))
 
 
 def ssd_distance(c1, c2) -> np.ndarray:
@@ -55,8 +61,8 @@ def hit(d, r, tol: float = 0.0):
 
 def sphere_distance(points, centers, radii):
     """Distance from each centre to each sphere's surface (SSD with `d - r1`)."""
-    v = np.asarray(points, float)[:, None, :] - np.asarray(centers, float)[None, :, :]
-    dist = np.sqrt(np.einsum("nki,nki->nk", v, v))
+    v = np.asarray(points, float) - np.asarray(centers, float)
+    dist = np.sqrt(np.einsum("...i,...i->...", v, v))
     n = v / np.maximum(dist, _EPS)[..., None]
     n[dist < _EPS] = (1.0, 0.0, 0.0)
     return dist - np.asarray(radii, float), n
@@ -65,7 +71,7 @@ def sphere_distance(points, centers, radii):
 def box_distance(points, centers, half_sizes, yaws):
     """SPD against boxes rotated by `yaw` about +Y: distance to the nearest point, face by face."""
     cos, sin = np.cos(yaws), np.sin(yaws)
-    v = np.asarray(points, float)[:, None, :] - np.asarray(centers, float)[None, :, :]
+    v = np.asarray(points, float) - np.asarray(centers, float)
     local = np.stack([cos * v[..., 0] - sin * v[..., 2], v[..., 1], sin * v[..., 0] + cos * v[..., 2]], axis=-1)
     d, n_local = _rounded_sdf(np.abs(local) - np.asarray(half_sizes, float), np.sign(local))
     n = np.stack([cos * n_local[..., 0] + sin * n_local[..., 2], n_local[..., 1], -sin * n_local[..., 0] + cos * n_local[..., 2]], axis=-1)
@@ -74,7 +80,7 @@ def box_distance(points, centers, half_sizes, yaws):
 
 def cylinder_distance(points, centers, radii, half_heights):
     """Distance to vertical capped cylinders: the box formula in (radial, vertical) coordinates."""
-    v = np.asarray(points, float)[:, None, :] - np.asarray(centers, float)[None, :, :]
+    v = np.asarray(points, float) - np.asarray(centers, float)
     rho = np.hypot(v[..., 0], v[..., 2])
     radial = np.where(rho[..., None] > _EPS, np.stack([v[..., 0], np.zeros_like(rho), v[..., 2]], -1) / np.maximum(rho, _EPS)[..., None], (1.0, 0.0, 0.0))
     q = np.stack([rho - np.asarray(radii, float), np.abs(v[..., 1]) - np.asarray(half_heights, float)], axis=-1)

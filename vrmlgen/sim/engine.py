@@ -69,7 +69,8 @@ class Simulation:
         self.reach = max(float(self.sensor.max(initial=0.0)) + r_max, 2 * r_max + 2 * self.cap) + SKIN
         # farther than this from an obstacle, an agent neither feels it nor can touch it this sub-step
         self.obstacle_reach = np.maximum(self.sensor, self.radius + self.cap) + SKIN
-        self.sides = np.zeros((self.n, len(self.obstacles)))  # the side each agent passes each obstacle on
+        self.near_obstacles = neighbors.NearObstacles(self.obstacles, self.obstacle_reach)
+        self._sides = (np.empty(0, np.int64), np.empty(0))  # the side each agent passes each obstacle in range on: keys a·M + m, sides
         self.waiting = np.zeros(self.n, bool)  # stands behind an agent that stands at (or waits for) the same goal
         self.goal_id = np.unique(self.goals, axis=0, return_inverse=True)[1].reshape(-1)  # one id per goal point
         self._shared_goals = len(np.unique(self.goal_id)) < self.n
@@ -83,14 +84,13 @@ class Simulation:
         # the sidestep round obstacles unlocks a pure field's dead-locks; with navigation a ground
         # agent has none among the static obstacles (its way is clear or routed round them), and the
         # sidestep could only push it at a wall: it is kept for the moving obstacles the route ignores
-        routed_past = (self.ground & fp.navigation)[:, None] & self._static[None, :]
-        self._obstacle_sidestep = np.where(routed_past, 0.0, fp.tangential)
+        self._routed_past = self.ground & fp.navigation
 
     def _navigation(self, scenario, static):
         obstacles = self.obstacles
 
-        def static_surface(points):
-            return obstacles.surface(points, obstacles.start)[0][:, static].min(axis=1)
+        def static_surface(points, limit):
+            return obstacles.clearance(points, static, limit)
 
         finite = static & np.isfinite(obstacles.bound)
         extent = None
@@ -112,49 +112,72 @@ class Simulation:
         t1 = self.t + self.h
         centers = self.obstacles.centers(t1)
         previous = pos = self.positions  # free of any overlap with static obstacles and agents
-        d, normal = self.obstacles.surface(pos, centers, self.obstacle_reach)
+        near = self.near_obstacles.pairs(pos, centers)  # (agent, obstacle, d, n) within the obstacle reach
         gap = self.goals - pos
         settled = np.einsum("ij,ij->i", gap, gap) <= self.field.arrival_tolerance**2  # at the goal: stands
         active = self.start_time <= self.t + 1e-12
         standing = settled | self.waiting
         movable = active & ~standing
         if self._any_dynamic:
-            depth = np.maximum(self.radius[:, None] + SKIN - d, 0.0)
+            a, _, d, normal = near
+            depth = np.maximum(self.radius[a] + SKIN - d, 0.0)
             if depth.any():  # a moving obstacle ran into agents: push them out of its way
-                pos = pos + self._push_out(depth, normal, slice(None))
-                movable = movable | depth.any(axis=1)  # pushed agents may push on in the relaxation
-                d, normal = self.obstacles.surface(pos, centers, self.obstacle_reach)
+                pos = pos.copy()
+                self._push_out(pos, a, depth, normal)
+                movable = movable.copy()
+                movable[a[depth > 0]] = True  # pushed agents may push on in the relaxation
+                near = self.near_obstacles.pairs(pos, centers)
         i, j, delta, dist2 = self.search.pairs(pos, self.reach)
         i_leads = self._leads(pos, i, j)
-        velocity = self._velocity(pos, d, normal, movable, i, j, delta, dist2, i_leads, standing)
-        # only these agents can reach an obstacle within one relaxed step (at most `cap` long)
-        near = (d < self.radius[:, None] + self.cap + SKIN).any(axis=1)
+        velocity = self._velocity(pos, near, movable, i, j, delta, dist2, i_leads, standing)
+        # only these pairs can touch within one relaxed step (at most `cap` long)
+        a, m, d, _ = near
+        touch = np.flatnonzero(d < self.radius[a] + self.cap + SKIN)
+        touch = a[touch], m[touch]
         target = self.radius[i] + self.radius[j] + SKIN
         close = np.flatnonzero(dist2 <= (target + 2 * self.cap) ** 2)
         i, j, target = i[close], j[close], target[close]
-        new = self._relax(pos, pos + velocity * self.h, centers, movable, near, i, j, target, i_leads[close])
-        new = self._keep_valid(previous, new, centers, near, i, j)
+        new = self._relax(pos, pos + velocity * self.h, centers, movable, touch, i, j, target, i_leads[close])
+        static = self._static[touch[1]]
+        new = self._keep_valid(previous, new, centers, (touch[0][static], touch[1][static]), i, j)
         moved = new - previous
         turning = np.einsum("ij,ij->i", moved, moved) > 1e-18
         self.headings = np.where(turning, np.arctan2(-moved[:, 2], moved[:, 0]), self.headings)
         self.positions = new
         self.t = t1
 
-    def _push_out(self, depth, normal, rows) -> np.ndarray:
-        """The moves (R, 3) that take agents `rows` out of obstacles by `depth (R, M)` along the
-        outward normals; a ground agent moves along the ground only, as far as that takes."""
-        flat = normal * self.axes[rows, None, :]
-        rise = np.einsum("nmi,nmi->nm", flat, flat)  # 1 for free agents; |n_xz|² for ground agents
-        return np.einsum("nm,nmi->ni", depth / np.maximum(rise, MIN_SLOPE), flat)
+    def _push_out(self, pos, a, depth, normal) -> None:
+        """Take agents `a` out of obstacles by `depth` (per pair) along the outward normals, in
+        `pos`; a ground agent moves along the ground only, as far as that takes."""
+        hit = np.flatnonzero(depth > 0)
+        a, depth, flat = a[hit], depth[hit], normal[hit] * self.axes[a[hit]]
+        rise = np.einsum("pi,pi->p", flat, flat)  # 1 for free agents; |n_xz|² for ground agents
+        rows, owner = np.unique(a, return_inverse=True)
+        move = np.zeros((len(rows), 3))
+        np.add.at(move, owner, (depth / np.maximum(rise, MIN_SLOPE))[:, None] * flat)
+        pos[rows] += move
 
-    def _velocity(self, pos, d, normal, active, i, j, delta, dist2, i_leads, standing) -> np.ndarray:
+    def _sides_of(self, a, m, d, normal, direction) -> np.ndarray:
+        """The side each pair (a, m) passes on (`fields.choose_sides`), remembered for the next sub-step."""
+        keys = a.astype(np.int64) * len(self.obstacles) + m
+        known, sides = self._sides
+        at = np.minimum(np.searchsorted(known, keys), max(len(known) - 1, 0))
+        kept = np.where(known[at] == keys, sides[at], 0.0) if len(known) else np.zeros(len(keys))
+        side = fields.choose_sides(kept, d, normal, self.sensor[a], direction[a])
+        on = np.flatnonzero(side)
+        self._sides = (keys[on], side[on])
+        return side
+
+    def _velocity(self, pos, near, active, i, j, delta, dist2, i_leads, standing) -> np.ndarray:
         fp = self.field
         direction, velocity, approach = fields.attraction(pos, self.goals, self.max_speed, fp.slowdown_distance, self.h, self._route)
         push = np.zeros_like(pos)
-        if len(self.obstacles):
-            self.sides = fields.choose_sides(self.sides, d, normal, self.sensor, direction)
-            if self.sides.any():
-                push += fields.obstacle_field(d, normal, self.sensor, self.obstacles.repulsion, direction, self._obstacle_sidestep, self.sides)
+        a, m, d, normal = near
+        if len(a):
+            side = self._sides_of(a, m, d, normal, direction)
+            if side.any():
+                tangential = np.where(self._routed_past[a] & self._static[m], 0.0, fp.tangential)
+                push += fields.obstacle_field(a, d, normal, self.sensor[a], self.obstacles.repulsion[m], direction, tangential, side)
                 # obstacles' repulsion may slow an agent down but never stop it or turn it back: only bodies block
                 push = fields.keep_progress(push, direction, velocity)
         if len(i) and self.agent_k.any():
@@ -171,11 +194,12 @@ class Simulation:
         velocity[~active] = 0.0
         return velocity
 
-    def _relax(self, pos, new, centers, active, near, i, j, target, i_leads) -> np.ndarray:
-        """Jacobi projections of the proposed step against obstacles, agents and bounds, each pass
-        ending with the speed limit, until nothing penetrates (or RELAX_ITERATIONS passes); only
-        `active` agents move."""
-        rows = np.flatnonzero(active & near)
+    def _relax(self, pos, new, centers, active, touch, i, j, target, i_leads) -> np.ndarray:
+        """Jacobi projections of the proposed step against obstacles (the pairs `touch`), agents and
+        bounds, each pass ending with the speed limit, until nothing penetrates (or RELAX_ITERATIONS
+        passes); only `active` agents move."""
+        mine = active[touch[0]]
+        rows, which = touch[0][mine], touch[1][mine]
         if not (len(rows) or len(i)):  # nothing within reach: the step stands (it is at most `cap` long)
             return new if self.bounds is None else np.clip(new, *self.bounds)
         if len(i):
@@ -193,10 +217,10 @@ class Simulation:
         for _ in range(RELAX_ITERATIONS):
             pushed = False
             if len(rows):
-                d, normal = self.obstacles.surface(new[rows], centers)
-                depth = np.maximum(self.radius[rows, None] + SKIN - d, 0.0)
+                d, normal = self.obstacles.pair_surface(new[rows], which, centers)
+                depth = np.maximum(self.radius[rows] + SKIN - d, 0.0)
                 if depth.any():
-                    new[rows] += self._push_out(depth, normal, rows)
+                    self._push_out(new, rows, depth, normal)
                     pushed = True
             if len(i):
                 delta = new[j] - new[i] if level else (new[j] - new[i]) * flat
@@ -283,29 +307,29 @@ class Simulation:
         total = np.maximum(move_i + move_j, 1.0)
         return move_i / total, move_j / total
 
-    def _keep_valid(self, pos, new, centers, near, i, j) -> np.ndarray:
-        """Undo the step of every agent that would penetrate a static obstacle or another agent,
-        until none does (`pos` is free of both). A moving obstacle that pins an agent against
-        something else overlaps it: the analysis records that contact."""
-        if not (len(i) or near.any()):
+    def _keep_valid(self, pos, new, centers, walls, i, j) -> np.ndarray:
+        """Undo the step of every agent that would penetrate a static obstacle (of the pairs `walls`)
+        or another agent, until none does (`pos` is free of both). A moving obstacle that pins an
+        agent against something else overlaps it: the analysis records that contact."""
+        if not (len(i) or len(walls[0])):
             return new
         kept = np.zeros(self.n, bool)
         while True:
-            bad = self._penetrating(pos, new, centers, near, i, j) & ~kept
+            bad = self._penetrating(pos, new, centers, walls, i, j) & ~kept
             if not bad.any():
                 return new
             new = np.where(bad[:, None], pos, new)
             kept |= bad
 
-    def _penetrating(self, before, pos, centers, near, i, j) -> np.ndarray:
+    def _penetrating(self, before, pos, centers, walls, i, j) -> np.ndarray:
         """Agents to send back: those inside a static obstacle, and of each overlapping pair the one
         that moved farther (sending back one at a time lets the other go on, so that a pressed
         group does not freeze)."""
         bad = np.zeros(self.n, bool)
-        rows = np.flatnonzero(near)
+        rows, which = walls
         if len(rows):
-            d, _ = self.obstacles.surface(pos[rows], centers)
-            bad[rows] = (d[:, self._static] < self.radius[rows, None]).any(axis=1)
+            d, _ = self.obstacles.pair_surface(pos[rows], which, centers)
+            bad[rows[d < self.radius[rows]]] = True
         if len(i):
             delta = pos[j] - pos[i]
             overlap = np.flatnonzero(np.einsum("ij,ij->i", delta, delta) < (self.radius[i] + self.radius[j]) ** 2)

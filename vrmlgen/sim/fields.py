@@ -48,21 +48,24 @@ def attraction(positions, goals, max_speed, slowdown_distance, step, route=None)
 
 
 def choose_sides(side, d, normal, reach, direction):
-    """The side (N, M) each agent passes each obstacle on, +1 right, -1 left, 0 out of range: chosen
-    when the obstacle comes within range and kept until it leaves it, so an agent sliding along a
-    face never dithers between the two."""
-    in_range = d <= reach[:, None]
-    lateral = np.einsum("nmi,ni->nm", normal, right_of(-direction))  # > 0: the obstacle lies to the left
+    """The side each agent passes an obstacle on, per (agent, obstacle) pair: +1 right, -1 left, 0
+    out of range; `side` is the pair's side so far (0: none), `reach` and `direction` the agent's.
+    Chosen when the obstacle comes within range and kept until it leaves it, so an agent sliding
+    along a face never dithers between the two."""
+    in_range = d <= reach
+    lateral = np.einsum("pi,pi->p", normal, right_of(-direction))  # > 0: the obstacle lies to the left
     fresh = in_range & (side == 0)
     return np.where(fresh, np.where(lateral >= -BIAS, 1.0, -1.0), np.where(in_range, side, 0.0))
 
 
-def obstacle_field(d, normal, reach, k, direction, tangential, side):
-    """Summed repulsion (N, 3) on N agents with ranges `reach (N,)` from M obstacles of values `k (M,)`,
-    sidestepping on the chosen `side` (N, M) by the share `tangential` (a number, or (N, M))."""
-    w = repulsion_magnitude(d, reach[:, None], k[None, :])
-    ahead = np.maximum(-np.einsum("nmi,ni->nm", normal, direction), 0.0)
-    return np.einsum("nm,nmi->ni", w, normal + (tangential * side * ahead)[..., None] * right_of(normal))
+def obstacle_field(agent, d, normal, reach, k, direction, tangential, side):
+    """Summed repulsion (N, 3) on N agents (N = len(direction)) from the (agent, obstacle) pairs
+    `agent`, at distances `d` with normals `normal`, the agent's range `reach` and the obstacle's
+    value `k` (all per pair), sidestepping on the chosen `side` by the share `tangential`."""
+    w = repulsion_magnitude(d, reach, k)
+    ahead = np.maximum(-np.einsum("pi,pi->p", normal, direction[agent]), 0.0)
+    force = w[:, None] * (normal + (tangential * side * ahead)[:, None] * right_of(normal))
+    return np.stack([np.bincount(agent, force[:, c], len(direction)) for c in range(3)], axis=-1)
 
 
 def pair_field(delta, dist, radius, reach, k, direction, i, j, tangential, i_deaf=None, j_deaf=None):

@@ -87,16 +87,11 @@ def field_of(mesh) -> MeshField:
     return field
 
 
-def mesh_distance(points, centers, fields, scales, yaws):
-    """Distance `d (N, K)` (negative inside) and unit outward normal `n (N, K, 3)` from each point
-    to K baked meshes placed at `centers`, scaled by `scales` and turned by `yaws` about +Y."""
-    points = np.asarray(points, float).reshape(-1, 3)
-    d = np.empty((len(points), len(fields)))
-    n = np.empty((len(points), len(fields), 3))
-    for k, (field, center, scale, yaw) in enumerate(zip(fields, np.asarray(centers, float), scales, yaws)):
-        cos, sin = np.cos(yaw), np.sin(yaw)
-        v = (points - center) / scale
-        dk, nk = field.distance(np.stack([cos * v[:, 0] - sin * v[:, 2], v[:, 1], sin * v[:, 0] + cos * v[:, 2]], axis=-1))
-        d[:, k] = scale * dk
-        n[:, k] = np.stack([cos * nk[:, 0] + sin * nk[:, 2], nk[:, 1], -sin * nk[:, 0] + cos * nk[:, 2]], axis=-1)
-    return d, n
+def mesh_distance(points, center, field: MeshField, scale: float, yaw: float):
+    """Distance `d (P,)` (negative inside) and unit outward normal `n (P, 3)` from points `(P, 3)` to
+    one baked mesh placed at `center` (one, or one per point), scaled by `scale` and turned by `yaw`
+    about +Y."""
+    cos, sin = np.cos(yaw), np.sin(yaw)
+    v = (np.asarray(points, float).reshape(-1, 3) - np.asarray(center, float)) / scale
+    d, n = field.distance(np.stack([cos * v[:, 0] - sin * v[:, 2], v[:, 1], sin * v[:, 0] + cos * v[:, 2]], axis=-1))
+    return scale * d, np.stack([cos * n[:, 0] + sin * n[:, 2], n[:, 1], -sin * n[:, 0] + cos * n[:, 2]], axis=-1)

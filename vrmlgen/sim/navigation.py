@@ -18,7 +18,8 @@ import numpy as np
 
 MAX_CELLS = 250_000  # per field: the cell grows for large grounds
 SLOWEST = 0.1  # walking speed (share) where the clearance is nil; full speed halfway to the sensor range
-CHUNK = 8192  # grid points per distance query (bounds the (points, obstacles, 3) arrays)
+CHUNK = 1 << 16  # points per distance query (bounds the pair arrays)
+COARSE = 8  # a straight way is sampled every r/2, every COARSE-th sample first
 
 
 class Navigation:
@@ -27,8 +28,9 @@ class Navigation:
     `directions(positions, straight)` applies them."""
 
     def __init__(self, static_surface, bounded_extent, starts, goals, radius, sensor, ground, world_bounds=None):
-        """`static_surface(points) -> (P,)` is the distance to the nearest static obstacle's surface;
-        `bounded_extent` the (xmin, xmax, zmin, zmax) of the bounded static obstacles (or None)."""
+        """`static_surface(points, limit) -> (P,)` is the distance to the nearest static obstacle's
+        surface (+inf beyond `limit`); `bounded_extent` the (xmin, xmax, zmin, zmax) of the bounded
+        static obstacles (or None)."""
         self.static_surface, self.goals, self.radius, self.sensor = static_surface, goals, radius, sensor
         self.ground = ground
         walkers = np.flatnonzero(ground)
@@ -40,26 +42,58 @@ class Navigation:
         self.routed = np.zeros(len(starts), bool)  # (N,) has a field
         self.unreachable = np.zeros(len(starts), bool)  # (N,) the field does not reach where it stands
         self.direct = np.zeros(len(starts), bool)  # (N,) routed, but the straight way is clear now
+        self._checked_at = np.full((len(starts), 3), np.nan)  # (N, 3) where the agent's way was last measured
+        self._room = np.zeros(len(starts))  # (N,) how far it may stray from that way before it is measured again
+        self._beyond = np.zeros(len(starts))  # (N,) and how far it may walk along it
         self.route(self.blocked(walkers, starts), starts)
 
     def refresh(self, positions) -> None:
-        """Route the agents within their sensor range of a wall whose straight way has become
-        blocked; let the routed ones whose straight way is clear again walk it (the field is coarser
-        than the exact repulsion that centres them in a door)."""
+        """Route the agents within their sensor range of a wall whose way ahead, as far as the
+        sensor reaches, has become blocked; let the routed ones whose straight way is clear again
+        walk it (the field is coarser than the exact repulsion that centres them in a door)."""
         fresh = np.flatnonzero(self.ground & ~self.routed & ~self.unreachable)
-        if len(fresh):
-            fresh = fresh[self.static_surface(positions[fresh]) <= self.sensor[fresh]]
-            self.route(self.blocked(fresh, positions), positions)
+        blocked, here = self._way(fresh, positions, self.sensor + self.radius, crossing=True)
+        self.route(fresh[blocked & (here <= self.sensor[fresh])], positions)
         routed = np.flatnonzero(self.routed)
-        self.direct[routed] = True
-        self.direct[self.blocked(routed, positions)] = False
+        self.direct[routed] = ~self._way(routed, positions)[0]
 
     def blocked(self, agents, positions) -> np.ndarray:
         """Those of `agents` whose straight way from `positions` to the goal meets a static obstacle."""
         agents = np.asarray(agents, int)
-        if not len(agents):
-            return agents
-        return agents[_blocked_straight(self.static_surface, positions[agents], self.goals[agents], self.radius[agents])]
+        radius = self.radius[agents]
+        nearest, _ = _clearances(self.static_surface, positions[agents], self.goals[agents], radius, 3 * float(radius.max(initial=0.0)), radius)
+        return agents[nearest < radius]
+
+    def _way(self, agents, positions, ahead=None, crossing=False):
+        """Whether the straight way of each of `agents` to its goal (or its first `ahead` metres) is
+        blocked (comes within the body's radius of a static obstacle; with `crossing`, runs into it,
+        a sample of the centre line lying inside: a body that would only graze a wall or a corner
+        slides along it), and the clearance where the agent
+        stands (+inf where not measured). A way found
+        clear with room to spare is measured again only once its agent has strayed farther than the
+        room from it (every point of the new way then lies within the stray of a point of the old)
+        or, for a way ahead, walked on past the sensor range beyond what was measured."""
+        blocked, here = np.zeros(len(agents), bool), np.full(len(agents), np.inf)
+        p, start, goal = positions[agents], self._checked_at[agents], self.goals[agents]
+        way = goal - start
+        along = np.clip(np.einsum("ij,ij->i", p - start, way) / np.maximum(np.einsum("ij,ij->i", way, way), 1e-12), 0.0, 1.0)
+        stray = np.linalg.norm(p - start - along[:, None] * way, axis=1)
+        due = ~((stray < self._room[agents]) & (along * np.linalg.norm(way, axis=1) <= self._beyond[agents]))
+        a = agents[due]
+        if len(a):
+            starts, ends, radius = positions[a], self.goals[a], self.radius[a]
+            beyond = np.full(len(a), np.inf)
+            if ahead is not None:
+                beyond = self.sensor[a]
+                way = ends - starts
+                ends = starts + way * np.minimum(1.0, (ahead[a] + beyond) / np.maximum(np.linalg.norm(way, axis=1), 1e-12))[:, None]
+            limit = float(np.maximum(self.sensor + 1.25 * self.radius, 3 * self.radius).max())
+            clear_by = np.zeros(len(a)) if crossing else radius
+            nearest, here[due] = _clearances(self.static_surface, starts, ends, radius, limit, clear_by)
+            blocked[due] = nearest < clear_by
+            # no point of the way is nearer than `nearest - r/4`: straying less than this keeps it clear
+            self._checked_at[a], self._room[a], self._beyond[a] = starts, np.minimum(nearest, limit) - radius / 4 - clear_by, beyond
+        return blocked, here
 
     def route(self, agents, positions) -> None:
         """Give each of `agents` the field of its (goal, radius, height, sensor)."""
@@ -68,11 +102,14 @@ class Navigation:
             if key not in self._fields:
                 gx, gy, gz, r, reach = key
                 if gy not in self._clearances:
-                    self._clearances[gy] = self.grid.distances(self.static_surface, gy)
+                    # the speed depends on the clearance up to the sensor range (or a cell past the body)
+                    limit = max(float(self.sensor.max()), float(self.radius.max()) + self.grid.cell)
+                    self._clearances[gy] = self.grid.distances(self.static_surface, gy, limit)
                 self._fields[key] = _Field.solve(self.grid, self._clearances[gy], np.array([gx, gz]), r, reach)
                 self._members[key] = []
             reaches = bool(self._fields[key].reaches(positions[a : a + 1])[0])
             self.unreachable[a], self.routed[a] = not reaches, reaches
+            self._room[a] = 0.0  # a routed agent's way is the whole way to the goal
             if reaches:
                 self._members[key].append(int(a))
 
@@ -95,21 +132,49 @@ def unreachable_agents(scenario) -> list[str]:
     return [] if sim.navigation is None else [a.name for a, u in zip(scenario.agents, sim.navigation.unreachable) if u]
 
 
-def _blocked_straight(static_surface, starts, goals, radius) -> np.ndarray:
-    """Whether a body of `radius` moving straight from start to goal would meet a static obstacle:
-    samples at most r/2 apart, so a crossed surface lies within r/4 of one."""
+def _clearances(static_surface, starts, goals, radius, limit, clear_by):
+    """The smallest clearance along each straight way from start to goal, as far as it decides
+    whether the way keeps `clear_by` (per way) from every static obstacle, and the clearance at
+    the start; +inf beyond `limit` (which must exceed `clear_by` by 2r for the stretches to be
+    skipped). The way is sampled at most r/2 apart (a crossed surface lies
+    within r/4 of a sample; no point of the way is more than r/4 nearer than the value given), every
+    `COARSE`-th sample first: a stretch between two of those that no obstacle can come within
+    `clear_by` of (the samples' clearance less half the stretch) is not sampled further."""
+    nearest, here = np.full(len(starts), np.inf), np.full(len(starts), np.inf)
     length = np.linalg.norm(goals - starts, axis=1)
-    counts = np.maximum(np.ceil(length / (radius / 2)).astype(int), 1) + 1
-    owner = np.repeat(np.arange(len(starts)), counts)
-    first = np.concatenate([[0], np.cumsum(counts)[:-1]])
-    w = (np.arange(counts.sum()) - first[owner]) / np.maximum(counts[owner] - 1, 1)
-    points = starts[owner] + w[:, None] * (goals - starts)[owner]
-    hit = np.zeros(len(starts), bool)
-    for lo in range(0, len(points), CHUNK):
-        rows = slice(lo, lo + CHUNK)
-        near = static_surface(points[rows]) < radius[owner[rows]]
-        hit[owner[rows][near]] = True
-    return hit
+    intervals = np.maximum(np.ceil(length / (radius / 2)).astype(int), 1)  # fine samples 0..intervals along each way
+    stretches = -(-intervals // COARSE)
+    for ways in np.array_split(np.arange(len(starts)), max(1, int(stretches.sum()) // CHUNK + 1)):
+        if not len(ways):
+            continue
+        # the coarse samples: fine samples 0, COARSE, 2·COARSE, ... and the last
+        owner = np.repeat(ways, stretches[ways] + 1)
+        first = np.concatenate([[0], np.cumsum(stretches[ways] + 1)[:-1]]).astype(int)
+        k = np.arange(len(owner)) - np.repeat(first, stretches[ways] + 1)
+        index = np.minimum(k * COARSE, intervals[owner])
+        d = _measured(static_surface, _along(starts, goals, owner, index / intervals[owner]), limit)
+        np.minimum.at(nearest, owner, d)
+        here[ways] = d[first]
+        s = np.flatnonzero(owner[1:] == owner[:-1])  # the stretches between neighbouring coarse samples
+        span = (index[s + 1] - index[s]) * length[owner[s]] / intervals[owner[s]]
+        known = np.minimum(d, limit)  # beyond the limit, the clearance is only known to exceed it
+        bound = np.minimum(known[s], known[s + 1]) - span / 2
+        sure = bound >= clear_by[owner[s]]
+        np.minimum.at(nearest, owner[s[sure]], bound[sure] + radius[owner[s[sure]]] / 4)
+        doubt = s[~sure]
+        inner = index[doubt + 1] - index[doubt] - 1  # fine samples inside each doubtful stretch
+        fine_owner = np.repeat(owner[doubt], inner)
+        fine_index = np.repeat(index[doubt], inner) + 1 + np.arange(inner.sum()) - np.repeat(np.cumsum(inner) - inner, inner)
+        np.minimum.at(nearest, fine_owner, _measured(static_surface, _along(starts, goals, fine_owner, fine_index / intervals[fine_owner]), limit))
+    return nearest, here
+
+
+def _along(starts, goals, ways, w) -> np.ndarray:
+    return starts[ways] + w[:, None] * (goals - starts)[ways]
+
+
+def _measured(static_surface, points, limit) -> np.ndarray:
+    return np.concatenate([static_surface(points[lo : lo + CHUNK], limit) for lo in range(0, len(points), CHUNK)] + [np.empty(0)])
 
 
 class _Grid:
@@ -139,9 +204,9 @@ class _Grid:
         rows, cols = np.indices(self.shape)
         return np.stack([self.x0 + cols.ravel() * self.cell, np.full(rows.size, y), self.z0 + rows.ravel() * self.cell], axis=1)
 
-    def distances(self, static_surface, y: float) -> np.ndarray:
+    def distances(self, static_surface, y: float, limit: float) -> np.ndarray:
         points = self.points(y)
-        return np.concatenate([static_surface(points[lo : lo + CHUNK]) for lo in range(0, len(points), CHUNK)]).reshape(self.shape)
+        return np.concatenate([static_surface(points[lo : lo + CHUNK], limit) for lo in range(0, len(points), CHUNK)]).reshape(self.shape)
 
     def locate(self, xz):
         """Fractional (row, column) of ground points (P, 2)."""

@@ -1,6 +1,7 @@
-"""Neighbour search behind one interface: every pair closer than a radius, in one canonical order.
+"""Neighbour search: the pairs of agents closer than a radius, and the (agent, obstacle) pairs within
+reach.
 
-Both searches return the pairs `i < j` sorted by (i, j), with their offsets `p_j - p_i` and squared
+Both agent searches return the pairs `i < j` sorted by (i, j), with their offsets `p_j - p_i` and squared
 distances, and keep a pair when the same numpy expression says `|p_j - p_i|² <= radius²`, so the
 engine gets bit-identical results from either.
 """
@@ -58,11 +59,38 @@ class KDTreePairs:
         return key // n, key % n
 
 
-def _moved_beyond(points, before, limit) -> bool:
+def _moved_beyond(points, before, limit, *others) -> bool:
+    """Whether the points have moved farther than `limit` since `before` (added to the farthest of
+    the `others`' displacements)."""
     if points.shape != before.shape:
         return True
+    for shift in others:
+        limit -= np.sqrt(np.einsum("ij,ij->i", shift, shift).max(initial=0.0))
     step = points - before
-    return bool(np.einsum("ij,ij->i", step, step).max(initial=0.0) > limit * limit)
+    return bool(limit < 0 or np.einsum("ij,ij->i", step, step).max(initial=0.0) > limit * limit)
+
+
+class NearObstacles:
+    """The (agent, obstacle) pairs within each agent's `reach` of the surface, from a Verlet list:
+    the pairs within `reach + skin` are found through the obstacles' spatial index and reused until
+    the agents and the moving obstacles have between them moved more than `skin` (a surface's
+    distance changes no faster than the point or the obstacle moves), then found afresh."""
+
+    def __init__(self, obstacles, reach, skin: float = 1.0):
+        self.obstacles, self.reach, self.skin = obstacles, np.asarray(reach, float), skin
+        self._built = None  # (points, centres, candidate agents, candidate obstacles)
+
+    def pairs(self, points: np.ndarray, centers: np.ndarray):
+        """`(agent, obstacle, d, n)` of every pair with `d <= reach[agent]`, sorted by (agent, obstacle)."""
+        built = self._built
+        if built is None or _moved_beyond(points, built[0], self.skin, centers - built[1]):
+            a, m, d, n = self.obstacles.within(points, centers, self.reach + self.skin)
+            self._built = (points.copy(), centers.copy(), a, m)
+        else:
+            a, m = built[2], built[3]
+            d, n = self.obstacles.pair_surface(points[a], m, centers)
+        keep = np.flatnonzero(d <= self.reach[a])
+        return a[keep], m[keep], d[keep], n[keep]
 
 
 def for_size(n: int):

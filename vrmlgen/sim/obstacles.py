@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import bisect
+import itertools
+from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
@@ -59,13 +62,17 @@ def center_of(obstacle: Obstacle) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class _Group:
+    """The obstacles of one shape: `measure(points, centers, slots)` gives the distances and normals of
+    points to the group's obstacles `slots` (pairwise)."""
+
     index: np.ndarray  # positions of this group's obstacles in scenario order
-    params: tuple  # per-shape arrays passed to the detect function after the centres
-    distance: object  # detect function(points, centers, *params)
+    bound: np.ndarray  # bounding-sphere radius about the centre (inf: unbounded)
+    measure: Callable
 
 
 class ObstacleSet:
-    """All obstacles of a scenario: `surface(points, t)` gives distances and normals (N, M)."""
+    """All obstacles of a scenario, queried by (point, obstacle) pairs: `within` finds the pairs
+    closer than a reach through a spatial index, `pair_surface` measures given pairs."""
 
     def __init__(self, obstacles, default_repulsion: float):
         self.obstacles = tuple(obstacles)
@@ -80,9 +87,12 @@ class ObstacleSet:
         self.paths = {m: Path(self.start[m], o.motion) for m, o in enumerate(self.obstacles) if o.motion}
         self._groups = _groups(self.obstacles)
         self.bound = np.empty(len(self.obstacles))  # bounding-sphere radius about the centre, for the broad phase
-        for group in self._groups:
-            self.bound[group.index] = _bounds(group)
-        self._member = {int(m): (g, k) for g in self._groups for k, m in enumerate(g.index)}
+        self._index = None  # `_static_index`
+        self._group_of = np.empty(len(self.obstacles), int)  # each obstacle's group, and its slot in it
+        self._slot = np.empty(len(self.obstacles), int)
+        for g, group in enumerate(self._groups):
+            self.bound[group.index] = group.bound
+            self._group_of[group.index], self._slot[group.index] = g, np.arange(len(group.index))
 
     def __len__(self) -> int:
         return len(self.obstacles)
@@ -101,30 +111,94 @@ class ObstacleSet:
             out[:, j] = path.at(times)
         return out
 
-    def surface(self, points, centers, reach=None):
-        """Distance from each point to each obstacle's surface, and the outward normals.
-
-        With `reach` (per point), a broad phase on bounding spheres skips the points that are
-        farther than their reach from every obstacle: their distances are +inf."""
+    def pair_surface(self, points, which, centers):
+        """Distance `d (P,)` from each point to the surface of obstacle `which (P,)` standing at
+        `centers[which]`, and the outward normals `n (P, 3)`."""
         points = np.asarray(points, float).reshape(-1, 3)
-        d = np.full((len(points), len(self)), np.inf)
-        n = np.zeros((len(points), len(self), 3))
-        rows = np.arange(len(points))
-        if reach is not None and len(self):
-            delta = points[:, None, :] - centers[None, :, :]
-            gap = np.sqrt(np.einsum("nmi,nmi->nm", delta, delta)) - self.bound
-            rows = np.flatnonzero((gap <= np.asarray(reach)[:, None]).any(axis=1))
-        if len(rows):
-            for group in self._groups:
-                cells = np.ix_(rows, group.index)
-                d[cells], n[cells] = group.distance(points[rows], centers[group.index], *group.params)
+        d, n = np.empty(len(points)), np.empty((len(points), 3))
+        groups = self._group_of[which]
+        for g, group in enumerate(self._groups):
+            rows = np.flatnonzero(groups == g) if len(self._groups) > 1 else slice(None)
+            m = which[rows]
+            d[rows], n[rows] = group.measure(points[rows], centers[m], self._slot[m])
         return d, n
+
+    def within(self, points, centers, reach, among=None):
+        """The pairs (row, obstacle) with the point's distance to the surface at most `reach` (a
+        number, or one per point), sorted by (row, obstacle), with `d` and `n` as `pair_surface`
+        gives them; `among` (M,) bool limits the obstacles. The broad phase compares bounding
+        spheres: static obstacles sit in k-d trees of their centres (one per size class, so that a
+        long wall does not widen the search for the small ones), moving ones are looked up in a
+        k-d tree of the points, and unbounded ones (planes) are measured against every point."""
+        from scipy.spatial import cKDTree
+
+        points = np.asarray(points, float).reshape(-1, 3)
+        reach = np.broadcast_to(np.asarray(reach, float), len(points))
+        chosen = np.ones(len(self), bool) if among is None else np.asarray(among, bool)
+        rows, which = [np.empty(0, int)], [np.empty(0, int)]
+        if len(points):
+            widest = float(reach.max())
+            point_tree = None
+
+            def around(members, radius):  # (rows, obstacles) with the point within `radius` of the centre
+                nonlocal point_tree
+                if point_tree is None:
+                    point_tree = cKDTree(points)
+                found = point_tree.query_ball_point(centers[members], radius, return_sorted=False)
+                counts = np.fromiter(map(len, found), int, len(found))
+                return np.fromiter(itertools.chain.from_iterable(found), int, counts.sum()), np.repeat(members, counts)
+
+            for members, tree, bound in self._static_index():
+                if len(points) > 4 * len(members):  # fewer obstacles than points: look the points up
+                    found_rows, found = around(members, bound + widest)
+                else:
+                    hits = tree.query_ball_point(points, bound + widest, return_sorted=False)
+                    counts = np.fromiter(map(len, hits), int, len(hits))
+                    found_rows = np.repeat(np.arange(len(points)), counts)
+                    found = members[np.fromiter(itertools.chain.from_iterable(hits), int, counts.sum())]
+                rows.append(found_rows), which.append(found)
+            moving = np.flatnonzero(chosen & self.dynamic & np.isfinite(self.bound))
+            if len(moving):
+                found_rows, found = around(moving, self.bound[moving] + widest)
+                rows.append(found_rows), which.append(found)
+            unbounded = np.flatnonzero(chosen & ~np.isfinite(self.bound))
+            rows.append(np.repeat(np.arange(len(points)), len(unbounded)))
+            which.append(np.tile(unbounded, len(points)))
+        rows, which = np.concatenate(rows), np.concatenate(which)
+        if among is not None:
+            rows, which = rows[chosen[which]], which[chosen[which]]
+        order = np.argsort(rows * len(self) + which, kind="stable")
+        rows, which = rows[order], which[order]
+        d, n = self.pair_surface(points[rows], which, centers)
+        keep = np.flatnonzero(d <= reach[rows])
+        return rows[keep], which[keep], d[keep], n[keep]
+
+    def _static_index(self):
+        """The static bounded obstacles in classes of bounding radii within a factor of two:
+        (members, k-d tree of their centres, largest bound) each; built on first use."""
+        if self._index is None:
+            from scipy.spatial import cKDTree
+
+            static = np.flatnonzero(~self.dynamic & np.isfinite(self.bound))
+            size_class = np.ceil(np.log2(np.maximum(self.bound[static], 1e-3))).astype(int)
+            self._index = []
+            for c in np.unique(size_class):
+                members = static[size_class == c]
+                self._index.append((members, cKDTree(self.start[members]), float(self.bound[members].max())))
+        return self._index
+
+    def clearance(self, points, among, limit: float) -> np.ndarray:
+        """Distance from each point to the nearest obstacle `among` standing at its start; +inf where
+        none is within `limit`."""
+        rows, _, d, _ = self.within(points, self.start, limit, among)
+        out = np.full(len(np.asarray(points).reshape(-1, 3)), np.inf)
+        np.minimum.at(out, rows, d)
+        return out
 
     def surface_of(self, m: int, points) -> np.ndarray:
         """Distance from each point to obstacle m standing at its start position."""
-        group, k = self._member[m]
-        params = tuple(p[k : k + 1] for p in group.params)
-        return group.distance(points, self.start[m : m + 1], *params)[0][:, 0]
+        points = np.asarray(points, float).reshape(-1, 3)
+        return self.pair_surface(points, np.full(len(points), m), self.start)[0]
 
 
 def _groups(obstacles) -> list[_Group]:
@@ -137,31 +211,27 @@ def _groups(obstacles) -> list[_Group]:
         index = np.array([m for m, _ in members])
         items = [o for _, o in members]
         if shape == "sphere":
-            groups.append(_Group(index, (np.array([o.radius for o in items]),), detect.sphere_distance))
+            radius = np.array([o.radius for o in items])
+            groups.append(_Group(index, radius, lambda p, c, s, r=radius: detect.sphere_distance(p, c, r[s])))
         elif shape == "box":
-            groups.append(_Group(index, (np.array([o.size for o in items]) / 2, np.array([o.yaw for o in items])), detect.box_distance))
+            half, yaw = np.array([o.size for o in items]) / 2, np.array([o.yaw for o in items])
+            groups.append(_Group(index, np.linalg.norm(half, axis=1), lambda p, c, s, h=half, y=yaw: detect.box_distance(p, c, h[s], y[s])))
         elif shape == "mesh":
             fields = tuple(meshes.field_of(o.loaded_mesh) for o in items)
-            groups.append(_Group(index, (fields, np.array([o.scale for o in items]), np.array([o.yaw for o in items])), meshes.mesh_distance))
+            scale, yaw = np.array([o.scale for o in items]), np.array([o.yaw for o in items])
+            groups.append(_Group(index, scale * np.array([f.radius for f in fields]), partial(_mesh_pairs, fields, scale, yaw)))
         elif shape == "cylinder":
-            groups.append(_Group(index, (np.array([o.radius for o in items]), np.array([o.height for o in items]) / 2), detect.cylinder_distance))
+            radius, half = np.array([o.radius for o in items]), np.array([o.height for o in items]) / 2
+            groups.append(_Group(index, np.hypot(radius, half), lambda p, c, s, r=radius, h=half: detect.cylinder_distance(p, c, r[s], h[s])))
         else:
-            groups.append(_Group(index, (np.array([o.normal for o in items], float),), _plane_distance))
+            normal = np.array([o.normal for o in items], float)
+            groups.append(_Group(index, np.full(len(items), np.inf), lambda p, c, s, u=normal: detect.plane_distance(p, c, u[s])))
     return groups
 
 
-def _bounds(group) -> np.ndarray:
-    if group.distance is detect.sphere_distance:
-        return group.params[0]
-    if group.distance is detect.box_distance:
-        return np.linalg.norm(group.params[0], axis=1)
-    if group.distance is detect.cylinder_distance:
-        return np.hypot(*group.params)
-    if group.distance is meshes.mesh_distance:
-        fields, scales, _ = group.params
-        return scales * np.array([f.radius for f in fields])
-    return np.full(len(group.index), np.inf)  # planes are unbounded
-
-
-def _plane_distance(points, centers, normals):
-    return detect.spd_distance(points, normals, detect.plane_offset(normals, centers))
+def _mesh_pairs(fields, scale, yaw, points, centers, slots):
+    d, n = np.empty(len(points)), np.empty((len(points), 3))
+    for k in np.unique(slots):
+        rows = np.flatnonzero(slots == k)
+        d[rows], n[rows] = meshes.mesh_distance(points[rows], centers[rows], fields[k], scale[k], yaw[k])
+    return d, n

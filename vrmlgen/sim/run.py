@@ -25,34 +25,20 @@ def simulate(scenario: Scenario, search=None, progress=None) -> SimResult:
             progress(k, steps)
     times = np.round(np.arange(steps + 1) * scenario.world.time_step, 9)
 
-    obstacles, tol = sim.obstacles, scenario.field.contact_tolerance
-    track = np.repeat(obstacles.start[None], len(times), axis=0)
-    track[:, obstacles.dynamic] = obstacles.track(times)
-    d, detect, contact = analysis.obstacle_states(obstacles, positions, track, sim.radius, sim.sensor, tol)
-    spd = np.array([method == "SPD" for method in obstacles.methods], bool)
-    pair_frames = list(analysis.agent_pairs(positions, sim.radius, sim.sensor, tol))
-
-    n = sim.n
-    ssd_detect = (detect & ~spd).any(axis=2)
-    agent_gap = np.full(n, np.inf)
-    for f, (detect_keys, _, (i, j, gap)) in enumerate(pair_frames):
-        ssd_detect[f, detect_keys // n] = True
-        np.minimum.at(agent_gap, i, gap)
-        np.minimum.at(agent_gap, j, gap)
-
+    obstacles = sim.obstacles
+    track = obstacles.track(times)  # the moving obstacles' centres (T, M_dynamic, 3)
     names = tuple(a.name for a in scenario.agents)
+    found = analysis.Detections(times, positions, track, obstacles, sim.radius, sim.sensor, scenario.field.contact_tolerance, names)
     goal_radius = np.array([a.goal_radius or scenario.field.arrival_tolerance for a in scenario.agents])
-    no_way = np.zeros(n, bool) if sim.navigation is None else sim.navigation.unreachable
-    events = analysis.collect_events(times, names, obstacles.names, obstacles.methods, detect, contact, pair_frames)
-    events += analysis.pushed_events(times, positions, sim.max_speed, names, obstacles, track)
+    no_way = np.zeros(sim.n, bool) if sim.navigation is None else sim.navigation.unreachable
+    events = found.events + analysis.pushed_events(times, positions, sim.max_speed, names, obstacles, track)
     order = {"detect_start": 0, "contact_start": 1, "pushed": 2, "contact_end": 3, "detect_end": 4}
     return SimResult(
         name=scenario.name, times=times, positions=positions, headings=headings, agent_names=names,
         obstacle_names=tuple(obstacles.names),
         dynamic_names=tuple(name for name, dyn in zip(obstacles.names, obstacles.dynamic) if dyn),
-        obstacle_positions=track[:, obstacles.dynamic], spd_detect=(detect & spd).any(axis=2), ssd_detect=ssd_detect,
+        obstacle_positions=track, spd_detect=found.spd, ssd_detect=found.ssd,
         events=tuple(sorted(events, key=lambda e: (e.time, e.agent, order[e.kind], e.other))),
         metrics=analysis.agent_metrics(times, positions, positions[0], sim.goals, sim.radius, sim.sensor, goal_radius, names,
-                                       obstacles.names, (d - sim.radius[None, :, None]).min(axis=0, initial=np.inf),
-                                       agent_gap, no_way),
+                                       obstacles.names, found.obstacle_gaps, found.agent_gap, no_way),
     )
