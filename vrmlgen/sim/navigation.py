@@ -20,6 +20,8 @@ MAX_CELLS = 250_000  # per field: the cell grows for large grounds
 SLOWEST = 0.1  # walking speed (share) where the clearance is nil; full speed halfway to the sensor range
 CHUNK = 1 << 16  # points per distance query (bounds the pair arrays)
 COARSE = 8  # a straight way is sampled every r/2, every COARSE-th sample first
+ALIGNED = 0.5  # cos 60°: a routed agent whose route turns it farther from the straight line keeps to the route
+LOCAL_CELL, LOCAL_MARGIN = 4, 3  # a local field: cells of 4 r, reaching 3 sensor ranges (plus r) beyond the way
 
 
 class Navigation:
@@ -32,6 +34,7 @@ class Navigation:
         surface (+inf beyond `limit`); `bounded_extent` the (xmin, xmax, zmin, zmax) of the bounded
         static obstacles (or None)."""
         self.static_surface, self.goals, self.radius, self.sensor = static_surface, goals, radius, sensor
+        self.world_bounds = world_bounds
         self.ground = ground
         walkers = np.flatnonzero(ground)
         self.grid = _Grid.around(np.vstack([starts[walkers], goals[walkers]]), bounded_extent, float(sensor[walkers].max()) + 1.0,
@@ -42,6 +45,7 @@ class Navigation:
         self.routed = np.zeros(len(starts), bool)  # (N,) has a field
         self.unreachable = np.zeros(len(starts), bool)  # (N,) the field does not reach where it stands
         self.direct = np.zeros(len(starts), bool)  # (N,) routed, but the straight way is clear now
+        self._aligned = np.ones(len(starts), bool)  # (N,) the route (as last applied) runs within 60° of the straight line
         self._checked_at = np.full((len(starts), 3), np.nan)  # (N, 3) where the agent's way was last measured
         self._room = np.zeros(len(starts))  # (N,) how far it may stray from that way before it is measured again
         self._beyond = np.zeros(len(starts))  # (N,) and how far it may walk along it
@@ -53,9 +57,18 @@ class Navigation:
         walk it (the field is coarser than the exact repulsion that centres them in a door)."""
         fresh = np.flatnonzero(self.ground & ~self.routed & ~self.unreachable)
         blocked, here = self._way(fresh, positions, self.sensor + self.radius, crossing=True)
-        self.route(fresh[blocked & (here <= self.sensor[fresh])], positions)
+        self.route(fresh[blocked & (here <= self.sensor[fresh])], positions, local=True)
+        for key in [key for key in self._members if "local" in key]:  # a local field covers only the neighbourhood of the way
+            agent = self._members[key][0]
+            if not self._fields[key].covers(positions[agent : agent + 1])[0]:
+                del self._members[key], self._fields[key]
+                self.routed[agent] = False
+                self.route([agent], positions)
+        # a routed agent the field sends well away from the straight line has no clear straight way to try
         routed = np.flatnonzero(self.routed)
-        self.direct[routed] = ~self._way(routed, positions)[0]
+        self.direct[routed] = False
+        tried = routed[self._aligned[routed]]
+        self.direct[tried] = ~self._way(tried, positions)[0]
 
     def blocked(self, agents, positions) -> np.ndarray:
         """Those of `agents` whose straight way from `positions` to the goal meets a static obstacle."""
@@ -67,8 +80,8 @@ class Navigation:
     def _way(self, agents, positions, ahead=None, crossing=False):
         """Whether the straight way of each of `agents` to its goal (or its first `ahead` metres) is
         blocked (comes within the body's radius of a static obstacle; with `crossing`, runs into it,
-        a sample of the centre line lying inside: a body that would only graze a wall or a corner
-        slides along it), and the clearance where the agent
+        a sample of the centre line lying on or in one: a body that would only graze a wall or a
+        corner slides along it), and the clearance where the agent
         stands (+inf where not measured). A way found
         clear with room to spare is measured again only once its agent has strayed farther than the
         room from it (every point of the new way then lies within the stray of a point of the old)
@@ -82,36 +95,60 @@ class Navigation:
         a = agents[due]
         if len(a):
             starts, ends, radius = positions[a], self.goals[a], self.radius[a]
+            clear_by = np.zeros(len(a)) if crossing else radius
+            limit = float(np.maximum(self.sensor + 1.25 * self.radius, 3 * self.radius).max())
             beyond = np.full(len(a), np.inf)
-            if ahead is not None:
+            if ahead is None:
+                nearest, here[due] = _clearances(self.static_surface, starts, ends, radius, limit, clear_by)
+                measured = nearest
+            else:  # the way ahead decides; the sensor range past it gives the room to walk on
                 beyond = self.sensor[a]
                 way = ends - starts
-                ends = starts + way * np.minimum(1.0, (ahead[a] + beyond) / np.maximum(np.linalg.norm(way, axis=1), 1e-12))[:, None]
-            limit = float(np.maximum(self.sensor + 1.25 * self.radius, 3 * self.radius).max())
-            clear_by = np.zeros(len(a)) if crossing else radius
-            nearest, here[due] = _clearances(self.static_surface, starts, ends, radius, limit, clear_by)
-            blocked[due] = nearest < clear_by
-            # no point of the way is nearer than `nearest - r/4`: straying less than this keeps it clear
-            self._checked_at[a], self._room[a], self._beyond[a] = starts, np.minimum(nearest, limit) - radius / 4 - clear_by, beyond
+                length = np.maximum(np.linalg.norm(way, axis=1), 1e-12)
+                middle = starts + way * np.minimum(1.0, ahead[a] / length)[:, None]
+                end = starts + way * np.minimum(1.0, (ahead[a] + beyond) / length)[:, None]
+                both, at = _clearances(self.static_surface, np.vstack([starts, middle]), np.vstack([middle, end]), np.tile(radius, 2), limit, np.tile(clear_by, 2))
+                nearest, measured, here[due] = both[: len(a)], np.minimum(both[: len(a)], both[len(a) :]), at[: len(a)]
+            blocked[due] = nearest <= 0 if crossing else nearest < radius
+            # no point of what was measured is nearer than `measured - r/4`: straying less than this keeps the way clear
+            self._checked_at[a], self._room[a], self._beyond[a] = starts, np.minimum(measured, limit) - radius / 4 - clear_by, beyond
         return blocked, here
 
-    def route(self, agents, positions) -> None:
-        """Give each of `agents` the field of its (goal, radius, height, sensor)."""
+    def route(self, agents, positions, local=False) -> None:
+        """Give each of `agents` the field of its (goal, radius, height, sensor) over the whole grid;
+        or, `local`, a field of its own over the neighbourhood of its way at a coarser cell (a few
+        thousand cells, where the whole grid may hold hundreds of thousands), falling back to the
+        whole grid where that does not lead it to its goal."""
         for a in agents:
             key = (*np.round(self.goals[a], 6), float(self.radius[a]), float(self.sensor[a]))
+            if local:
+                field = self._local_field(a, positions[a], key)
+                if field.reaches(positions[a : a + 1])[0]:
+                    self._join(a, (*key, "local", int(a)), field)
+                    continue
             if key not in self._fields:
                 gx, gy, gz, r, reach = key
                 if gy not in self._clearances:
-                    # the speed depends on the clearance up to the sensor range (or a cell past the body)
-                    limit = max(float(self.sensor.max()), float(self.radius.max()) + self.grid.cell)
-                    self._clearances[gy] = self.grid.distances(self.static_surface, gy, limit)
+                    self._clearances[gy] = self.grid.distances(self.static_surface, gy, self._limit(self.grid))
                 self._fields[key] = _Field.solve(self.grid, self._clearances[gy], np.array([gx, gz]), r, reach)
-                self._members[key] = []
             reaches = bool(self._fields[key].reaches(positions[a : a + 1])[0])
-            self.unreachable[a], self.routed[a] = not reaches, reaches
-            self._room[a] = 0.0  # a routed agent's way is the whole way to the goal
+            self.unreachable[a] = not reaches
             if reaches:
-                self._members[key].append(int(a))
+                self._join(a, key, self._fields[key])
+
+    def _local_field(self, a, position, key) -> _Field:
+        gx, gy, gz, r, reach = key
+        grid = _Grid.around(np.array([position, self.goals[a]]), None, LOCAL_MARGIN * reach + r, r, self.world_bounds, LOCAL_CELL * r)
+        return _Field.solve(grid, grid.distances(self.static_surface, gy, self._limit(grid)), np.array([gx, gz]), r, reach)
+
+    def _limit(self, grid) -> float:
+        """How far the clearance matters: the speed depends on it up to the sensor range (or a cell past the body)."""
+        return max(float(self.sensor.max()), float(self.radius.max()) + grid.cell)
+
+    def _join(self, a, key, field) -> None:
+        self._fields[key] = field
+        self._members.setdefault(key, []).append(int(a))
+        self.routed[a], self._room[a] = True, 0.0  # a routed agent's way is the whole way to the goal
 
     def directions(self, positions, straight) -> np.ndarray:
         """`straight` (N, 3) unit directions to the goals, with the routed agents' replaced by -∇T."""
@@ -121,6 +158,7 @@ class Navigation:
             index = index[~self.direct[index]]
             if len(index):
                 out[index] = self._fields[key].direction(positions[index], straight[index])
+        self._aligned = np.einsum("ij,ij->i", out, straight) >= ALIGNED
         return out
 
 
@@ -134,7 +172,7 @@ def unreachable_agents(scenario) -> list[str]:
 
 def _clearances(static_surface, starts, goals, radius, limit, clear_by):
     """The smallest clearance along each straight way from start to goal, as far as it decides
-    whether the way keeps `clear_by` (per way) from every static obstacle, and the clearance at
+    whether the way keeps more than `clear_by` (per way) from every static obstacle, and the clearance at
     the start; +inf beyond `limit` (which must exceed `clear_by` by 2r for the stretches to be
     skipped). The way is sampled at most r/2 apart (a crossed surface lies
     within r/4 of a sample; no point of the way is more than r/4 nearer than the value given), every
@@ -159,7 +197,7 @@ def _clearances(static_surface, starts, goals, radius, limit, clear_by):
         span = (index[s + 1] - index[s]) * length[owner[s]] / intervals[owner[s]]
         known = np.minimum(d, limit)  # beyond the limit, the clearance is only known to exceed it
         bound = np.minimum(known[s], known[s + 1]) - span / 2
-        sure = bound >= clear_by[owner[s]]
+        sure = bound > clear_by[owner[s]]
         np.minimum.at(nearest, owner[s[sure]], bound[sure] + radius[owner[s[sure]]] / 4)
         doubt = s[~sure]
         inner = index[doubt + 1] - index[doubt] - 1  # fine samples inside each doubtful stretch
@@ -184,9 +222,10 @@ class _Grid:
         self.x0, self.z0, self.cell, self.shape = x0, z0, cell, shape
 
     @classmethod
-    def around(cls, points, bounded_extent, margin, radius, world_bounds) -> _Grid:
+    def around(cls, points, bounded_extent, margin, radius, world_bounds, cell=None) -> _Grid:
         """The rectangle round the points and the bounded obstacles, with `margin` beyond both (so
-        that the way round the outermost obstacle is on the grid), within the world's bounds."""
+        that the way round the outermost obstacle is on the grid), within the world's bounds; cells
+        of r/8 (or `cell`), larger where the rectangle would need more than MAX_CELLS."""
         lo, hi = points[:, [0, 2]].min(axis=0), points[:, [0, 2]].max(axis=0)
         if bounded_extent is not None:
             lo = np.minimum(lo, (bounded_extent[0], bounded_extent[2]))
@@ -196,7 +235,7 @@ class _Grid:
             lo = np.maximum(lo, (world_bounds[0] - radius, world_bounds[2] - radius))
             hi = np.minimum(hi, (world_bounds[1] + radius, world_bounds[3] + radius))
         size = hi - lo
-        cell = max(radius / 8, math.sqrt(size[0] * size[1] / MAX_CELLS))
+        cell = max(radius / 8 if cell is None else cell, math.sqrt(size[0] * size[1] / MAX_CELLS))
         shape = (int(math.ceil(size[1] / cell)) + 1, int(math.ceil(size[0] / cell)) + 1)
         return cls(float(lo[0]), float(lo[1]), cell, shape)
 
@@ -244,6 +283,11 @@ class _Field:
         r = np.clip(np.round(rows).astype(int), 0, self.grid.shape[0] - 1)
         c = np.clip(np.round(cols).astype(int), 0, self.grid.shape[1] - 1)
         return self.reached[r, c]
+
+    def covers(self, points) -> np.ndarray:
+        """Whether the points lie on the grid, a cell in from its edges."""
+        rows, cols = self.grid.locate(points[:, [0, 2]])
+        return (rows >= 1) & (rows <= self.grid.shape[0] - 2) & (cols >= 1) & (cols <= self.grid.shape[1] - 2)
 
     def direction(self, positions, straight) -> np.ndarray:
         """Unit horizontal -∇T at the positions (bilinear); straight within two cells of the goal."""
