@@ -1,4 +1,4 @@
-"""Progress on long work: `simulate` reports every step; the CLI draws a bar only on a terminal."""
+"""Progress on long work: `simulate` reports every step, `reproduce` every run and figure; the CLI draws a bar only on a terminal."""
 
 from __future__ import annotations
 
@@ -13,6 +13,7 @@ import termios
 import numpy as np
 
 import vrmlgen
+from vrmlgen import report
 
 from .support import EXAMPLES, run_cli
 
@@ -52,3 +53,12 @@ def test_a_bar_on_a_terminal_none_with_quiet_or_in_a_pipe(tmp_path):
     assert stderr_on_a_terminal("export", EXAMPLES / "u_trap.toml", "--out", tmp_path / "b", "--quiet") == (0, "")
     piped = run_cli("simulate", EXAMPLES / "u_trap.toml", "--out", tmp_path / "c")
     assert piped.returncode == 0 and piped.stderr == ""
+
+
+def test_reproduce_draws_a_bar_of_its_runs_and_figures_on_a_terminal_none_with_quiet(tmp_path):
+    parts = 4 + len(report.PAPER_K) + len(report.FIGURES)  # fig10, no field, the sweep's runs, two demos; then the figures
+    code, shown = stderr_on_a_terminal("reproduce", "--out", tmp_path / "a")
+    assert code == 0 and "reproduce:" in shown and f"{parts}/{parts} [" in shown and "part/s" in shown
+    assert (tmp_path / "a" / "report.md").is_file()
+    assert stderr_on_a_terminal("reproduce", "--out", tmp_path / "b", "--quiet") == (0, "")
+    assert (tmp_path / "b" / "report.md").read_bytes() == (tmp_path / "a" / "report.md").read_bytes()

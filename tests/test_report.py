@@ -17,6 +17,7 @@ def written(tmp_path_factory):
     out = tmp_path_factory.mktemp("report")
     result = run_cli("reproduce", "--out", out)
     assert result.returncode == 0, result.stderr
+    assert result.stderr == ""  # no progress bar in a pipe
     return out, (out / "report.md").read_text(encoding="utf-8")
 
 

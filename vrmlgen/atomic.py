@@ -14,7 +14,10 @@ _FILE_MODE = 0o666 & ~_UMASK
 
 
 def write_files(files: dict) -> None:
-    """Write `{path: bytes or str}`: every file goes to a temporary name first, then all are renamed."""
+    """Write `{path: bytes, str or writer}`: every file goes to a temporary name first, then all are
+    renamed; on any error none is renamed and no temporary file is left. A writer is a function
+    called with the temporary file (open for binary writing) that writes the content itself, so
+    that large content streams to disk instead of being held whole."""
     staged = []
     try:
         for path, data in files.items():
@@ -24,7 +27,10 @@ def write_files(files: dict) -> None:
             staged.append((tmp, path))
             os.chmod(tmp, _FILE_MODE)
             with os.fdopen(fd, "wb") as out:
-                out.write(data.encode("utf-8") if isinstance(data, str) else data)
+                if callable(data):
+                    data(out)
+                else:
+                    out.write(data.encode("utf-8") if isinstance(data, str) else data)
         for tmp, path in staged:
             os.replace(tmp, path)
     finally:

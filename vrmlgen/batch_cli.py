@@ -41,6 +41,7 @@ def add_commands(subparsers) -> None:
     reproduce = subparsers.add_parser("reproduce", help="run the paper's scenarios and write report.md with its figures")
     reproduce.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
     reproduce.add_argument("--examples", type=Path, help="folder of the paper's scenarios (default: the source tree's examples/)")
+    reproduce.add_argument("--quiet", action="store_true", help="no progress bar (there is none when stderr is not a terminal)")
     reproduce.set_defaults(run=_reproduce)
 
 
@@ -114,11 +115,14 @@ def _plot(args) -> int:
 
 def _reproduce(args) -> int:
     from .atomic import write_files
+    from .cli import progress_bar
 
     _plots_module()
     from . import report
 
-    files = {args.out / name: data for name, data in report.reproduce(args.examples or report.EXAMPLES).items()}
+    with progress_bar(args, "reproduce", unit="part") as progress:  # the runs, then the figures
+        made = report.reproduce(args.examples or report.EXAMPLES, progress=progress)
+    files = {args.out / name: data for name, data in made.items()}
     write_files(files)
     print(f"wrote {args.out / 'report.md'} and {len(files) - 1} figures")
     return 0

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from contextlib import contextmanager
 from pathlib import Path
@@ -69,12 +68,7 @@ def _simulate(args) -> int:
     scenario = load_scenario(args.scenario)
     with progress_bar(args, "simulate") as progress:
         result = simulate(scenario, progress=progress)
-    stem = safe_stem(scenario.name)
-    write_files({
-        args.out / f"{stem}.csv": result.to_csv(),
-        args.out / f"{stem}.npz": result.to_npz(),
-        args.out / f"{stem}.metrics.json": json.dumps(result.metrics_json(), indent=2) + "\n",
-    })
+    write_files(result.files(args.out, safe_stem(scenario.name)))  # streamed: CSV and NPZ are not held whole
     print(metrics_table(result))
     return 0
 
@@ -106,7 +100,7 @@ def _export(args) -> int:
 
 
 @contextmanager
-def progress_bar(args, label: str):
+def progress_bar(args, label: str, unit: str = "step"):
     """A `progress(done, total)` callback drawing a bar on a terminal's stderr (tqdm), or None when
     stderr is no terminal or `--quiet` is given."""
     if args.quiet or not sys.stderr.isatty():
@@ -114,7 +108,7 @@ def progress_bar(args, label: str):
         return
     from tqdm import tqdm
 
-    with tqdm(desc=label, unit="step", file=sys.stderr, leave=False) as bar:
+    with tqdm(desc=label, unit=unit, file=sys.stderr, leave=False) as bar:
         def progress(done: int, total: int) -> None:
             bar.total = total
             bar.update(done - bar.n)

@@ -34,6 +34,8 @@ PAPER_VECTORS = {"A1": ((25, 0, -12), (-34.77, 0, -0.29), "60.9063", ("0.98134",
 PAPER_K = (5, 10, 15)  # the repulsive values of Fig. 12
 SWEEP = "obstacles.*.repulsion"
 STRAIGHT = 1e-3  # m: a path within this of its start-goal line is straight
+FIGURES = ("report_fig10_paths", "report_fig11_coordinates", "report_fig10_clearance", "report_fig12_paths", "report_fig12_clearance",
+           "report_fig13_paths")
 
 
 def compare(computed: float, printed: str) -> str:
@@ -133,21 +135,33 @@ def demo_scenes(run: plots.Run) -> dict:
             "bound": bound, "limit": f"{limit:g}", "crossing": crossing, "scenes": scenes}
 
 
-def reproduce(examples=EXAMPLES) -> dict[str, bytes]:
-    """`{file name: bytes}`: `report.md` and its figures (PNG)."""
+def reproduce(examples=EXAMPLES, progress=None) -> dict[str, bytes]:
+    """`{file name: bytes}`: `report.md` and its figures (PNG). `progress(done, total)`, if given,
+    hears of every run simulated and every figure drawn, one by one (`total` of them in all)."""
     examples = Path(examples)
     missing = [n for n in (FIG10, NO_FIELD, SPD_DEMO, SSD_DEMO) if not (examples / n).is_file()]
     if missing:
         raise ExportError(f"{examples}: expected the paper's scenarios {', '.join(missing)} (the source tree's examples/; pass --examples DIR)")
-    fig10, no_field = (plots.load_runs(examples / n)[0] for n in (FIG10, NO_FIELD))
+    done, total = 0, 4 + len(PAPER_K) + len(FIGURES)
+
+    def finished(value):
+        nonlocal done
+        done += 1
+        if progress is not None:
+            progress(done, total)
+        return value
+
+    fig10, no_field = (finished(plots.load_runs(examples / n)[0]) for n in (FIG10, NO_FIELD))
     variants = sweep.variants(examples / FIG10, [sweep.Setting(SWEEP, PAPER_K)])
-    by_k = {k: plots.Run(f"k = {k}", v.scenario, simulate(v.scenario)) for k, v in zip(PAPER_K, variants)}
-    demos = [demo_scenes(plots.load_runs(examples / n)[0]) for n in (SPD_DEMO, SSD_DEMO)]
+    by_k = {k: finished(plots.Run(f"k = {k}", v.scenario, simulate(v.scenario))) for k, v in zip(PAPER_K, variants)}
+    demos = [demo_scenes(finished(plots.load_runs(examples / n)[0])) for n in (SPD_DEMO, SSD_DEMO)]
     labelled = [plots.Run("with field", fig10.scenario, fig10.result), plots.Run("without field", no_field.scenario, no_field.result)]
-    figures = plots.to_files({"report_fig10_paths": plots.paths_figure(fig10), "report_fig11_coordinates": plots.coordinates_figure(fig10),
-                              "report_fig10_clearance": plots.clearance_figure(fig10), "report_fig12_paths": plots.overlay_figure(list(by_k.values())),
-                              "report_fig12_clearance": plots.overlay_clearance_figure(list(by_k.values())),
-                              "report_fig13_paths": plots.overlay_figure(labelled)}, ("png",))
+    makers = dict(zip(FIGURES, (lambda: plots.paths_figure(fig10), lambda: plots.coordinates_figure(fig10),
+                                lambda: plots.clearance_figure(fig10), lambda: plots.overlay_figure(list(by_k.values())),
+                                lambda: plots.overlay_clearance_figure(list(by_k.values())), lambda: plots.overlay_figure(labelled)), strict=True))
+    figures = {}
+    for name, make in makers.items():  # one by one: drawing them takes about as long as the runs
+        figures |= finished(plots.to_files({name: make()}, ("png",)))
     norms, units = vectors(fig10)
     sweep_table, verdicts = sweep_rows(by_k)
     ks = list(map(str, PAPER_K))

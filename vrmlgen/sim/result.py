@@ -4,17 +4,23 @@ from __future__ import annotations
 
 import io
 import json
+import math
 import zipfile
+from collections.abc import Iterator
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from ..atomic import write_bytes
+from ..atomic import write_files
 
 _ARRAYS = ("times", "positions", "headings", "obstacle_positions", "spd_detect", "ssd_detect")
 EVENT_KINDS = ("detect_start", "detect_end", "contact_start", "contact_end", "pushed")
 STATUSES = ("arrived", "held back", "stopped", "en route", "no way")
+CSV_CHUNK_ROWS = 1 << 18  # rows of the CSV formatted at a time (about 15 MB of text)
+NPZ_LEVEL = 1  # deflate level of the archive's entries: as small as level 6 on results (within 3 %), twice as fast
+NPZ_STORED_ABOVE = 4 << 20  # bytes: floating-point arrays larger than this are stored, not deflated
+META_PIECE = 1 << 22  # characters of the metadata's text encoded at a time
 
 
 @dataclass(frozen=True)
@@ -64,44 +70,143 @@ class SimResult:
     def metrics_json(self) -> dict:
         return {"agents": [asdict(m) for m in self.metrics]}
 
+    def metrics_text(self) -> str:
+        """The `.metrics.json` text: `metrics_json()` with an indent of 2 and a final newline."""
+        return json.dumps({"agents": [_fields(m) for m in self.metrics]}, indent=2) + "\n"
+
     def to_csv(self) -> str:
         """`t,name,x,y,z` rows, time-major, to the micrometre (numbers formatted in bulk)."""
+        return b"".join(self.csv_chunks()).decode("utf-8")
+
+    def csv_chunks(self, rows: int = CSV_CHUNK_ROWS) -> Iterator[bytes]:
+        """The UTF-8 bytes of `to_csv()` in pieces of about `rows` rows (whole frames), so that a
+        large result streams to its file in bounded memory. Each piece is one character matrix
+        (time, `,name,`, x, y, z and the separators; blank cells 0 bytes, then deleted)."""
+        from ..writers.numbers import cells
+
+        yield b"t,name,x,y,z\n"
+        count, n = self.positions.shape[:2]
+        if n == 0:
+            return
+        names = [f",{name},".encode("utf-8") for name in self.agent_names]
+        if any(b"\0" in name for name in names):  # a NUL would be taken for a blank cell
+            yield from self._csv_chunks_by_row(rows)
+            return
+        name_width = max(map(len, names))
+        name_cells = np.frombuffer(b"".join(name.ljust(name_width, b"\0") for name in names), np.uint8).reshape(n, name_width)
+        frames = max(1, rows // n)
+        for first in range(0, count, frames):
+            last = min(first + frames, count)
+            time_cells = cells(self.times[first:last], 6)
+            xyz = cells(self.positions[first:last], 6, spare=1)  # x, y, z of each row, each with its separator
+            xyz[:, -1] = ord(",")
+            xyz[2::3, -1] = ord("\n")
+            t_width, xyz_width = time_cells.shape[1], 3 * xyz.shape[1]
+            matrix = np.empty((last - first, n, t_width + name_width + xyz_width), np.uint8)
+            matrix[:, :, :t_width] = time_cells[:, None]
+            matrix[:, :, t_width : t_width + name_width] = name_cells
+            matrix[:, :, t_width + name_width :] = xyz.reshape(last - first, n, xyz_width)
+            yield matrix.tobytes().translate(None, b"\0")
+
+    def _csv_chunks_by_row(self, rows: int) -> Iterator[bytes]:
+        """`csv_chunks` row by row in Python, for names that hold a NUL character."""
         from ..writers.numbers import join
 
         names = [f",{name}," for name in self.agent_names]
-        times = join(self.times, 6, row_sep="\n").split("\n")
-        xyz = join(self.positions.reshape(-1, 3), 6, ",", "\n").split("\n")
         n = len(names)
-        rows = (f"{times[k // n]}{names[k % n]}{row}\n" for k, row in enumerate(xyz))
-        return "t,name,x,y,z\n" + "".join(rows)
+        frames = max(1, rows // n)
+        for first in range(0, len(self.times), frames):
+            times = join(self.times[first : first + frames], 6, row_sep="\n").split("\n")
+            xyz = join(self.positions[first : first + frames].reshape(-1, 3), 6, ",", "\n").split("\n")
+            yield "".join(f"{times[k // n]}{names[k % n]}{row}\n" for k, row in enumerate(xyz)).encode("utf-8")
+
+    def write_csv(self, file) -> None:
+        """`to_csv()` into a binary file, piece by piece."""
+        for chunk in self.csv_chunks():
+            file.write(chunk)
+
+    def write_metrics(self, file) -> None:
+        """`metrics_text()` into a binary file."""
+        file.write(self.metrics_text().encode("utf-8"))
+
+    def files(self, folder, stem: str) -> dict:
+        """The files of `vrmlgen simulate`, `{path: writer}` for `atomic.write_files` (each writer
+        streams into its temporary file): `<stem>.csv`, `.npz` and `.metrics.json`."""
+        folder = Path(folder)
+        return {folder / f"{stem}.csv": self.write_csv, folder / f"{stem}.npz": self.write_npz,
+                folder / f"{stem}.metrics.json": self.write_metrics}
 
     def to_npz(self) -> bytes:
         """Every array, the names, events and metrics as one `.npz` archive (deterministic bytes)."""
-        meta = {"name": self.name, "agent_names": self.agent_names, "obstacle_names": self.obstacle_names,
-                "dynamic_names": self.dynamic_names, "events": [asdict(e) for e in self.events],
-                "metrics": [asdict(m) for m in self.metrics]}
-        arrays = {k: getattr(self, k) for k in _ARRAYS} | {"meta": np.array(json.dumps(meta, sort_keys=True))}
-        return _npz_bytes(arrays)
+        buffer = io.BytesIO()
+        self.write_npz(buffer)
+        return buffer.getvalue()
+
+    def write_npz(self, file) -> None:
+        """`to_npz()` into a binary file (seekable), array by array."""
+        _write_npz(file, {k: getattr(self, k) for k in _ARRAYS}, self.meta_text())
+
+    def meta_text(self) -> str:
+        """The archive's `meta`: the names, events and metrics as `json.dumps(..., sort_keys=True)`
+        writes them, the events (most of it) formatted here, twice as fast."""
+        parts = {"name": self.name, "agent_names": self.agent_names, "obstacle_names": self.obstacle_names,
+                 "dynamic_names": self.dynamic_names, "metrics": [_fields(m) for m in self.metrics]}
+        texts = {key: json.dumps(value, sort_keys=True) for key, value in parts.items()} | {"events": _events_json(self.events)}
+        return "{" + ", ".join(f"{json.dumps(key)}: {texts[key]}" for key in sorted(texts)) + "}"
 
     def save_npz(self, path) -> None:
-        write_bytes(path, self.to_npz())
+        write_files({path: self.write_npz})
 
     @classmethod
     def load_npz(cls, path) -> SimResult:
         with np.load(Path(path), allow_pickle=False) as data:
-            meta = json.loads(str(data["meta"]))
+            meta = json.loads(data["meta"].item())  # a 0-d text array
             arrays = {k: data[k] for k in _ARRAYS}
         return cls(name=meta["name"], agent_names=tuple(meta["agent_names"]), obstacle_names=tuple(meta["obstacle_names"]),
                    dynamic_names=tuple(meta["dynamic_names"]), events=tuple(Event(**e) for e in meta["events"]),
                    metrics=tuple(AgentMetrics(**m) for m in meta["metrics"]), **arrays)
 
 
-def _npz_bytes(arrays: dict) -> bytes:
-    """An `.npz` archive with fixed timestamps, so equal arrays give equal bytes."""
-    buffer = io.BytesIO()
-    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as archive:
+def _fields(record) -> dict:
+    """The fields of an Event or AgentMetrics as a dict, for JSON: `asdict` without its deep copy
+    (neither holds a dataclass), not to be modified."""
+    return vars(record)
+
+
+def _events_json(events) -> str:
+    """`json.dumps([asdict(e) for e in events], sort_keys=True)`, by formatting each event in one go."""
+    quoted = {}
+
+    def text(value) -> str:  # a name or kind, quoted once
+        if (found := quoted.get(value)) is None:
+            found = quoted[value] = json.dumps(value)
+        return found
+
+    def number(value) -> str:
+        return float.__repr__(value) if type(value) is float and math.isfinite(value) else json.dumps(value)
+
+    return "[" + ", ".join([f'{{"agent": {text(e.agent)}, "kind": {text(e.kind)}, "method": {text(e.method)}, '
+                            f'"other": {text(e.other)}, "time": {number(e.time)}}}' for e in events]) + "]"
+
+
+def _write_npz(file, arrays: dict, meta: str) -> None:
+    """An `.npz` archive of `arrays` and the text `meta` (a 0-d text array, `meta.npy`) with fixed
+    timestamps, so equal arrays give equal bytes. Entries are deflated at level 1, except
+    floating-point arrays over `NPZ_STORED_ABOVE` bytes, which are stored: deflate takes a third off
+    a large crowd's positions at best, and nothing off its headings, at 30-60 MB/s, against hundreds
+    of MB/s for storing them. Flags and the metadata's UTF-32 text deflate to a few per cent.
+    Archives deflated throughout (before 2026-12) read the same."""
+    with zipfile.ZipFile(file, "w", zipfile.ZIP_DEFLATED, compresslevel=NPZ_LEVEL) as archive:
         for name, array in arrays.items():
-            entry = io.BytesIO()
-            np.lib.format.write_array(entry, np.asanyarray(array), allow_pickle=False)
-            archive.writestr(zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0)), entry.getvalue(), zipfile.ZIP_DEFLATED)
-    return buffer.getvalue()
+            array = np.asanyarray(array)
+            if array.dtype.kind == "f" and array.nbytes > NPZ_STORED_ABOVE:
+                entry = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+                entry.compress_type = zipfile.ZIP_STORED
+            else:  # by name: ZipInfo(name), dated 1980-01-01 too, deflated at the archive's level
+                entry = f"{name}.npy"
+            with archive.open(entry, "w", force_zip64=True) as out:  # streamed, as numpy.savez does
+                np.lib.format.write_array(out, array, allow_pickle=False)
+        with archive.open("meta.npy", "w", force_zip64=True) as out:  # what write_array writes of np.array(meta), piece by piece
+            np.lib.format.write_array_header_1_0(out, {"descr": f"<U{len(meta)}", "fortran_order": False, "shape": ()})
+            for start in range(0, len(meta), META_PIECE):
+                out.write(meta[start : start + META_PIECE].encode("utf-32-le"))

@@ -20,35 +20,81 @@ def join(values, decimals: int, item_sep: str = " ", row_sep: str = ", ") -> str
     flat = array.ravel()
     if flat.size == 0:
         return ""
-    if not np.isfinite(flat).all():
-        raise ValueError("cannot format NaN or infinity")
     if flat.size <= SMALL:
+        if not np.isfinite(flat).all():
+            raise ValueError("cannot format NaN or infinity")
         return _join_small(flat.tolist(), decimals, width, item_sep, row_sep)
-    scaled = np.rint(flat * 10.0**decimals)
-    magnitude = np.abs(scaled)
-    top = float(magnitude.max())
-    whole_digits = len(str(int(top // 10**decimals)))
-    integer = np.int32 if top < 2**31 else np.int64
-    q = magnitude.astype(integer)
-    whole = (magnitude // 10**decimals).astype(integer)
-    frac = q - whole * integer(10**decimals)
-    sep_width = max(len(item_sep), len(row_sep))
-    count = len(flat)
-    matrix = np.empty((count, 1 + whole_digits + (1 + decimals if decimals else 0) + sep_width), np.uint8)  # every cell is written
-    np.multiply(scaled < 0, ord("-"), out=matrix[:, 0], dtype=np.uint8)  # rounded to zero is not negative
-    cut = 1 + whole_digits
-    if whole_digits <= 4:  # the common case: a table lookup per number
-        matrix[:, 1:cut] = _whole_table(whole_digits)[whole]
-    else:
-        matrix[:, 1:cut] = _digits(whole, whole_digits, leading_zeros=False)
-    if decimals:
-        matrix[:, cut : cut + 1 + decimals] = _fraction_table(decimals)[frac] if decimals <= 5 else _fraction_digits(frac, decimals)
-    separators = np.zeros((width, sep_width), np.uint8)  # after each item of a row, and after the row
+    separators = _separators(item_sep, row_sep, width)
+    matrix = cells(flat, decimals, spare=separators.shape[1])  # NaN and infinity raise
+    cut = matrix.shape[1] - separators.shape[1]
+    matrix.reshape(-1, width, matrix.shape[1])[:, :, cut:] = separators
+    matrix[-1, cut:] = 0
+    return matrix.tobytes().translate(None, b"\0").decode("ascii")
+
+
+@cache
+def _separators(item_sep: str, row_sep: str, width: int) -> np.ndarray:
+    """(width, W) ASCII: what follows each item of a row, the last row the row's end; blank-padded."""
+    separators = np.zeros((width, max(len(item_sep), len(row_sep))), np.uint8)
     separators[:-1, : len(item_sep)] = np.frombuffer(item_sep.encode(), np.uint8)
     separators[-1, : len(row_sep)] = np.frombuffer(row_sep.encode(), np.uint8)
-    matrix[:, -sep_width:] = np.tile(separators, (count // width, 1))
-    matrix[-1, -sep_width:] = 0
-    return matrix.tobytes().translate(None, b"\0").decode("ascii")
+    return separators
+
+
+def cells(values, decimals: int, spare: int = 0) -> np.ndarray:
+    """The character matrix of `join`: row k holds the ASCII text of the k-th number of `values`
+    (flattened) as `join` writes it, padded with 0 bytes (blank cells, to be deleted); the last
+    `spare` columns are left for the caller to fill (separators; their content is undefined)."""
+    flat = np.asarray(values, float).ravel()
+    if not np.isfinite(flat).all():
+        raise ValueError("cannot format NaN or infinity")
+    scaled = np.rint(flat * 10.0**decimals)
+    magnitude = np.abs(scaled)
+    top = float(magnitude.max()) if flat.size else 0.0
+    whole_digits = len(str(int(top // 10**decimals)))
+    integer = np.int32 if top < 2**31 else np.int64
+    whole, frac = np.divmod(magnitude.astype(integer), integer(10**decimals))
+    cut = 1 + whole_digits
+    whole_table = _signed_whole_table(whole_digits) if whole_digits <= 4 else None  # the common case: sign and digits in one lookup
+    sections = []  # (column, table, index) of the fraction: its characters are the table's row `index`
+    if decimals and decimals <= 3:
+        sections.append((cut, _fraction_words(decimals), frac))
+    elif decimals and decimals <= 10:  # the first digits (with the point), then the last ones
+        low_digits = decimals // 2
+        high, low = np.divmod(frac, integer(10**low_digits))
+        high_table, low_table = _split_fraction_tables(decimals - low_digits, low_digits)
+        sections.append((cut, high_table, high + (low == 0) * integer(10 ** (decimals - low_digits))))
+        sections.append((cut + 1 + decimals - low_digits, low_table, low))
+    width = cut + (1 + decimals if decimals else 0)
+    reach = max([width, whole_table.itemsize if whole_table is not None else 0] + [c + table.itemsize for c, table, _ in sections])
+    pad = max(0, reach - width - spare)  # blank columns for the last word to spill into
+    matrix = np.empty((len(flat), width + pad + spare), np.uint8)
+    # left to right: a word's spill beyond its section is overwritten by the next section
+    if whole_table is not None:
+        _put(matrix, 0, whole_table, whole + (scaled < 0) * integer(10**whole_digits))
+    else:
+        np.multiply(scaled < 0, ord("-"), out=matrix[:, 0], dtype=np.uint8)  # rounded to zero is not negative
+        matrix[:, 1:cut] = _digits(whole, whole_digits, leading_zeros=False)
+    if decimals > 10:
+        matrix[:, cut:width] = _fraction_digits(frac, decimals)
+    for column, table, index in sections:
+        _put(matrix, column, table, index)
+    matrix[:, width : width + pad] = 0
+    return matrix
+
+
+def _put(matrix, column: int, words, index) -> None:
+    """Write the words `words[index]` into each row of `matrix` from `column` on."""
+    matrix[:, column : column + words.itemsize].view(words.dtype)[:, 0] = words.take(index)
+
+
+def _words(table: np.ndarray) -> np.ndarray:
+    """The rows of a character table as one word each (4 or 8 bytes, padded with 0 bytes): a lookup
+    of one word per number is many times faster than one of a short row."""
+    word = 4 if table.shape[1] <= 4 else 8
+    padded = np.zeros((len(table), word), np.uint8)
+    padded[:, : table.shape[1]] = table
+    return padded.view(np.uint32 if word == 4 else np.uint64).ravel()
 
 
 def _digits(values, width: int, leading_zeros: bool) -> np.ndarray:
@@ -83,7 +129,33 @@ def _fraction_table(decimals: int) -> np.ndarray:
     return _fraction_digits(np.arange(10**decimals), decimals)
 
 
-SMALL = 64  # below this many numbers, plain Python beats numpy's per-call overhead
+@cache
+def _fraction_words(decimals: int) -> np.ndarray:
+    return _words(_fraction_table(decimals))
+
+
+@cache
+def _signed_whole_table(width: int) -> np.ndarray:
+    """Words of `_words`: the digits of 0 to 10**width - 1 after a blank, then after a minus sign."""
+    digits = np.tile(_whole_table(width), (2, 1))
+    sign = np.repeat(np.array([0, ord("-")], np.uint8), 10**width)
+    return _words(np.column_stack([sign, digits]))
+
+
+@cache
+def _split_fraction_tables(high_digits: int, low_digits: int) -> tuple[np.ndarray, np.ndarray]:
+    """Words of `_words` for a fraction of `high_digits + low_digits` decimals split into its first
+    and last digits: `.hhh` in full (rows 0 to 10**high_digits - 1, for a non-zero last part), then
+    with its trailing zeros blank (the next rows, for a zero last part); and the last digits with
+    their trailing zeros blank (all blank for 0)."""
+    high = _fraction_digits(np.arange(10**high_digits), high_digits)
+    full = high.copy()
+    full[:, 0] = ord(".")
+    full[:, 1:] = _digits(np.arange(10**high_digits), high_digits, leading_zeros=True)
+    return _words(np.concatenate([full, high])), _words(_fraction_digits(np.arange(10**low_digits), low_digits)[:, 1:])
+
+
+SMALL = 32  # up to this many numbers, plain Python beats numpy's per-call overhead (about 20 µs a call)
 
 
 def _join_small(values, decimals, width, item_sep, row_sep) -> str:
