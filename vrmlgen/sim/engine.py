@@ -28,6 +28,7 @@ SKIN = 1e-6  # projections aim this far beyond contact, so a resolved step passe
 RELAX_ITERATIONS = 16  # passes at most; a pass that pushes nothing ends the relaxation
 CONTACT_PASSES = 4  # velocity passes over the touching pairs
 WAIT_CONE = 0.7  # cos of the half-angle within which a standing agent counts as straight ahead (45 degrees)
+NO_PAIRS = (np.empty(0, int), np.empty(0, int), np.empty(0), np.empty((0, 3)))  # (agent, obstacle, d, n) without obstacles
 MIN_SLOPE = 0.04  # a ground agent pushed out along a surface this steep (|n_xz|² below it) moves at most 25 x the depth
 
 
@@ -112,7 +113,7 @@ class Simulation:
         t1 = self.t + self.h
         centers = self.obstacles.centers(t1)
         previous = pos = self.positions  # free of any overlap with static obstacles and agents
-        near = self.near_obstacles.pairs(pos, centers)  # (agent, obstacle, d, n) within the obstacle reach
+        near = self.near_obstacles.pairs(pos, centers) if len(self.obstacles) else NO_PAIRS  # (agent, obstacle, d, n) within the obstacle reach
         gap = self.goals - pos
         settled = np.einsum("ij,ij->i", gap, gap) <= self.field.arrival_tolerance**2  # at the goal: stands
         active = self.start_time <= self.t + 1e-12

@@ -152,10 +152,8 @@ class ObstacleSet:
                 if len(points) > 4 * len(members):  # fewer obstacles than points: look the points up
                     found_rows, found = around(members, bound + widest)
                 else:
-                    hits = tree.query_ball_point(points, bound + widest, return_sorted=False)
-                    counts = np.fromiter(map(len, hits), int, len(hits))
-                    found_rows = np.repeat(np.arange(len(points)), counts)
-                    found = members[np.fromiter(itertools.chain.from_iterable(hits), int, counts.sum())]
+                    found_rows, found = _nearest_within(tree, points, bound + widest)
+                    found = members[found]
                 rows.append(found_rows), which.append(found)
             moving = np.flatnonzero(chosen & self.dynamic & np.isfinite(self.bound))
             if len(moving):
@@ -199,6 +197,19 @@ class ObstacleSet:
         """Distance from each point to obstacle m standing at its start position."""
         points = np.asarray(points, float).reshape(-1, 3)
         return self.pair_surface(points, np.full(len(points), m), self.start)[0]
+
+
+def _nearest_within(tree, points, radius, k: int = 8):
+    """(rows, tree indices) of the tree's points within `radius` of each point: k nearest at a
+    time (arrays, not lists), k grown until no point has k within reach."""
+    while True:
+        k = min(k, tree.n)
+        distance, index = tree.query(points, k=k, distance_upper_bound=radius)
+        distance, index = distance.reshape(len(points), k), index.reshape(len(points), k)
+        if k == tree.n or not np.isfinite(distance[:, -1]).any():
+            rows, column = np.nonzero(np.isfinite(distance))
+            return rows, index[rows, column]
+        k *= 4
 
 
 def _groups(obstacles) -> list[_Group]:
