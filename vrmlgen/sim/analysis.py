@@ -136,19 +136,28 @@ def agent_metrics(times, positions, starts, goals, radius, sensor, goal_radius, 
     left = np.linalg.norm(positions - goals[None], axis=2)
     within = left <= goal_radius[None] + 1e-9
     status = end_status(times, positions, radius, sensor, within[-1], no_way)
-    metrics = []
-    for a, name in enumerate(names):
-        v, v_norm = displacement(starts[a], final[a])
-        outside = np.flatnonzero(~within[:, a])
-        entered = 0 if not len(outside) else outside[-1] + 1  # the final stretch in the goal region
-        clearance = {"obstacles": {obstacle_names[m]: _round(gap) for m, gap in sorted(obstacle_gaps[a].items())},
-                     "agents": None if not np.isfinite(agent_gap[a]) else _round(agent_gap[a])}
-        metrics.append(AgentMetrics(
-            name=name, radius=float(radius[a]), start=_vec(starts[a]), goal=_vec(goals[a]), final=_vec(final[a]),
-            V=_vec(v), V_norm=_round(v_norm), unit=_vec(v / v_norm if v_norm > 0 else v),
-            path_length=_round(steps[:, a].sum()), arrival_time=float(times[entered]) if within[-1, a] else None,
-            reached=bool(within[-1, a]), min_clearance=clearance, status=status[a], final_distance=_round(left[-1, a])))
-    return tuple(metrics)
+    v = final - starts
+    v_norm = np.sqrt(np.einsum("ij,ij->i", v, v))
+    unit = np.where(v_norm[:, None] > 0, v / np.where(v_norm > 0, v_norm, 1.0)[:, None], v)
+    outside = ~within
+    entered = np.where(outside.any(axis=0), len(times) - np.argmax(outside[::-1], axis=0), 0)  # the final stretch in the goal region
+    path = np.ascontiguousarray(steps.T).sum(axis=1)
+    rows = zip(names, radius.tolist(), *map(_vectors, (starts, goals, final, v, unit)), _numbers(v_norm), _numbers(path),
+               times[np.minimum(entered, len(times) - 1)].tolist(), within[-1].tolist(), _numbers(left[-1]), obstacle_gaps, agent_gap.tolist(), status)
+    return tuple(
+        AgentMetrics(name=name, radius=r, start=start, goal=goal, final=end, V=vector, V_norm=norm, unit=direction, path_length=length,
+                     arrival_time=arrival if reached else None, reached=reached, status=state, final_distance=distance,
+                     min_clearance={"obstacles": {obstacle_names[m]: _round(g) for m, g in sorted(gaps.items())},
+                                    "agents": _round(gap) if np.isfinite(gap) else None})
+        for name, r, start, goal, end, vector, direction, norm, length, arrival, reached, distance, gaps, gap, state in rows)
+
+
+def _vectors(array) -> list[list[float]]:
+    return [[_round(x) for x in row] for row in array.tolist()]
+
+
+def _numbers(array) -> list[float]:
+    return [_round(x) for x in array.tolist()]
 
 
 STANDING = 0.01  # m/s: slower than this over the last second, an agent stands
@@ -194,10 +203,6 @@ def displacement(start, end):
     """The paper's vector V from the start to the final position and its length |V| (eq. 5)."""
     v = np.asarray(end, float) - np.asarray(start, float)
     return v, float(np.sqrt(v @ v))
-
-
-def _vec(v) -> list[float]:
-    return [_round(x) for x in v]
 
 
 def _round(x) -> float:
