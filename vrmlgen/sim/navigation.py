@@ -40,8 +40,10 @@ class Navigation:
         self.grid = _Grid.around(np.vstack([starts[walkers], goals[walkers]]), bounded_extent, float(sensor[walkers].max()) + 1.0,
                                  float(radius[walkers].min()), world_bounds)
         self._clearances: dict[float, np.ndarray] = {}
-        self._fields: dict[tuple, _Field] = {}
-        self._members: dict[tuple, list[int]] = {}
+        self._fields = _Fields()
+        self._shared: dict[tuple, int] = {}  # (goal, radius, sensor) -> its field over the whole grid
+        self._field_of = np.full(len(starts), -1)  # (N,) each routed agent's field
+        self._local = np.zeros(len(starts), bool)  # (N,) that field is its own, over the neighbourhood of its way
         self.routed = np.zeros(len(starts), bool)  # (N,) has a field
         self.unreachable = np.zeros(len(starts), bool)  # (N,) the field does not reach where it stands
         self.direct = np.zeros(len(starts), bool)  # (N,) routed, but the straight way is clear now
@@ -58,12 +60,10 @@ class Navigation:
         fresh = np.flatnonzero(self.ground & ~self.routed & ~self.unreachable)
         blocked, here = self._way(fresh, positions, self.sensor + self.radius, crossing=True)
         self.route(fresh[blocked & (here <= self.sensor[fresh])], positions, local=True)
-        for key in [key for key in self._members if "local" in key]:  # a local field covers only the neighbourhood of the way
-            agent = self._members[key][0]
-            if not self._fields[key].covers(positions[agent : agent + 1])[0]:
-                del self._members[key], self._fields[key]
-                self.routed[agent] = False
-                self.route([agent], positions)
+        local = np.flatnonzero(self._local)  # a local field covers only the neighbourhood of the way
+        left = local[~self._fields.covers(self._field_of[local], positions[local])]
+        self.routed[left] = self._local[left] = False
+        self.route(left, positions)
         # a routed agent the field sends well away from the straight line has no clear straight way to try
         routed = np.flatnonzero(self.routed)
         self.direct[routed] = False
@@ -124,17 +124,18 @@ class Navigation:
             if local:
                 field = self._local_field(a, positions[a], key)
                 if field.reaches(positions[a : a + 1])[0]:
-                    self._join(a, (*key, "local", int(a)), field)
+                    self._join(a, self._fields.add(field))
+                    self._local[a] = True
                     continue
-            if key not in self._fields:
+            if key not in self._shared:
                 gx, gy, gz, r, reach = key
                 if gy not in self._clearances:
                     self._clearances[gy] = self.grid.distances(self.static_surface, gy, self._limit(self.grid))
-                self._fields[key] = _Field.solve(self.grid, self._clearances[gy], np.array([gx, gz]), r, reach)
-            reaches = bool(self._fields[key].reaches(positions[a : a + 1])[0])
+                self._shared[key] = self._fields.add(_Field.solve(self.grid, self._clearances[gy], np.array([gx, gz]), r, reach))
+            reaches = bool(self._fields.fields[self._shared[key]].reaches(positions[a : a + 1])[0])
             self.unreachable[a] = not reaches
             if reaches:
-                self._join(a, key, self._fields[key])
+                self._join(a, self._shared[key])
 
     def _local_field(self, a, position, key) -> _Field:
         gx, gy, gz, r, reach = key
@@ -145,19 +146,16 @@ class Navigation:
         """How far the clearance matters: the speed depends on it up to the sensor range (or a cell past the body)."""
         return max(float(self.sensor.max()), float(self.radius.max()) + grid.cell)
 
-    def _join(self, a, key, field) -> None:
-        self._fields[key] = field
-        self._members.setdefault(key, []).append(int(a))
+    def _join(self, a, field: int) -> None:
+        self._field_of[a] = field
         self.routed[a], self._room[a] = True, 0.0  # a routed agent's way is the whole way to the goal
 
     def directions(self, positions, straight) -> np.ndarray:
         """`straight` (N, 3) unit directions to the goals, with the routed agents' replaced by -∇T."""
         out = straight.copy()
-        for key, members in self._members.items():
-            index = np.array(members, int)
-            index = index[~self.direct[index]]
-            if len(index):
-                out[index] = self._fields[key].direction(positions[index], straight[index])
+        index = np.flatnonzero(self.routed & ~self.direct)
+        if len(index):
+            out[index] = self._fields.direction(self._field_of[index], positions[index], straight[index])
         self._aligned = np.einsum("ij,ij->i", out, straight) >= ALIGNED
         return out
 
@@ -284,17 +282,54 @@ class _Field:
         c = np.clip(np.round(cols).astype(int), 0, self.grid.shape[1] - 1)
         return self.reached[r, c]
 
-    def covers(self, points) -> np.ndarray:
-        """Whether the points lie on the grid, a cell in from its edges."""
-        rows, cols = self.grid.locate(points[:, [0, 2]])
-        return (rows >= 1) & (rows <= self.grid.shape[0] - 2) & (cols >= 1) & (cols <= self.grid.shape[1] - 2)
 
-    def direction(self, positions, straight) -> np.ndarray:
-        """Unit horizontal -∇T at the positions (bilinear); straight within two cells of the goal."""
-        rows, cols = self.grid.locate(positions[:, [0, 2]])
-        gx, gz = _bilinear(self.gx, rows, cols), _bilinear(self.gz, rows, cols)
+class _Fields:
+    """Every field's downhill gradient in flat buffers, so that all routed agents are looked up at
+    once whatever field each follows."""
+
+    def __init__(self):
+        self.fields: list[_Field] = []
+        self._gx, self._gz, self._used = np.empty(0, np.float32), np.empty(0, np.float32), 0
+        self._layout: list[tuple] = []  # per field: offset, rows, columns, x0, z0, cell, goal x, goal z
+        self._table = None
+
+    def add(self, field: _Field) -> int:
+        """Store a field; its number."""
+        size = field.gx.size
+        if self._used + size > len(self._gx):  # grow by doubling: each gradient is copied O(1) times
+            capacity = max(self._used + size, 2 * len(self._gx))
+            self._gx, self._gz = (np.concatenate([b[: self._used], np.empty(capacity - self._used, np.float32)]) for b in (self._gx, self._gz))
+        self._gx[self._used : self._used + size], self._gz[self._used : self._used + size] = field.gx.ravel(), field.gz.ravel()
+        grid = field.grid
+        self._layout.append((self._used, *grid.shape, grid.x0, grid.z0, grid.cell, *field.goal))
+        self._used += size
+        self.fields.append(field)
+        self._table = None
+        return len(self.fields) - 1
+
+    def _columns(self, which):
+        if self._table is None:
+            self._table = np.array(self._layout, float).reshape(-1, 8).T
+        offset, rows, cols, x0, z0, cell, goal_x, goal_z = self._table[:, which]
+        return offset.astype(int), rows.astype(int), cols.astype(int), x0, z0, cell, goal_x, goal_z
+
+    def covers(self, which, positions) -> np.ndarray:
+        """Whether each position lies on its field's grid, a cell in from the edges."""
+        _, rows, cols, x0, z0, cell, _, _ = self._columns(which)
+        r, c = (positions[:, 2] - z0) / cell, (positions[:, 0] - x0) / cell
+        return (r >= 1) & (r <= rows - 2) & (c >= 1) & (c <= cols - 2)
+
+    def direction(self, which, positions, straight) -> np.ndarray:
+        """Unit horizontal -∇T of field `which[k]` at `positions[k]` (bilinear); straight within two
+        cells of the goal."""
+        offset, rows, cols, x0, z0, cell, goal_x, goal_z = self._columns(which)
+        r, c = (positions[:, 2] - z0) / cell, (positions[:, 0] - x0) / cell
+        r0, c0 = np.clip(np.floor(r).astype(int), 0, rows - 2), np.clip(np.floor(c).astype(int), 0, cols - 2)
+        fr, fc = np.clip(r - r0, 0.0, 1.0), np.clip(c - c0, 0.0, 1.0)
+        at = offset + r0 * cols + c0
+        gx, gz = (_bilinear(b, at, cols, fr, fc) for b in (self._gx, self._gz))
         norm = np.hypot(gx, gz)
-        near_goal = np.hypot(*(positions[:, [0, 2]] - self.goal).T) < 2 * self.grid.cell
+        near_goal = np.hypot(positions[:, 0] - goal_x, positions[:, 2] - goal_z) < 2 * cell
         use = (norm > 1e-9) & ~near_goal
         out = straight.copy()
         out[use] = np.stack([-gx[use] / norm[use], np.zeros(use.sum()), -gz[use] / norm[use]], axis=1)
@@ -313,10 +348,8 @@ def _filled(time, reached, cell) -> np.ndarray:
     return np.where(reached, values, values[r, c] + depth * cell)
 
 
-def _bilinear(grid, rows, cols) -> np.ndarray:
-    r0 = np.clip(np.floor(rows).astype(int), 0, grid.shape[0] - 2)
-    c0 = np.clip(np.floor(cols).astype(int), 0, grid.shape[1] - 2)
-    fr, fc = np.clip(rows - r0, 0.0, 1.0), np.clip(cols - c0, 0.0, 1.0)
-    top = grid[r0, c0] * (1 - fc) + grid[r0, c0 + 1] * fc
-    bottom = grid[r0 + 1, c0] * (1 - fc) + grid[r0 + 1, c0 + 1] * fc
+def _bilinear(flat, at, cols, fr, fc) -> np.ndarray:
+    """Bilinear reading of row-major grids in `flat` at the cells `at` (their top-left corner)."""
+    top = flat[at] * (1 - fc) + flat[at + 1] * fc
+    bottom = flat[at + cols] * (1 - fc) + flat[at + cols + 1] * fc
     return top * (1 - fr) + bottom * fr
