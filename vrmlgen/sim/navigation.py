@@ -2,9 +2,10 @@
 
 Eq. 6 only sees what is near, so a pure potential field stops in front of a U-shaped wall or a room
 whose door faces away from the goal. For the ground agents whose straight way to the goal is blocked
-by a static obstacle (at the start, or later, once the field has pushed them off a clear line), one
-field per (goal, radius, height) gives the time T(x, z) to walk to the goal,
-computed once by fast marching (scikit-fmm) on a grid of the ground. Walking is slower where the
+by a static obstacle at the start, one field per (goal, radius, height) gives the time T(x, z) to
+walk to the goal, computed once by fast marching (scikit-fmm) on a grid of the ground; an agent
+whose way ahead runs into a wall later (pushed off a clear line) gets a small field of its own
+over the neighbourhood of its way. Walking is slower where the
 clearance is small, so routes keep to the middle of doors and corridors. The attraction follows -∇T;
 eq. 6 still does the avoiding and the engine's no-overlap step has the last word. A start that the
 field does not reach has no way to its goal (enclosed, or behind a gap narrower than the body).
