@@ -52,6 +52,7 @@ class Navigation:
         self._checked_at = np.full((len(starts), 3), np.nan)  # (N, 3) where the agent's way was last measured
         self._room = np.zeros(len(starts))  # (N,) how far it may stray from that way before it is measured again
         self._beyond = np.zeros(len(starts))  # (N,) and how far it may walk along it
+        self._blocked_for = np.zeros(len(starts))  # (N,) how far it may move before a blocked whole way can be clear
         self.route(self.blocked(walkers, starts), starts)
 
     def refresh(self, positions) -> None:
@@ -83,16 +84,20 @@ class Navigation:
         blocked (comes within the body's radius of a static obstacle; with `crossing`, runs into it,
         a sample of the centre line lying on or in one: a body that would only graze a wall or a
         corner slides along it), and the clearance where the agent
-        stands (+inf where not measured). A way found
-        clear with room to spare is measured again only once its agent has strayed farther than the
-        room from it (every point of the new way then lies within the stray of a point of the old)
-        or, for a way ahead, walked on past the sensor range beyond what was measured."""
+        stands (+inf where not measured). A way found clear with room to spare is measured again only
+        once its agent has strayed farther than the room from it (every point of the new way then
+        lies within the stray of a point of the old) or, for a way ahead, walked on past the sensor
+        range beyond what was measured. A whole way found blocked stays blocked while its agent
+        moves less than the blocking sample's depth inside the body's reach: the new way's point at
+        the same share of the way lies no farther from it than the move."""
         blocked, here = np.zeros(len(agents), bool), np.full(len(agents), np.inf)
         p, start, goal = positions[agents], self._checked_at[agents], self.goals[agents]
         way = goal - start
         along = np.clip(np.einsum("ij,ij->i", p - start, way) / np.maximum(np.einsum("ij,ij->i", way, way), 1e-12), 0.0, 1.0)
         stray = np.linalg.norm(p - start - along[:, None] * way, axis=1)
-        due = ~((stray < self._room[agents]) & (along * np.linalg.norm(way, axis=1) <= self._beyond[agents]))
+        still = np.linalg.norm(p - start, axis=1) < self._blocked_for[agents]
+        blocked[still] = True
+        due = ~((stray < self._room[agents]) & (along * np.linalg.norm(way, axis=1) <= self._beyond[agents])) & ~still
         a = agents[due]
         if len(a):
             starts, ends, radius = positions[a], self.goals[a], self.radius[a]
@@ -113,6 +118,7 @@ class Navigation:
             blocked[due] = nearest <= 0 if crossing else nearest < radius
             # no point of what was measured is nearer than `measured - r/4`: straying less than this keeps the way clear
             self._checked_at[a], self._room[a], self._beyond[a] = starts, np.minimum(measured, limit) - radius / 4 - clear_by, beyond
+            self._blocked_for[a] = np.maximum(clear_by - nearest, 0.0) if ahead is None else 0.0
         return blocked, here
 
     def route(self, agents, positions, local=False) -> None:
@@ -149,7 +155,7 @@ class Navigation:
 
     def _join(self, a, field: int) -> None:
         self._field_of[a] = field
-        self.routed[a], self._room[a] = True, 0.0  # a routed agent's way is the whole way to the goal
+        self.routed[a], self._room[a], self._blocked_for[a] = True, 0.0, 0.0  # a routed agent's way is the whole way to the goal
 
     def directions(self, positions, straight) -> np.ndarray:
         """`straight` (N, 3) unit directions to the goals, with the routed agents' replaced by -∇T."""
