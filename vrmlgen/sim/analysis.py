@@ -132,8 +132,8 @@ def agent_metrics(times, positions, starts, goals, radius, sensor, goal_radius, 
     """The per-agent figures of the paper (|V|, unit vector) and of a simulation (path, arrival,
     clearance), and how each run ended (`STATUSES`)."""
     final = positions[-1]
-    steps = np.linalg.norm(np.diff(positions, axis=0), axis=2)
-    left = np.linalg.norm(positions - goals[None], axis=2)
+    steps = _lengths(positions[1:] - positions[:-1])
+    left = _lengths(positions - goals[None])
     within = left <= goal_radius[None] + 1e-9
     status = end_status(times, positions, radius, sensor, within[-1], no_way)
     v = final - starts
@@ -187,7 +187,7 @@ def pushed_events(times, positions, max_speed, agent_names, obstacles, track) ->
     it): at the first frame of each such stretch, naming the nearest moving obstacle."""
     if not obstacles.dynamic.any() or len(times) < 2:
         return []
-    step = np.linalg.norm(np.diff(positions, axis=0), axis=2)
+    step = _lengths(positions[1:] - positions[:-1])
     fast = step > max_speed[None] * np.diff(times)[:, None] * (1 + 1e-6) + 1e-9
     on, _ = transitions(fast)
     dynamic = np.flatnonzero(obstacles.dynamic)
@@ -203,6 +203,11 @@ def displacement(start, end):
     """The paper's vector V from the start to the final position and its length |V| (eq. 5)."""
     v = np.asarray(end, float) - np.asarray(start, float)
     return v, float(np.sqrt(v @ v))
+
+
+def _lengths(vectors) -> np.ndarray:
+    """|v| over the last axis (without norm's temporary of squares)."""
+    return np.sqrt(np.einsum("...i,...i->...", vectors, vectors))
 
 
 def _round(x) -> float:
