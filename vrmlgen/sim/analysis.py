@@ -105,7 +105,7 @@ def nearest_obstacle(obstacles, positions, track, radius):
 def agent_pairs(positions, radius, sensor, tol):
     """Per frame, the directed pairs (a, b) where a's sensor detects b, and where the bodies touch.
 
-    Yields `(detect_keys, contact_keys, gaps)` with keys `a·N + b` (sorted) and the surface gaps of the
+    Yields `(detect_keys, contact_keys, gaps)` with keys `a·N + b` and the surface gaps of the
     pairs examined; up to `neighbors.ALL_PAIRS_LIMIT` agents every pair is examined, beyond that the
     pairs within the largest sensor reach."""
     n = positions.shape[1]
@@ -119,7 +119,7 @@ def agent_pairs(positions, radius, sensor, tol):
         detect = np.concatenate([i[seen_by_i] * n + j[seen_by_i], j[seen_by_j] * n + i[seen_by_j]])
         touching = gap <= tol
         contact = np.concatenate([i[touching] * n + j[touching], j[touching] * n + i[touching]])
-        yield np.sort(detect), np.sort(contact), (i, j, gap)
+        yield detect, contact, (i, j, gap)
 
 
 def transitions(states: np.ndarray):
