@@ -30,12 +30,12 @@ class Detections:
         pairs = agent_pairs(positions, radius, sensor, tol)
         centers = obstacles.start.copy()
         seen, gaps = [], []  # (agent, obstacle) keys and gaps, reduced every REDUCE_EVERY frames
-        previous = {"obstacle": (np.empty(0, np.int64),) * 2, "agent": (np.empty(0, np.int64),) * 2}
+        agents_before = obstacles_before = (np.empty(0, np.int64),) * 2  # the last frame's detect and contact keys
         for f, (detect_keys, contact_keys, (i, j, gap)) in enumerate(pairs):
             self.ssd[f, detect_keys // n] = True
             np.minimum.at(self.agent_gap, i, gap)
             np.minimum.at(self.agent_gap, j, gap)
-            self._changes(times[f], (detect_keys, contact_keys), previous, "agent", agent_names, agent_names, None)
+            agents_before = self._changes(times[f], (detect_keys, contact_keys), agents_before, agent_names, agent_names, None)
             if near is None:
                 continue
             centers[obstacles.dynamic] = track[f]
@@ -44,7 +44,8 @@ class Detections:
             sensed = d <= sensor[a]
             self.spd[f, a[sensed & spd[m]]] = True
             self.ssd[f, a[sensed & ~spd[m]]] = True
-            self._changes(times[f], (keys[sensed], keys[d <= radius[a] + tol]), previous, "obstacle", agent_names, obstacles.names, obstacles.methods)
+            obstacles_before = self._changes(times[f], (keys[sensed], keys[d <= radius[a] + tol]), obstacles_before,
+                                             agent_names, obstacles.names, obstacles.methods)
             seen.append(keys), gaps.append(d - radius[a])
             if len(seen) >= REDUCE_EVERY:
                 keys, smallest = _smallest(seen, gaps)
@@ -58,14 +59,15 @@ class Detections:
             for a, m, gap in zip(alone, *nearest_obstacle(obstacles, positions[:, alone], track, radius[alone])):
                 self.obstacle_gaps[a][m] = gap
 
-    def _changes(self, time, now, previous, what, agent_names, other_names, methods) -> None:
-        """The events of the keyed (`a·count + other`) detect and contact sets `now` against the last frame's."""
+    def _changes(self, time, now, before, agent_names, other_names, methods):
+        """The events of the keyed (`a·count + other`) detect and contact sets `now` against the last
+        frame's (`before`); `now`, for the next frame."""
         count = len(other_names)
-        for state, keys_now, keys_before in zip(("detect", "contact"), now, previous[what]):
+        for state, keys_now, keys_before in zip(("detect", "contact"), now, before):
             for suffix, keys in (("start", np.setdiff1d(keys_now, keys_before, True)), ("end", np.setdiff1d(keys_before, keys_now, True))):
                 self.events += [Event(float(time), agent_names[k // count], other_names[k % count], f"{state}_{suffix}",
                                       "SSD" if methods is None else methods[k % count]) for k in keys.tolist()]
-        previous[what] = now
+        return now
 
 
 def _smallest(keys, gaps):
