@@ -119,18 +119,18 @@ def test_ways_measured_again_only_when_needed_decide_as_measuring_every_step(obs
         return obstacles.clearance(points, scenario_free, limit)
 
     ahead = sensor + radius
-    for window, crossing in ((ahead, True), (None, False)):  # the way ahead of an agent near a wall; a routed agent's whole way
+    for window in (ahead, None):  # the way ahead of an agent near a wall; a routed agent's whole way
         navigation = Navigation(surface, None, starts, goals, radius, sensor, np.ones(n, bool))
         positions = starts.copy()
         for _ in range(30):
             positions = positions + rng.normal(0, 0.12, positions.shape) * (1, 0, 1)
-            blocked, _ = navigation._way(np.arange(n), positions, window, crossing)
+            blocked, _ = navigation._way(np.arange(n), positions, window)
             ends = goals.copy()
             if window is not None:  # the first `ahead` metres
                 way = goals - positions
                 ends = positions + way * np.minimum(1.0, window / np.maximum(np.linalg.norm(way, axis=1), 1e-12))[:, None]
-            nearest, _ = _clearances(surface, positions, ends, radius, 10.0, np.zeros(n) if crossing else radius)
-            assert blocked.tolist() == (nearest <= 0 if crossing else nearest < radius).tolist()
+            nearest, _ = _clearances(surface, positions, ends, radius, 10.0)
+            assert blocked.tolist() == (nearest < radius).tolist()
 
 
 def test_events_and_states_are_those_of_every_pair_measured():

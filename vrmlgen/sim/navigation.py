@@ -22,7 +22,7 @@ SLOWEST = 0.1  # walking speed (share) where the clearance is nil; full speed ha
 CHUNK = 1 << 16  # points per distance query (bounds the pair arrays)
 COARSE = 8  # a straight way is sampled every r/2, every COARSE-th sample first
 ALIGNED = 0.5  # cos 60°: a routed agent whose route turns it farther from the straight line keeps to the route
-LOCAL_CELL, LOCAL_MARGIN = 4, 3  # a local field: cells of 4 r, reaching 3 sensor ranges (plus r) beyond the way
+LOCAL_CELL, LOCAL_MARGIN = 4, 3  # a local field: cells of 4 r (no coarser than the whole grid's), 3 sensor ranges (plus r) beyond the way
 
 
 class Navigation:
@@ -60,7 +60,7 @@ class Navigation:
         sensor reaches, has become blocked; let the routed ones whose straight way is clear again
         walk it (the field is coarser than the exact repulsion that centres them in a door)."""
         fresh = np.flatnonzero(self.ground & ~self.routed & ~self.unreachable)
-        blocked, here = self._way(fresh, positions, self.sensor + self.radius, crossing=True)
+        blocked, here = self._way(fresh, positions, self.sensor + self.radius)
         self.route(fresh[blocked & (here <= self.sensor[fresh])], positions, local=True)
         local = np.flatnonzero(self._local)  # a local field covers only the neighbourhood of the way
         left = local[~self._fields.covers(self._field_of[local], positions[local])]
@@ -76,15 +76,13 @@ class Navigation:
         """Those of `agents` whose straight way from `positions` to the goal meets a static obstacle."""
         agents = np.asarray(agents, int)
         radius = self.radius[agents]
-        nearest, _ = _clearances(self.static_surface, positions[agents], self.goals[agents], radius, 3 * float(radius.max(initial=0.0)), radius)
+        nearest, _ = _clearances(self.static_surface, positions[agents], self.goals[agents], radius, 3 * float(radius.max(initial=0.0)))
         return agents[nearest < radius]
 
-    def _way(self, agents, positions, ahead=None, crossing=False):
+    def _way(self, agents, positions, ahead=None):
         """Whether the straight way of each of `agents` to its goal (or its first `ahead` metres) is
-        blocked (comes within the body's radius of a static obstacle; with `crossing`, runs into it,
-        a sample of the centre line lying on or in one: a body that would only graze a wall or a
-        corner slides along it), and the clearance where the agent
-        stands (+inf where not measured). A way found clear with room to spare is measured again only
+        blocked (comes within the body's radius of a static obstacle), and the clearance where the
+        agent stands (+inf where not measured). A way found clear with room to spare is measured again only
         once its agent has strayed farther than the room from it (every point of the new way then
         lies within the stray of a point of the old) or, for a way ahead, walked on past the sensor
         range beyond what was measured. A whole way found blocked stays blocked while its agent
@@ -101,11 +99,10 @@ class Navigation:
         a = agents[due]
         if len(a):
             starts, ends, radius = positions[a], self.goals[a], self.radius[a]
-            clear_by = np.zeros(len(a)) if crossing else radius
             limit = float(np.maximum(self.sensor + 1.25 * self.radius, 3 * self.radius).max())
             beyond = np.full(len(a), np.inf)
             if ahead is None:
-                nearest, here[due] = _clearances(self.static_surface, starts, ends, radius, limit, clear_by)
+                nearest, here[due] = _clearances(self.static_surface, starts, ends, radius, limit)
                 measured = nearest
             else:  # the way ahead decides; the sensor range past it gives the room to walk on
                 beyond = self.sensor[a]
@@ -113,12 +110,12 @@ class Navigation:
                 length = np.maximum(np.linalg.norm(way, axis=1), 1e-12)
                 middle = starts + way * np.minimum(1.0, ahead[a] / length)[:, None]
                 end = starts + way * np.minimum(1.0, (ahead[a] + beyond) / length)[:, None]
-                both, at = _clearances(self.static_surface, np.vstack([starts, middle]), np.vstack([middle, end]), np.tile(radius, 2), limit, np.tile(clear_by, 2))
+                both, at = _clearances(self.static_surface, np.vstack([starts, middle]), np.vstack([middle, end]), np.tile(radius, 2), limit)
                 nearest, measured, here[due] = both[: len(a)], np.minimum(both[: len(a)], both[len(a) :]), at[: len(a)]
-            blocked[due] = nearest <= 0 if crossing else nearest < radius
+            blocked[due] = nearest < radius
             # no point of what was measured is nearer than `measured - r/4`: straying less than this keeps the way clear
-            self._checked_at[a], self._room[a], self._beyond[a] = starts, np.minimum(measured, limit) - radius / 4 - clear_by, beyond
-            self._blocked_for[a] = np.maximum(clear_by - nearest, 0.0) if ahead is None else 0.0
+            self._checked_at[a], self._room[a], self._beyond[a] = starts, np.minimum(measured, limit) - 1.25 * radius, beyond
+            self._blocked_for[a] = np.maximum(radius - nearest, 0.0) if ahead is None else 0.0
         return blocked, here
 
     def route(self, agents, positions, local=False) -> None:
@@ -146,7 +143,7 @@ class Navigation:
 
     def _local_field(self, a, position, key) -> _Field:
         gx, gy, gz, r, reach = key
-        grid = _Grid.around(np.array([position, self.goals[a]]), None, LOCAL_MARGIN * reach + r, r, self.world_bounds, LOCAL_CELL * r)
+        grid = _Grid.around(np.array([position, self.goals[a]]), None, LOCAL_MARGIN * reach + r, r, self.world_bounds, min(LOCAL_CELL * r, self.grid.cell))
         return _Field.solve(grid, grid.distances(self.static_surface, gy, self._limit(grid)), np.array([gx, gz]), r, reach)
 
     def _limit(self, grid) -> float:
@@ -175,14 +172,13 @@ def unreachable_agents(scenario) -> list[str]:
     return [] if sim.navigation is None else [a.name for a, u in zip(scenario.agents, sim.navigation.unreachable) if u]
 
 
-def _clearances(static_surface, starts, goals, radius, limit, clear_by):
+def _clearances(static_surface, starts, goals, radius, limit):
     """The smallest clearance along each straight way from start to goal, as far as it decides
-    whether the way keeps more than `clear_by` (per way) from every static obstacle, and the clearance at
-    the start; +inf beyond `limit` (which must exceed `clear_by` by 2r for the stretches to be
-    skipped). The way is sampled at most r/2 apart (a crossed surface lies
-    within r/4 of a sample; no point of the way is more than r/4 nearer than the value given), every
-    `COARSE`-th sample first: a stretch between two of those that no obstacle can come within
-    `clear_by` of (the samples' clearance less half the stretch) is not sampled further."""
+    whether the way keeps the body's radius from every static obstacle, and the clearance at the
+    start; +inf beyond `limit` (which must exceed 3r for stretches to be skipped). The way is
+    sampled at most r/2 apart (no point of the way is more than r/4 nearer than the value given),
+    every `COARSE`-th sample first: a stretch between two of those that no obstacle can come within
+    r of (the samples' clearance less half the stretch) is not sampled further."""
     nearest, here = np.full(len(starts), np.inf), np.full(len(starts), np.inf)
     length = np.linalg.norm(goals - starts, axis=1)
     intervals = np.maximum(np.ceil(length / (radius / 2)).astype(int), 1)  # fine samples 0..intervals along each way
@@ -202,7 +198,7 @@ def _clearances(static_surface, starts, goals, radius, limit, clear_by):
         span = (index[s + 1] - index[s]) * length[owner[s]] / intervals[owner[s]]
         known = np.minimum(d, limit)  # beyond the limit, the clearance is only known to exceed it
         bound = np.minimum(known[s], known[s + 1]) - span / 2
-        sure = bound > clear_by[owner[s]]
+        sure = bound > radius[owner[s]]
         np.minimum.at(nearest, owner[s[sure]], bound[sure] + radius[owner[s[sure]]] / 4)
         doubt = s[~sure]
         inner = index[doubt + 1] - index[doubt] - 1  # fine samples inside each doubtful stretch
@@ -217,6 +213,7 @@ def _along(starts, goals, ways, w) -> np.ndarray:
 
 
 def _measured(static_surface, points, limit) -> np.ndarray:
+    """`static_surface` of the points, CHUNK at a time."""
     return np.concatenate([static_surface(points[lo : lo + CHUNK], limit) for lo in range(0, len(points), CHUNK)] + [np.empty(0)])
 
 
@@ -249,8 +246,7 @@ class _Grid:
         return np.stack([self.x0 + cols.ravel() * self.cell, np.full(rows.size, y), self.z0 + rows.ravel() * self.cell], axis=1)
 
     def distances(self, static_surface, y: float, limit: float) -> np.ndarray:
-        points = self.points(y)
-        return np.concatenate([static_surface(points[lo : lo + CHUNK], limit) for lo in range(0, len(points), CHUNK)]).reshape(self.shape)
+        return _measured(static_surface, self.points(y), limit).reshape(self.shape)
 
     def locate(self, xz):
         """Fractional (row, column) of ground points (P, 2)."""
