@@ -43,9 +43,8 @@ from bench_sim import CELL, DT, PITCH, RADIUS, SENSOR, SPEED, circle_swap  # noq
 
 import vrmlgen  # noqa: E402
 from vrmlgen.atomic import safe_stem, write_files  # noqa: E402
-from vrmlgen.batch_cli import add_export_options  # noqa: E402
-from vrmlgen.cli import metrics_table  # noqa: E402
-from vrmlgen.options import ExportOptions  # noqa: E402
+from vrmlgen.cli.export import add_export_options, export_options  # noqa: E402
+from vrmlgen.cli.simulate import metrics_table  # noqa: E402
 from vrmlgen.sim import Simulation  # noqa: E402
 
 DEFAULT_AGENTS, DEFAULT_STEPS = (1000, 5000, 20000), 600
@@ -127,7 +126,7 @@ def breakdown(path: Path, steps: int, formats: str, folder: Path) -> dict:
     start = clock()
     vrmlgen.SimResult.load_npz(next(f for f in files if f.suffix == ".npz"))
     parts["load_npz"] = clock() - start
-    options = ExportOptions.from_args(export_args(formats))
+    options = export_options(export_args(formats))
     start = clock()
     world = options.world(scenario, result)
     parts["world"] = clock() - start

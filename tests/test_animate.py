@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from vrmlgen import animate
+from vrmlgen.world import animate
 
 
 def recursive_rdp(times, values, tolerance):

@@ -14,7 +14,7 @@ import pytest
 from lxml import etree, html
 
 from vrmlgen import batch
-from vrmlgen.options import ExportOptions
+from vrmlgen.export_options import ExportOptions
 from vrmlgen.cli import main
 
 from .support import EXAMPLES, run_cli
@@ -228,7 +228,7 @@ def test_any_executor_and_dask_on_a_local_cluster(folder, tmp_path):
 
 @pytest.mark.parametrize("extra, message", [
     (["--format", "wrl,obj"], "--format: expected some of wrl, x3d, x3dv, html, xite, got 'wrl,obj'"),
-    (["--tolerance", "-1"], "--tolerance and --heading-tolerance: expected numbers of at least 0"),
+    (["--tolerance", "-1"], "--tolerance and --heading-tolerance: expected finite numbers of at least 0"),
     (["--executor", "dask"], "--executor dask: expected --scheduler ADDRESS"),
     (["--scheduler", "tcp://127.0.0.1:8786"], "--scheduler: needs --executor dask"),
 ])

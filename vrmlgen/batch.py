@@ -22,7 +22,7 @@ from .errors import ExportError, ScenarioError, VrmlgenError
 from .scenario.load import PARSERS, load_scenario, read_data
 from .scenario.model import MeshObstacle, Scenario
 from .sim import SimResult, simulate
-from .options import ExportOptions
+from .export_options import ExportOptions
 from .writers import FORMATS
 
 MANIFEST = "manifest.json"

@@ -19,3 +19,22 @@ class ExportError(VrmlgenError):
 
 class MarkerError(VrmlgenError):
     """A marker image, camera file or calibration set is unusable."""
+
+
+MESSAGE_LIMIT = 500
+
+
+def printable(text: str, limit: int = MESSAGE_LIMIT) -> str:
+    """`text` as one printable line: control characters, lone surrogates and non-characters
+    escaped (`\\n`, `\\x1b`, `\\ud800`), cut to `limit` characters with an ellipsis."""
+    line = "".join(ch if ch.isprintable() or ch == " " else ascii(ch)[1:-1] for ch in text)
+    return line if len(line) <= limit else line[: limit - 1] + "…"
+
+
+def shown(value, limit: int = 80) -> str:
+    """A user's value for a message: its repr, bounded in depth and length (never walking all of a
+    huge nested value)."""
+    import reprlib
+
+    short = reprlib.Repr(maxlevel=2, maxdict=4, maxlist=4, maxtuple=4, maxstring=limit, maxother=limit, maxlong=40)
+    return printable(short.repr(value), limit)

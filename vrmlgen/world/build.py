@@ -10,12 +10,12 @@ import math
 
 import numpy as np
 
-from .. import __version__, animate
+from .. import __version__
 from ..scenario.model import (Agent, BoxObstacle, CylinderObstacle, MeshObstacle, PlaneObstacle, Scenario,
                               SphereObstacle, WallObstacle)
 from ..sim.obstacles import center_of
 from ..sim.result import SimResult
-from . import scripts
+from . import animate, scripts
 from .model import Node, Route, World
 from .names import Namer
 

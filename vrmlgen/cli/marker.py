@@ -1,4 +1,4 @@
-"""`vrmlgen marker generate|calibrate|detect|bake`: registered on the main parser by `add_commands`."""
+"""`vrmlgen marker generate|calibrate|detect|bake`: AR markers and anchored worlds."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from pathlib import Path
 from ..errors import MarkerError
 
 
-def add_commands(subparsers) -> None:
+def add_command(subparsers) -> None:
     marker = subparsers.add_parser("marker", help="AR markers: generate, calibrate a camera, detect, bake anchors into worlds")
     commands = marker.add_subparsers(required=True, metavar="COMMAND")
 
@@ -91,7 +91,7 @@ def _camera_options(parser):
 
 
 def _board(args):
-    from .board import Board, load_board
+    from ..markers.board import Board, load_board
 
     if getattr(args, "board", None):
         return load_board(args.board)
@@ -112,7 +112,7 @@ def _write(out: Path, files: dict) -> int:
 
 
 def _generate_aruco(args) -> int:
-    from .generate import aruco_marker
+    from ..markers.generate import aruco_marker
 
     files = {}
     for marker_id in args.ids:
@@ -121,8 +121,8 @@ def _generate_aruco(args) -> int:
 
 
 def _generate_preset(args) -> int:
-    from .generate import KINDS, preset_marker
-    from .presets import PRESETS
+    from ..markers.generate import KINDS, preset_marker
+    from ..markers.presets import PRESETS
 
     names = list(PRESETS) if args.names == ["all"] else args.names
     kinds = KINDS if args.kind == "all" else [args.kind]
@@ -134,22 +134,22 @@ def _generate_preset(args) -> int:
 
 
 def _generate_board(args) -> int:
-    from .generate import charuco_board
+    from ..markers.generate import charuco_board
 
     return _write(args.out, charuco_board(_board(args), args.dpi))
 
 
 def _generate_pattern(args) -> int:
     from ..atomic import safe_stem
-    from .generate import pattern_marker
-    from .images import read_image
+    from ..markers.generate import pattern_marker
+    from ..markers.images import read_image
 
     interior = read_image(args.image) if args.image else None
     return _write(args.out, pattern_marker(args.text, interior, args.size, args.dpi, stem=safe_stem(args.name)))
 
 
 def _generate_barcode(args) -> int:
-    from .generate import barcode_marker
+    from ..markers.generate import barcode_marker
 
     files = {}
     for code in args.ids:
@@ -159,8 +159,8 @@ def _generate_barcode(args) -> int:
 
 def _calibrate(args) -> int:
     from ..atomic import write_files
-    from .calibrate import calibrate
-    from .images import image_paths
+    from ..markers.calibrate import calibrate
+    from ..markers.images import image_paths
 
     result = calibrate(image_paths(args.images), _board(args))
     write_files({args.output: result.camera.to_json()})
@@ -170,8 +170,8 @@ def _calibrate(args) -> int:
 
 
 def _detect(args) -> int:
-    from .camera import load_camera
-    from .pipeline import detect_source
+    from ..markers.camera import load_camera
+    from ..markers.pipeline import detect_source
 
     camera = load_camera(args.camera)
     results = detect_source(args.source, camera, args.size, args.dictionary, args.fps)
@@ -198,9 +198,9 @@ def _bake(args) -> int:
     from ..scenario import load_scenario
     from ..sim import SimResult, simulate
     from ..world import build_world
-    from .camera import load_camera
-    from .pipeline import bake_photo, bake_video
-    from .presets import PRESETS, preset_for
+    from ..markers.camera import load_camera
+    from ..markers.pipeline import bake_photo, bake_video
+    from ..markers.presets import PRESETS, preset_for
 
     camera = load_camera(args.camera)
     marker = _marker_id(args.marker, PRESETS)
@@ -229,5 +229,3 @@ def _marker_id(value, presets) -> int | None:
     except ValueError:
         raise MarkerError(f"--marker: expected a marker id or one of {', '.join(presets)}, got {value!r}") from None
 
-
-__all__ = ["add_commands"]

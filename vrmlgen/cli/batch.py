@@ -1,4 +1,4 @@
-"""`vrmlgen batch|sweep|plot|reproduce`: registered on the main parser by `add_commands`.
+"""`vrmlgen batch` and `vrmlgen sweep`: many scenarios on worker processes or a Dask cluster.
 
 Exit status: 0 when every scenario succeeded, 1 when any failed, 2 for bad arguments (nothing
 written), 130 when interrupted (what finished is kept; the same command resumes).
@@ -12,12 +12,11 @@ import sys
 from contextlib import contextmanager
 from pathlib import Path
 
-from .errors import ExportError
+from ..errors import ExportError
+from .export import add_export_options, export_options
 
-PLOT_FORMATS = ("png", "svg")
 
-
-def add_commands(subparsers) -> None:
+def add_command(subparsers) -> None:
     batch = subparsers.add_parser("batch", help="simulate and export every scenario of a folder or glob, in parallel, resumable")
     batch.add_argument("scenarios", metavar="SCENARIOS_DIR_OR_GLOB", help="a folder (its scenario files), a glob ('**' recurses) or one file")
     _run_options(batch)
@@ -29,35 +28,6 @@ def add_commands(subparsers) -> None:
                        help="dotted path into the scenario (list index, item name or * for every item) and its values as TOML; repeat for a grid")
     _run_options(sweep)
     sweep.set_defaults(run=_sweep)
-
-    plot = subparsers.add_parser("plot", help="paths, coordinates and obstacle distances (PNG, SVG); overlays for several runs")
-    plot.add_argument("inputs", nargs="+", metavar="RESULT_OR_SCENARIO", help="a scenario file, a saved .npz result, or a batch / sweep folder")
-    plot.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
-    plot.add_argument("--scenario", type=Path, help="the scenario of .npz results (for the obstacles)")
-    plot.add_argument("--format", default=",".join(PLOT_FORMATS), help="comma-separated: png, svg (default both)")
-    plot.add_argument("--without-field", action="store_true", help="also run each scenario file with every repulsion off and overlay both (Fig. 13)")
-    plot.set_defaults(run=_plot)
-
-    reproduce = subparsers.add_parser("reproduce", help="run the paper's scenarios and write report.md with its figures")
-    reproduce.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
-    reproduce.add_argument("--examples", type=Path, help="folder of the paper's scenarios (default: the source tree's examples/)")
-    reproduce.add_argument("--quiet", action="store_true", help="no progress bar (there is none when stderr is not a terminal)")
-    reproduce.set_defaults(run=_reproduce)
-
-
-def add_export_options(parser) -> None:
-    """The world options of `vrmlgen export`, shared by `batch` and `sweep`."""
-    parser.add_argument("--format", default="wrl,x3d,html", help="comma-separated: wrl, x3d, x3dv (ClassicVRML), html (X3DOM page), xite (X_ITE page)")
-    parser.add_argument("--colors", choices=("baked", "live"), help="colour response: precomputed, or live Script nodes (default: the scenario's)")
-    parser.add_argument("--no-loop", dest="loop", action="store_false", help="play the run once instead of looping")
-    parser.add_argument("--no-sensors", dest="sensors", action="store_false", help="do not draw the sensor spheres")
-    parser.add_argument("--no-paths", dest="paths", action="store_false", help="do not draw the trajectories")
-    parser.add_argument("--tolerance", type=float, default=1e-3, metavar="M", help="keyframe tolerance for positions (default 0.001 m; 0 keeps every frame)")
-    parser.add_argument("--heading-tolerance", type=float, default=0.5, metavar="DEG", help="keyframe tolerance for headings (default 0.5 degrees)")
-    parser.add_argument("--x3d-version", choices=("4.0", "3.3"), default="4.0")
-    parser.add_argument("--x3dom-js", default=None, metavar="URL", help="X3DOM script for the .html page (a local file with --self-contained)")
-    parser.add_argument("--x3dom-css", default=None, metavar="URL", help="X3DOM style sheet for the .html page")
-    parser.add_argument("--self-contained", action="store_true", help="inline the X3DOM script and style sheet into the page")
 
 
 def _run_options(parser) -> None:
@@ -72,20 +42,18 @@ def _run_options(parser) -> None:
 
 
 def _batch(args) -> int:
-    from .batch import file_inputs, find_scenarios
-    from .options import ExportOptions
+    from ..batch import file_inputs, find_scenarios
 
-    options = ExportOptions.from_args(args)
+    options = export_options(args)
     report = _run(args, file_inputs(find_scenarios(args.scenarios, args.out)), options)
     return 1 if report.count("failed") else 0
 
 
 def _sweep(args) -> int:
-    from . import sweep
-    from .atomic import write_files
-    from .options import ExportOptions
+    from .. import sweep
+    from ..atomic import write_files
 
-    options = ExportOptions.from_args(args)
+    options = export_options(args)
     settings = [sweep.parse_setting(text) for text in args.settings]
     report = _run(args, sweep.variants(args.scenario, settings), options)
     rows = sweep.table(report.entries, settings)
@@ -95,42 +63,9 @@ def _sweep(args) -> int:
     return 1 if report.count("failed") else 0
 
 
-def _plot(args) -> int:
-    from .atomic import write_files
-    from .scenario.load import PARSERS
-
-    formats = _plot_formats(args.format)
-    plots = _plots_module()
-    runs = []
-    for item in args.inputs:
-        runs += plots.load_runs(item, args.scenario)
-        if args.without_field and Path(item).suffix.lower() in PARSERS:
-            runs.append(plots.without_field_run(item))
-    files = {args.out / name: data for name, data in plots.figures(runs, formats).items()}
-    write_files(files)
-    for path in files:
-        print(path)
-    return 0
-
-
-def _reproduce(args) -> int:
-    from .atomic import write_files
-    from .cli import progress_bar
-
-    _plots_module()
-    from . import report
-
-    with progress_bar(args, "reproduce", unit="part") as progress:  # the runs, then the figures
-        made = report.reproduce(args.examples or report.EXAMPLES, progress=progress)
-    files = {args.out / name: data for name, data in made.items()}
-    write_files(files)
-    print(f"wrote {args.out / 'report.md'} and {len(files) - 1} figures")
-    return 0
-
-
 def _run(args, inputs, options):
     """The batch on the chosen executor, with the progress bar and the summary table."""
-    from .batch import read_manifest, run_batch
+    from ..batch import read_manifest, run_batch
 
     with _executor(args) as executor, _Progress(len(inputs), args.progress) as progress:
         try:
@@ -232,21 +167,6 @@ def _ignore_interrupts() -> None:
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-def _plots_module():
-    try:
-        from . import plots
-    except ImportError as error:
-        raise ExportError(f"plots need matplotlib ({error}): pip install 'vrmlgen[plot]'") from None
-    return plots
-
-
-def _plot_formats(text: str) -> tuple[str, ...]:
-    formats = tuple(dict.fromkeys(f.strip() for f in text.split(",") if f.strip()))
-    if not formats or any(f not in PLOT_FORMATS for f in formats):
-        raise ExportError(f"--format: expected some of {', '.join(PLOT_FORMATS)}, got {text!r}")
-    return formats
 
 
 def _positive(text: str) -> int:

@@ -1,0 +1,59 @@
+"""The `vrmlgen` command, a module per command; this one composes them and is the boundary.
+
+At the boundary every user mistake (a `VrmlgenError`) becomes one printable line on stderr and
+exit 2, Ctrl-C or SIGTERM exit 130, and nothing is written by a command that fails.
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+from contextlib import contextmanager
+
+from ..errors import VrmlgenError, printable
+from . import batch, check, export, marker, plot, reproduce, simulate
+
+COMMANDS = (check, simulate, export, marker, batch, plot, reproduce)
+
+
+def main(argv=None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        with _terminate_as_interrupt():
+            return args.run(args)
+    except VrmlgenError as error:
+        print(f"vrmlgen: error: {printable(str(error))}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("vrmlgen: interrupted; nothing was written by the unfinished step", file=sys.stderr)
+        return 130
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="vrmlgen", description="Simulate agents avoiding obstacles and export animated VRML97/X3D worlds.")
+    commands = parser.add_subparsers(required=True, metavar="COMMAND")
+    for command in COMMANDS:
+        command.add_command(commands)
+    return parser
+
+
+@contextmanager
+def _terminate_as_interrupt():
+    """SIGTERM handled as Ctrl-C, so that temporary files are removed and the exit is 130."""
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    try:
+        previous = signal.signal(signal.SIGTERM, interrupt)
+    except ValueError:  # not the main thread: leave signals alone
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

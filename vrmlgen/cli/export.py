@@ -1,0 +1,73 @@
+"""`vrmlgen export`: simulate (or load a saved result) and write animated worlds; the world options
+it shares with `batch` and `sweep`."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..errors import ExportError
+from .progress import QUIET_HELP, progress_bar
+
+
+def add_command(commands) -> None:
+    export = commands.add_parser("export", help="simulate (or load a saved result) and write animated worlds")
+    export.add_argument("scenario", type=Path)
+    export.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    export.add_argument("--result", type=Path, metavar="NPZ", help="use a result saved by `vrmlgen simulate` instead of simulating")
+    export.add_argument("--quiet", action="store_true", help=QUIET_HELP)
+    add_export_options(export)
+    export.set_defaults(run=run)
+
+
+def add_export_options(parser) -> None:
+    """The world options of `vrmlgen export`, shared by `batch` and `sweep`."""
+    parser.add_argument("--format", default="wrl,x3d,html", help="comma-separated: wrl, x3d, x3dv (ClassicVRML), html (X3DOM page), xite (X_ITE page)")
+    parser.add_argument("--colors", choices=("baked", "live"), help="colour response: precomputed, or live Script nodes (default: the scenario's)")
+    parser.add_argument("--no-loop", dest="loop", action="store_false", help="play the run once instead of looping")
+    parser.add_argument("--no-sensors", dest="sensors", action="store_false", help="do not draw the sensor spheres")
+    parser.add_argument("--no-paths", dest="paths", action="store_false", help="do not draw the trajectories")
+    parser.add_argument("--tolerance", type=float, default=1e-3, metavar="M", help="keyframe tolerance for positions (default 0.001 m; 0 keeps every frame)")
+    parser.add_argument("--heading-tolerance", type=float, default=0.5, metavar="DEG", help="keyframe tolerance for headings (default 0.5 degrees)")
+    parser.add_argument("--x3d-version", choices=("4.0", "3.3"), default="4.0")
+    parser.add_argument("--x3dom-js", default=None, metavar="URL", help="X3DOM script for the .html page (a local file with --self-contained)")
+    parser.add_argument("--x3dom-css", default=None, metavar="URL", help="X3DOM style sheet for the .html page")
+    parser.add_argument("--self-contained", action="store_true", help="inline the X3DOM script and style sheet into the page")
+
+
+def export_options(args):
+    """The ExportOptions of parsed export flags; ExportError for a bad format or tolerance."""
+    from ..export_options import ExportOptions
+    from ..writers import FORMATS
+
+    formats = tuple(dict.fromkeys(f.strip() for f in args.format.split(",") if f.strip()))
+    if not formats or any(f not in FORMATS for f in formats):
+        raise ExportError(f"--format: expected some of {', '.join(FORMATS)}, got {args.format!r}")
+    if not (0 <= args.tolerance < float("inf") and 0 <= args.heading_tolerance < float("inf")):
+        raise ExportError("--tolerance and --heading-tolerance: expected finite numbers of at least 0")
+    return ExportOptions(formats=formats, colors=args.colors, loop=args.loop, sensors=args.sensors, paths=args.paths,
+                         position_tolerance=args.tolerance, heading_tolerance=args.heading_tolerance, x3d_version=args.x3d_version,
+                         x3dom_js=args.x3dom_js, x3dom_css=args.x3dom_css, self_contained=args.self_contained)
+
+
+def run(args) -> int:
+    from ..atomic import safe_stem, write_files
+    from ..scenario import load_scenario
+    from ..sim import SimResult, simulate
+
+    options = export_options(args)
+    scenario = load_scenario(args.scenario)
+    if args.result:
+        result = SimResult.load_npz(args.result)
+    else:
+        with progress_bar(args, "simulate") as progress:
+            result = simulate(scenario, progress=progress)
+    if args.result and result.agent_names != tuple(a.name for a in scenario.agents):
+        raise ExportError(f"{args.result}: the saved result's agents {list(result.agent_names)} are not the scenario's")
+    world = options.world(scenario, result)
+    files = {args.out / name: text for name, text in options.render(world, safe_stem(scenario.name)).items()}
+    write_files(files)
+    for path in files:
+        print(path)
+    for what, (before, after) in world.stats.items():
+        print(f"{what.replace('_', ' ')}: {before} -> {after}")
+    return 0

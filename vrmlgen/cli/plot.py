@@ -1,0 +1,53 @@
+"""`vrmlgen plot`: paths, coordinates and obstacle distances of runs, as PNG and SVG figures."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..errors import ExportError
+
+PLOT_FORMATS = ("png", "svg")
+
+
+def add_command(commands) -> None:
+    plot = commands.add_parser("plot", help="paths, coordinates and obstacle distances (PNG, SVG); overlays for several runs")
+    plot.add_argument("inputs", nargs="+", metavar="RESULT_OR_SCENARIO", help="a scenario file, a saved .npz result, or a batch / sweep folder")
+    plot.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    plot.add_argument("--scenario", type=Path, help="the scenario of .npz results (for the obstacles)")
+    plot.add_argument("--format", default=",".join(PLOT_FORMATS), help="comma-separated: png, svg (default both)")
+    plot.add_argument("--without-field", action="store_true", help="also run each scenario file with every repulsion off and overlay both (Fig. 13)")
+    plot.set_defaults(run=run)
+
+
+def run(args) -> int:
+    from ..atomic import write_files
+    from ..scenario.load import PARSERS
+
+    formats = _plot_formats(args.format)
+    plots = plots_module()
+    runs = []
+    for item in args.inputs:
+        runs += plots.load_runs(item, args.scenario)
+        if args.without_field and Path(item).suffix.lower() in PARSERS:
+            runs.append(plots.without_field_run(item))
+    files = {args.out / name: data for name, data in plots.figures(runs, formats).items()}
+    write_files(files)
+    for path in files:
+        print(path)
+    return 0
+
+
+def plots_module():
+    """`vrmlgen.plots`, or an ExportError saying how to install matplotlib."""
+    try:
+        from .. import plots
+    except ImportError as error:
+        raise ExportError(f"plots need matplotlib ({error}): pip install 'vrmlgen[plot]'") from None
+    return plots
+
+
+def _plot_formats(text: str) -> tuple[str, ...]:
+    formats = tuple(dict.fromkeys(f.strip() for f in text.split(",") if f.strip()))
+    if not formats or any(f not in PLOT_FORMATS for f in formats):
+        raise ExportError(f"--format: expected some of {', '.join(PLOT_FORMATS)}, got {text!r}")
+    return formats

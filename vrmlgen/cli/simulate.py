@@ -1,0 +1,39 @@
+"""`vrmlgen simulate`: trajectories (CSV, NPZ) and metrics (JSON) of a scenario."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .progress import QUIET_HELP, progress_bar
+
+
+def add_command(commands) -> None:
+    simulate = commands.add_parser("simulate", help="simulate a scenario: trajectories (CSV, NPZ) and metrics (JSON)")
+    simulate.add_argument("scenario", type=Path)
+    simulate.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    simulate.add_argument("--quiet", action="store_true", help=QUIET_HELP)
+    simulate.set_defaults(run=run)
+
+
+def run(args) -> int:
+    from ..atomic import safe_stem, write_files
+    from ..scenario import load_scenario
+    from ..sim import simulate
+
+    scenario = load_scenario(args.scenario)
+    with progress_bar(args, "simulate") as progress:
+        result = simulate(scenario, progress=progress)
+    write_files(result.files(args.out, safe_stem(scenario.name)))  # streamed: CSV and NPZ are not held whole
+    print(metrics_table(result))
+    return 0
+
+
+def metrics_table(result) -> str:
+    """A short aligned table of the per-agent metrics."""
+    rows = [("agent", "reached", "arrival s", "|V| m", "path m", "clearance m", "status")]
+    for m in result.metrics:
+        gaps = list(m.min_clearance["obstacles"].values()) + ([m.min_clearance["agents"]] if m.min_clearance["agents"] is not None else [])
+        rows.append((m.name, "yes" if m.reached else "no", "-" if m.arrival_time is None else f"{m.arrival_time:.2f}",
+                     f"{m.V_norm:.3f}", f"{m.path_length:.3f}", f"{min(gaps):.3f}" if gaps else "-", m.status))
+    widths = [max(len(row[c]) for row in rows) for c in range(len(rows[0]))]
+    return "\n".join("  ".join(cell.ljust(w) if c == 0 else cell.rjust(w) for c, (cell, w) in enumerate(zip(row, widths))) for row in rows)
