@@ -86,7 +86,9 @@ def folder(tmp_path):
 def test_batch_records_failures_and_writes_only_whole_outputs(folder, tmp_path):
     out = tmp_path / "out"
     (out).mkdir()
-    (out / ".good.wrl.k3j9x0ab.tmp").write_text("half a file from a killed run")
+    gone = subprocess.Popen(["true"])  # a process id no longer running
+    gone.wait()
+    (out / f".good.wrl.{gone.pid}.k3j9x0ab.tmp").write_text("half a file from a killed run")
     (out / ".mine.tmp").write_text("not ours")
     result = run_cli("batch", folder, "--out", out, "--jobs", "2")
     assert result.returncode == 1, result.stderr
@@ -94,7 +96,7 @@ def test_batch_records_failures_and_writes_only_whole_outputs(folder, tmp_path):
     lines = result.stdout.splitlines()
     assert [line.split()[:3] for line in lines[1:5]] == [["failed", "-", "bad"], ["failed", "-", "broken"], ["ok", "1/1", "good"],
                                                           ["ok", "1/1", "other"]]
-    assert "bad.toml: agents[0].radius: expected a number greater than 0 m, got -1.0" in lines[1]
+    assert "bad.toml: agents[0].radius: expected a number at least 0.001 m, got -1.0" in lines[1]
     assert "broken.toml: not valid TOML" in lines[2]
     assert lines[-1] == "4 scenarios: 2 ok, 0 skipped, 2 failed"
     assert visible(out) == ["good.html", "good.npz", "good.wrl", "good.x3d", "manifest.json",

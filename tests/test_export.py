@@ -16,7 +16,7 @@ from vrmlgen.world.names import Namer, identifier
 from .support import EXAMPLES, run_cli
 from .validators import castle_messages, xsd_errors
 
-NASTY = 'A"1 ]]> </script><b>\\x\nnext'
+NASTY = 'A"1 ]]> </script><b>\\x & \'next\' \u00e9\U0001f600'
 
 
 @pytest.fixture(scope="module")
@@ -131,7 +131,7 @@ def test_numbers_format():
     parsed = np.array(join(values, 4).split(", "), float)
     assert np.abs(parsed - values).max() <= 5e-5 + 1e-9
     assert not re.search(r"-0(?![.\d])|e", join(values, 4))
-    with pytest.raises(ValueError):
+    with pytest.raises(ExportError):
         join([math.nan], 3)
 
 
@@ -145,12 +145,13 @@ def test_identifiers_and_unique_names():
 
 @pytest.fixture(scope="module")
 def nasty(tmp_path_factory):
-    """A scenario whose names and title hold quotes, CDATA and script terminators and a newline."""
+    """A scenario whose names and title hold quotes, CDATA and script terminators, a backslash and
+    characters beyond ASCII."""
     folder = tmp_path_factory.mktemp("nasty")
     text = (EXAMPLES / "ssd_demo.toml").read_text().replace('name = "Blue"', f"name = '''{NASTY}'''")
     text = text.replace("[world]", f"[world]\nname = '''{NASTY} world'''")
     path = folder / "nasty.toml"
-    path.write_text(text)
+    path.write_text(text, encoding="utf-8")
     scenario = vrmlgen.load_scenario(path)
     result = vrmlgen.simulate(scenario)
     files = {}
@@ -167,7 +168,7 @@ def test_user_text_cannot_break_any_file(nasty, colors):
     assert castle_messages(nasty[colors, "wrl"]) == (0, "")
     assert castle_messages(nasty[colors, "x3d"]) == (0, "")
     doc = etree.parse(str(nasty[colors, "x3d"]))
-    assert doc.xpath("//WorldInfo/@title")[0] == NASTY.replace("\n", "\n") + " world"
+    assert doc.xpath("//WorldInfo/@title")[0] == NASTY + " world"
     for ext in ("html", "xite.html"):
         page = html.fromstring(nasty[colors, ext].read_bytes())
         assert page.findtext(".//title") == NASTY + " world"
@@ -186,7 +187,7 @@ def test_pages_without_scripting_bake_the_live_colours(fig10, worlds):
 
 def test_unknown_ending_lists_the_known_ones(fig10, tmp_path):
     world = vrmlgen.build_world(*fig10)
-    with pytest.raises(ExportError, match=r"unknown file ending; known: \.xite\.html, \.html, \.x3d, \.x3dv, \.wrl"):
+    with pytest.raises(ExportError, match=r"unknown file ending; known: \.wrl, \.x3d, \.x3dv, \.html, \.xite\.html"):
         export(world, tmp_path / "w.obj")
     assert not (tmp_path / "w.obj").exists()
 

@@ -13,6 +13,7 @@ import pytest
 import vrmlgen
 from vrmlgen import SimResult
 from vrmlgen.atomic import write_files
+from vrmlgen.errors import ExportError
 from vrmlgen.sim.result import NPZ_STORED_ABOVE, AgentMetrics, Event
 from vrmlgen.writers import numbers
 
@@ -179,9 +180,14 @@ def test_csv_in_pieces_of_whole_frames_is_the_whole_text(rows):
     assert len(chunks) == 1 + -(-41 // max(1, rows // 13))  # the header, then pieces of whole frames
 
 
-def test_csv_with_a_nul_in_a_name_is_the_same_text():
-    r = result([0, 0.5, 1], walk(3, 2), ["a\0b", "c"])
-    assert r.to_csv() == reference_csv(r)
+def test_csv_names_are_quoted_and_never_formulas():
+    import csv
+    import io
+
+    r = result([0, 0.5, 1], walk(3, 5), ["a\0b", "c,d", 'e "f"', "=1+1", "-x"])
+    rows = list(csv.reader(io.StringIO(r.to_csv(), newline="")))
+    assert [row[1] for row in rows[1:6]] == ["a\ufffdb", "c,d", 'e "f"', "'=1+1", "'-x"]
+    assert all(len(row) == 5 for row in rows) and len(rows) == 16
 
 
 def test_csv_streams_into_its_file(tmp_path):
@@ -202,8 +208,9 @@ def test_bulk_numbers_match_plain_python(decimals):
 
 
 def test_bulk_numbers_refuse_nan():
-    with pytest.raises(ValueError, match="NaN"):
-        numbers.join(np.r_[np.zeros(100), np.nan], 4)
+    for values in (np.r_[np.zeros(100), np.nan], np.r_[np.zeros(3), np.inf], np.r_[np.zeros(100), 1e13]):
+        with pytest.raises(ExportError, match="cannot write the number"):
+            numbers.join(values, 4)
 
 
 def events(n: int) -> list[Event]:
@@ -283,7 +290,7 @@ def test_a_failing_writer_leaves_nothing_behind(tmp_path):
         write_files({tmp_path / "kept.csv": lambda file: file.write(b"after"), tmp_path / "new.npz": broken})
     assert os.listdir(tmp_path) == ["kept.csv"] and (tmp_path / "kept.csv").read_text() == "before"
     r = result([0, 1], [[[np.nan, 0, 0]], [[0, 0, 0]]], ["A"])
-    with pytest.raises(ValueError):  # a NaN is found while streaming: nothing is written either
+    with pytest.raises(ExportError):  # a NaN is found while streaming: nothing is written either
         write_files(r.files(tmp_path, "nan"))
     assert os.listdir(tmp_path) == ["kept.csv"]
 

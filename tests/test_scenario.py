@@ -69,7 +69,7 @@ def test_plane_normal_is_normalised(write):
 FAULTS = [
     ("sensor_raduis = 2", "agents[0].sensor_raduis: unknown key 'sensor_raduis' (did you mean 'sensor_radius'?)"),
     ('radius = "big"', "agents[0].radius: expected a number, got str 'big'"),
-    ("radius = -1", "agents[0].radius: expected a number greater than 0 m, got -1.0"),
+    ("radius = -1", "agents[0].radius: expected a number at least 0.001 m, got -1.0"),
     ("max_speed = 0", "agents[0].max_speed: expected a number greater than 0 m/s, got 0.0"),
     ('shape = "sphre"', "agents[0].shape: expected one of 'sphere', 'cylinder', 'mesh', got 'sphre' (did you mean 'sphere'?)"),
     ("color = [1, 2, 0]", "agents[0].color: expected a colour '#rrggbb' or [r, g, b] with components in 0..1, got [1, 2, 0]"),
@@ -94,7 +94,7 @@ def test_field_faults_name_file_field_and_expectation(write, line, message):
     (BASE + '[[agents]]\nname = "Rock"\nstart = [0, 0, -5]\ngoal = [0, 0, -9]\n', "obstacles[0].name: expected a unique name, 'Rock' is also agents[1]"),
     (BASE.replace('type = "sphere"', 'type = "shpere"'), "obstacles[0].type: expected a type among sphere, box, cylinder, wall, plane, mesh, got 'shpere' (did you mean 'sphere'?)"),
     (BASE.replace('duration = 5', 'duration = 5\nbounds = [4, -4, -4, 4]'), "world.bounds: expected xmin < xmax and zmin < zmax, got [4.0, -4.0, -4.0, 4.0]"),
-    (BASE.replace('duration = 5', 'duration = 1e9'), "world.time_step: expected at most 1000000 steps, got duration/time_step = 20000000000"),
+    (BASE.replace('duration = 5', 'duration = 1e6'), "world.time_step: expected at most 1000000 steps, got duration/time_step = 20000000"),
     ("[world]\nduration = 5\n", "agents: missing required field (The moving agents (at least one))"),
     ("agents = []\n", "agents: expected at least one agent"),
     (BASE + '[[obstacles]]\ntype = "sphere"\nname = "R2"\ncenter = [0, 0, -3]\nradius = 1\nmotion = { waypoints = [], speed = 1 }\n', "obstacles[1].motion.waypoints: expected at least one waypoint"),
@@ -142,7 +142,7 @@ def test_cli_check_ok_and_fault(write, tmp_path):
     out = tmp_path / "out"
     result = run_cli("simulate", bad, "--out", out)
     assert result.returncode == 2
-    assert result.stderr == f"vrmlgen: error: {bad}: obstacles[0].radius: expected a number greater than 0 m, got -1.0\n"
+    assert result.stderr == f"vrmlgen: error: {bad}: obstacles[0].radius: expected a number at least 0.001 m, got -1.0\n"
     assert "Traceback" not in result.stderr and not out.exists()
 
 

@@ -1,4 +1,9 @@
-"""Atomic writes: a file appears whole under its final name or not at all."""
+"""Atomic writes: a file appears whole under its final name or not at all, and nothing else is left.
+
+Each file is first written to a hidden `.NAME.PID.XXXXXXXX.tmp` beside it, then all are renamed.
+On any error (Ctrl-C and SIGTERM included) the temporary files and the folders made for them are
+removed; those of a killed process are removed by the next write of the same file.
+"""
 
 from __future__ import annotations
 
@@ -7,36 +12,50 @@ import re
 import tempfile
 from pathlib import Path
 
+from .errors import ExportError
 
 _UMASK = os.umask(0)
 os.umask(_UMASK)
 _FILE_MODE = 0o666 & ~_UMASK
+MAX_STEM = 200  # bytes: the longest ending (.metrics.json, .xite.html) still fits a 255-byte name
 
 
 def write_files(files: dict) -> None:
-    """Write `{path: bytes, str or writer}`: every file goes to a temporary name first, then all are
-    renamed; on any error none is renamed and no temporary file is left. A writer is a function
-    called with the temporary file (open for binary writing) that writes the content itself, so
-    that large content streams to disk instead of being held whole."""
-    staged = []
+    """Write `{path: bytes, str or writer}`: every file goes to a temporary file first, then all are
+    renamed; on any error none is, and no temporary file or folder made for them is left. A writer is
+    a function called with the temporary file (open for binary writing) that writes the content
+    itself, so that large content streams to disk instead of being held whole. A file that cannot
+    be written is an ExportError naming it."""
+    staged, made, done = [], [], False
+    path = None
     try:
         for path, data in files.items():
             path = Path(path)
-            path.parent.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-            staged.append((tmp, path))
-            os.chmod(tmp, _FILE_MODE)
+            _make_folders(path.parent, made)
+            _remove_stale(path)
+            fd, temporary = tempfile.mkstemp(prefix=f".{path.name[:MAX_STEM]}.{os.getpid()}.", suffix=".tmp", dir=path.parent)
+            staged.append((temporary, path))
+            os.chmod(temporary, _FILE_MODE)
             with os.fdopen(fd, "wb") as out:
                 if callable(data):
                     data(out)
                 else:
                     out.write(data.encode("utf-8") if isinstance(data, str) else data)
-        for tmp, path in staged:
-            os.replace(tmp, path)
+        for temporary, path in staged:
+            os.replace(temporary, path)
+        done = True
+    except OSError as error:
+        raise ExportError(f"{path}: cannot write: {error.strerror or error}") from None
     finally:
-        for tmp, _ in staged:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
+        for temporary, _ in staged:
+            if os.path.exists(temporary):
+                os.unlink(temporary)
+        if not done:
+            for folder in reversed(made):
+                try:
+                    folder.rmdir()
+                except OSError:
+                    break
 
 
 def write_bytes(path, data) -> None:
@@ -44,6 +63,43 @@ def write_bytes(path, data) -> None:
 
 
 def safe_stem(name: str) -> str:
-    """A file stem from a user's name that stays inside its folder: no separators, no leading dot."""
-    stem = re.sub(r"[^A-Za-z0-9._-]+", "_", name).lstrip(".")
+    """A file stem from a user's name that stays inside its folder: no separators, no leading dot,
+    at most MAX_STEM characters."""
+    stem = re.sub(r"[^A-Za-z0-9._-]+", "_", name).lstrip(".")[:MAX_STEM]
     return stem or "scenario"
+
+
+def _make_folders(folder: Path, made: list) -> None:
+    """Create `folder` and its missing parents, adding each to `made` as it is created."""
+    missing = []
+    while not folder.exists() and folder != folder.parent:
+        missing.append(folder)
+        folder = folder.parent
+    for created in reversed(missing):
+        created.mkdir()
+        made.append(created)
+
+
+_TEMPORARY = re.compile(r"\.(?P<name>.+)\.(?P<pid>\d+)\.[^.]+\.tmp")
+
+
+def _remove_stale(path: Path) -> None:
+    """Delete the temporary files of `path` that a process no longer running left (killed mid-write)."""
+    with os.scandir(path.parent) as entries:
+        for entry in entries:
+            match = _TEMPORARY.fullmatch(entry.name)
+            if match and match["name"] == path.name[:MAX_STEM] and not _running(int(match["pid"])):
+                try:
+                    os.unlink(entry.path)
+                except FileNotFoundError:  # another process removed it first
+                    pass
+
+
+def _running(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError):  # another user's process, or not a process id at all
+        return True
+    return True

@@ -198,8 +198,6 @@ def run_batch(inputs: list[Input], out, options: ExportOptions, executor, *, for
             record(k, old, "skipped")
         else:
             todo.append(k)
-    if out.is_dir():
-        _remove_stale_temps(out, {f"{stem}{e}" for stem in stems for e in endings} | {MANIFEST})
 
     def save() -> None:
         write_files({out / MANIFEST: _manifest_text(header, [line for line in lines if line is not None])})
@@ -226,13 +224,6 @@ def run_batch(inputs: list[Input], out, options: ExportOptions, executor, *, for
             raise ExportError(f"the workers cannot run: {describe(error)}") from None
         raise
     return Report(entries, statuses)
-
-
-def _remove_stale_temps(out: Path, names: set[str]) -> None:
-    """Delete the temporary files (`.NAME.XXXXXXXX.tmp`, see `atomic.write_files`) a killed run left for these names."""
-    for path in out.iterdir():
-        if path.name.startswith(".") and path.name.endswith(".tmp") and path.name[1:-4].rpartition(".")[0] in names:
-            path.unlink(missing_ok=True)
 
 
 def _outcome(future) -> Outcome:

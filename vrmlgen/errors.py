@@ -17,6 +17,10 @@ class ExportError(VrmlgenError):
     """A world cannot be written (unknown format, unwritable path, ...)."""
 
 
+class ResultError(VrmlgenError):
+    """A saved result (`.npz`) is unreadable, damaged, or not the scenario's."""
+
+
 class MarkerError(VrmlgenError):
     """A marker image, camera file or calibration set is unusable."""
 
@@ -36,5 +40,7 @@ def shown(value, limit: int = 80) -> str:
     huge nested value)."""
     import reprlib
 
-    short = reprlib.Repr(maxlevel=2, maxdict=4, maxlist=4, maxtuple=4, maxstring=limit, maxother=limit, maxlong=40)
+    short = reprlib.Repr()
+    short.maxlevel, short.maxdict, short.maxlist, short.maxtuple, short.maxlong = 2, 4, 4, 4, 40
+    short.maxstring = short.maxother = limit
     return printable(short.repr(value), limit)

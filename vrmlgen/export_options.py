@@ -6,7 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from .world import build_world
-from .writers import FORMATS, render
+from .writers import FORMATS, render_as
 
 
 @dataclass(frozen=True)
@@ -33,4 +33,4 @@ class ExportOptions:
         """`{file name: text}` of every format."""
         page = {k: v for k, v in (("js_url", self.x3dom_js), ("css_url", self.x3dom_css)) if v} | {"self_contained": self.self_contained}
         options = {"x3d": {"version": self.x3d_version}, "x3dv": {"version": self.x3d_version}, "html": page}
-        return {f"{stem}{FORMATS[f]}": render(world, f"{stem}{FORMATS[f]}", **options.get(f, {})) for f in self.formats}
+        return {f"{stem}{FORMATS[f]}": render_as(world, f, **options.get(f, {})) for f in self.formats}

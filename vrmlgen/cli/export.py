@@ -57,12 +57,10 @@ def run(args) -> int:
     options = export_options(args)
     scenario = load_scenario(args.scenario)
     if args.result:
-        result = SimResult.load_npz(args.result)
+        result = SimResult.load_npz(args.result, scenario)
     else:
         with progress_bar(args, "simulate") as progress:
             result = simulate(scenario, progress=progress)
-    if args.result and result.agent_names != tuple(a.name for a in scenario.agents):
-        raise ExportError(f"{args.result}: the saved result's agents {list(result.agent_names)} are not the scenario's")
     world = options.world(scenario, result)
     files = {args.out / name: text for name, text in options.render(world, safe_stem(scenario.name)).items()}
     write_files(files)

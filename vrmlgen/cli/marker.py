@@ -194,7 +194,6 @@ def _detect(args) -> int:
 
 def _bake(args) -> int:
     from ..atomic import safe_stem
-    from ..errors import ExportError
     from ..scenario import load_scenario
     from ..sim import SimResult, simulate
     from ..world import build_world
@@ -205,9 +204,7 @@ def _bake(args) -> int:
     camera = load_camera(args.camera)
     marker = _marker_id(args.marker, PRESETS)
     scenario = load_scenario(args.scenario)
-    result = SimResult.load_npz(args.result) if args.result else simulate(scenario)
-    if args.result and result.agent_names != tuple(a.name for a in scenario.agents):
-        raise ExportError(f"{args.result}: the saved result's agents {list(result.agent_names)} are not the scenario's")
+    result = SimResult.load_npz(args.result, scenario) if args.result else simulate(scenario)
     world = build_world(scenario, result)
     preferred = getattr(preset_for(args.scenario), "marker_id", None)
     options = dict(stem=safe_stem(scenario.name), marker=marker, preferred=preferred, scale=args.scale, form=args.form, dictionary=args.dictionary)

@@ -15,7 +15,7 @@ from .detect import choose, detect
 from .images import image_paths, png_bytes, read_image
 from .video import frames, is_video, track
 
-BAKED = (".wrl", ".x3d", ".html")
+BAKED = ("wrl", "x3d", "html")
 
 
 def detect_source(source, camera, size: float, dictionary: str = dictionaries.DEFAULT, fps: float = 30.0):
@@ -45,10 +45,10 @@ def _undistorted(image: np.ndarray, camera) -> np.ndarray:
 
 
 def _worlds(world, stem: str, camera) -> dict:
-    from ..writers import render
+    from ..writers import FORMATS, render_as
 
     w, h = camera.image_size
-    return {f"{stem}{ending}": render(world, f"{stem}{ending}", **({"width": w, "height": h} if ending == ".html" else {})) for ending in BAKED}
+    return {f"{stem}{FORMATS[fmt]}": render_as(world, fmt, **({"width": w, "height": h} if fmt == "html" else {})) for fmt in BAKED}
 
 
 def bake_photo(world, photo, camera, size: float, *, stem: str, marker: int | None = None, preferred: int | None = None,

@@ -59,13 +59,7 @@ def obstacle_distances(run: Run) -> np.ndarray:
 
 
 def _matched(scenario: Scenario, path: Path) -> tuple[Scenario, SimResult]:
-    try:
-        result = SimResult.load_npz(path)
-    except (OSError, ValueError, KeyError) as error:
-        raise ExportError(f"{path}: not a result saved by vrmlgen ({error})") from None
-    if result.agent_names != tuple(a.name for a in scenario.agents):
-        raise ExportError(f"{path}: the saved result's agents {list(result.agent_names)} are not the scenario's")
-    return scenario, result
+    return scenario, SimResult.load_npz(path, scenario)
 
 
 def _from_folder(folder: Path) -> list[Run]:

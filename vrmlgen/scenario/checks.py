@@ -2,12 +2,19 @@
 
 from __future__ import annotations
 
+import math
+import os
+
 import numpy as np
 
 from ..errors import ScenarioError
 from .model import Scenario
 
 MAX_STEPS = 1_000_000
+MAX_SUBSTEPS = 100  # sub-steps per step: no body may move more than its radius in one
+MAX_WORK = 1e9  # agents x steps x sub-steps: about an hour of stepping on one core
+BYTES_PER_AGENT_FRAME = 160  # what a run holds per agent and recorded frame (trajectory, detections, analysis)
+MEMORY_BUDGET_GIB = 4.0  # default budget; the environment variable VRMLGEN_MEMORY_BUDGET (GiB) sets another
 
 
 def check(scenario: Scenario) -> None:
@@ -15,9 +22,7 @@ def check(scenario: Scenario) -> None:
     world = scenario.world
     if not scenario.agents:
         raise ScenarioError("expected at least one agent", field="agents")
-    steps = world.duration / world.time_step
-    if steps > MAX_STEPS:
-        raise ScenarioError(f"expected at most {MAX_STEPS} steps, got duration/time_step = {steps:.0f}", field="world.time_step")
+    _check_run_size(scenario)
     seen: dict[str, str] = {}
     for where, item in [(f"agents[{k}]", a) for k, a in enumerate(scenario.agents)] + [
         (f"obstacles[{k}]", o) for k, o in enumerate(scenario.obstacles)
@@ -36,6 +41,44 @@ def check(scenario: Scenario) -> None:
     if world.bounds is not None:
         _check_bounds(scenario)
     _check_geometry(scenario)
+
+
+def _check_run_size(scenario: Scenario) -> None:
+    """Refuse runs that cannot finish or would not fit: too many steps or sub-steps, too much work
+    or memory."""
+    world, agents = scenario.world, scenario.agents
+    steps = world.duration / world.time_step
+    if steps < 1 - 1e-9:
+        raise ScenarioError(f"expected a duration of at least one time_step ({world.time_step:g} s), got {world.duration:g} s", field="world.duration")
+    if steps > MAX_STEPS:
+        raise ScenarioError(f"expected at most {MAX_STEPS} steps, got duration/time_step = {steps:.0f}", field="world.time_step")
+    speeds = [(a.max_speed, f"agents[{k}].max_speed") for k, a in enumerate(agents)]
+    speeds += [(o.motion.speed, f"obstacles[{k}].motion.speed") for k, o in enumerate(scenario.obstacles) if o.motion is not None]
+    fastest, where = max(speeds)
+    smallest = min(a.radius for a in agents)
+    substeps = math.ceil(fastest * world.time_step / smallest - 1e-9)
+    if substeps > MAX_SUBSTEPS:
+        raise ScenarioError(f"a step would need {substeps} sub-steps (speed {fastest:g} m/s x time_step {world.time_step:g} s / the smallest "
+                            f"radius {smallest:g} m); at most {MAX_SUBSTEPS}: lower the speed or the time_step", field=where)
+    work = len(agents) * math.ceil(steps) * max(substeps, 1)
+    if work > MAX_WORK:
+        raise ScenarioError(f"the run is {work:.3g} agent sub-steps (agents x steps x sub-steps); at most {MAX_WORK:.0e}", field="world.duration")
+    budget = _memory_budget()
+    need = len(agents) * (math.ceil(steps) + 1) * BYTES_PER_AGENT_FRAME / 2**30
+    if need > budget:
+        raise ScenarioError(f"the run would hold about {need:.3g} GiB ({len(agents)} agents x {math.ceil(steps) + 1} frames); the budget is "
+                            f"{budget:g} GiB (VRMLGEN_MEMORY_BUDGET sets another): shorten it or use a longer time_step", field="world.duration")
+
+
+def _memory_budget() -> float:
+    text = os.environ.get("VRMLGEN_MEMORY_BUDGET")
+    try:
+        budget = MEMORY_BUDGET_GIB if text is None else float(text)
+    except ValueError:
+        budget = math.nan
+    if not budget > 0:
+        raise ScenarioError(f"expected a number of GiB above 0, got {text!r}", field="VRMLGEN_MEMORY_BUDGET")
+    return budget
 
 
 def _check_bounds(scenario: Scenario) -> None:

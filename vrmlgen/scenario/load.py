@@ -5,6 +5,8 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import os
+import stat
 import tomllib
 from pathlib import Path
 
@@ -15,6 +17,7 @@ from . import schema
 from .model import Agent, Mesh, MeshObstacle, PlaneObstacle, Scenario, WallObstacle
 
 PARSERS = {".toml": "TOML", ".json": "JSON", ".yaml": "YAML", ".yml": "YAML"}
+MAX_FILE_BYTES = 64 * 2**20  # a scenario file of 64 MiB holds some 500 000 agents
 
 
 def load_scenario(path) -> Scenario:
@@ -33,10 +36,7 @@ def read_data(path: Path) -> dict:
     kind = PARSERS.get(path.suffix.lower())
     if kind is None:
         raise ScenarioError(f"expected a scenario file ending in {', '.join(PARSERS)}", file=str(path))
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as error:
-        raise ScenarioError(f"cannot read: {getattr(error, 'strerror', None) or error}", file=str(path)) from None
+    text = _read_text(path)
     try:
         if kind == "TOML":
             data = tomllib.loads(text)
@@ -46,11 +46,38 @@ def read_data(path: Path) -> dict:
             import yaml
 
             data = yaml.safe_load(text)
+    except RecursionError:
+        raise ScenarioError(f"not valid {kind}: nested too deeply", file=str(path)) from None
     except Exception as error:  # each parser has its own error class; all mean "not valid <kind>"
-        raise ScenarioError(f"not valid {kind}: {error}", file=str(path)) from None
+        raise ScenarioError(f"not valid {kind}: {_parse_error(error)}", file=str(path)) from None
     if not isinstance(data, dict):
         raise ScenarioError(f"expected a {kind} table at the top level", file=str(path))
     return data
+
+
+def _read_text(path: Path) -> str:
+    """The text of a regular file of at most MAX_FILE_BYTES (never a device, pipe or folder)."""
+    try:
+        with open(path, "rb", opener=lambda name, flags: os.open(name, flags | os.O_NONBLOCK)) as file:
+            if not stat.S_ISREG(os.fstat(file.fileno()).st_mode):
+                raise ScenarioError("cannot read: not a regular file", file=str(path))
+            data = file.read(MAX_FILE_BYTES + 1)
+    except OSError as error:
+        raise ScenarioError(f"cannot read: {error.strerror}", file=str(path)) from None
+    if len(data) > MAX_FILE_BYTES:
+        raise ScenarioError(f"cannot read: larger than {MAX_FILE_BYTES // 2**20} MiB", file=str(path))
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise ScenarioError(f"cannot read: not UTF-8 text (byte {error.start})", file=str(path)) from None
+
+
+def _parse_error(error: Exception) -> str:
+    """A parser's error in one line: YAML's problem and where, not its quoted excerpt."""
+    mark = getattr(error, "problem_mark", None)
+    if mark is not None:
+        return f"{error.problem} (line {mark.line + 1}, column {mark.column + 1})"
+    return str(error)
 
 
 def from_dict(data: dict, source: Path | None = None) -> Scenario:

@@ -19,6 +19,10 @@ Color = NewType("Color", tuple[float, float, float])  # [r, g, b] in 0..1, or "#
 
 _MISSING = dataclasses.MISSING
 
+NUMBER_LIMIT = 1e6  # no number of a file may be larger in magnitude (1000 km, 11.6 days, 1e6 m/s ...)
+MIN_LENGTH = 1e-3  # the smallest size, radius or distance: every file writes lengths to 0.1 mm
+MIN_TIME_STEP = 1e-3
+
 
 def spec(default=_MISSING, *, doc: str, unit: str = "", gt=None, ge=None, le=None):
     """A schema field: default (absent = required), one-line doc, unit and numeric bounds."""
@@ -30,9 +34,9 @@ def spec(default=_MISSING, *, doc: str, unit: str = "", gt=None, ge=None, le=Non
 class World:
     name: str = spec("", doc="Scenario name; names the output files. Default: the file's stem.")
     duration: float = spec(60.0, doc="Simulated time.", unit="s", gt=0)
-    time_step: float = spec(0.05, doc="Integration step; frames are recorded every step.", unit="s", gt=0)
+    time_step: float = spec(0.05, doc="Integration step; frames are recorded every step.", unit="s", ge=MIN_TIME_STEP)
     seed: int = spec(0, doc="Seed of the random generator used by `field.jitter`.", ge=0)
-    ground: tuple[float, float] = spec((60.0, 40.0), doc="Size of the drawn ground plane (x, z), centred on the origin.", unit="m", gt=0)
+    ground: tuple[float, float] = spec((60.0, 40.0), doc="Size of the drawn ground plane (x, z), centred on the origin.", unit="m", ge=MIN_LENGTH)
     ground_level: float = spec(0.0, doc="Height y of the drawn ground plane.", unit="m")
     ground_color: Color = spec((0.45, 0.6, 0.4), doc="Colour of the ground plane.")
     bounds: tuple[float, float, float, float] | None = spec(
@@ -46,8 +50,8 @@ class Field:
     agent_repulsion: float = spec(1.0, doc="Default repulsive value k of agents felt by other agents.", unit="m/s", ge=0)
     agents_repel: bool = spec(True, doc="Whether agents repel each other.")
     tangential: float = spec(1.0, doc="Share of each repulsion added sideways when the object lies ahead (another agent: to the right; an obstacle: round its nearer side); breaks head-on and local-minimum dead-locks.", ge=0)
-    slowdown_distance: float = spec(1.0, doc="Distance to the goal below which the attraction speed falls linearly.", unit="m", gt=0)
-    arrival_tolerance: float = spec(0.05, doc="An agent within this distance of its goal stops there (and has arrived).", unit="m", gt=0)
+    slowdown_distance: float = spec(1.0, doc="Distance to the goal below which the attraction speed falls linearly.", unit="m", ge=MIN_LENGTH)
+    arrival_tolerance: float = spec(0.05, doc="An agent within this distance of its goal stops there (and has arrived).", unit="m", ge=MIN_LENGTH)
     navigation: bool = spec(True, doc="Route the attraction of ground agents whose straight way is blocked by static obstacles along the shortest way round them (a navigation field).")
     contact_tolerance: float = spec(1e-3, doc="SSD/SPD touching band: `|d - (r1+r2)|` within it counts as touching.", unit="m", gt=0)
     jitter: float = spec(0.0, doc="Standard deviation of seeded random velocity noise.", unit="m/s", ge=0)
@@ -83,13 +87,13 @@ class Agent:
     name: str = spec(doc="Unique name; becomes the DEF name in exported worlds.")
     start: Vec3 = spec(doc="Start position of the centre.", unit="m")
     goal: Vec3 = spec(doc="Goal position of the centre.", unit="m")
-    goal_radius: float | None = spec(None, doc="Radius of the goal region (e.g. an exit): inside it the agent has arrived, and walks on towards the goal until it stops there or is held back; default `field.arrival_tolerance`.", unit="m", gt=0)
+    goal_radius: float | None = spec(None, doc="Radius of the goal region (e.g. an exit): inside it the agent has arrived, and walks on towards the goal until it stops there or is held back; default `field.arrival_tolerance`.", unit="m", ge=MIN_LENGTH)
     motion: Literal["ground", "free"] | None = spec(None, doc="`ground` or `free`; default `world.motion`.")
     shape: Literal["sphere", "cylinder", "mesh"] = spec("sphere", doc="Drawn shape; collisions always use the bounding sphere of `radius`.")
-    radius: float = spec(0.5, doc="Radius of the body's bounding sphere (SSD/SPD radius r).", unit="m", gt=0)
-    height: float | None = spec(None, doc="Cylinder height (shape `cylinder`, below `2·radius`); default `radius·√2`.", unit="m", gt=0)
+    radius: float = spec(0.5, doc="Radius of the body's bounding sphere (SSD/SPD radius r).", unit="m", ge=MIN_LENGTH)
+    height: float | None = spec(None, doc="Cylinder height (shape `cylinder`, below `2·radius`); default `radius·√2`.", unit="m", ge=MIN_LENGTH)
     mesh: str | None = spec(None, doc="Mesh file (OBJ/STL/PLY/GLB) for shape `mesh`, relative to the scenario; scaled so its minimum bounding sphere has `radius`.")
-    sensor_radius: float = spec(2.0, doc="Radius of the sensor sphere: the range D of eq. 6, measured from the centre; at least `radius`.", unit="m", gt=0)
+    sensor_radius: float = spec(2.0, doc="Radius of the sensor sphere: the range D of eq. 6, measured from the centre; at least `radius`.", unit="m", ge=MIN_LENGTH)
     max_speed: float = spec(1.0, doc="Maximum speed; the attraction to the goal has this speed.", unit="m/s", gt=0)
     color: Color = spec((0.2, 0.4, 1.0), doc="Colour when nothing is detected.")
     start_time: float = spec(0.0, doc="Time at which the agent sets off.", unit="s", ge=0)
@@ -115,7 +119,7 @@ class Obstacle:
 class SphereObstacle(Obstacle):
     KIND: ClassVar[str] = "sphere"
     center: Vec3 = spec(doc="Centre.", unit="m")
-    radius: float = spec(doc="Radius.", unit="m", gt=0)
+    radius: float = spec(doc="Radius.", unit="m", ge=MIN_LENGTH)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -123,7 +127,7 @@ class BoxObstacle(Obstacle):
     KIND: ClassVar[str] = "box"
     METHOD: ClassVar[str] = "SPD"
     center: Vec3 = spec(doc="Centre.", unit="m")
-    size: Vec3 = spec(doc="Edge lengths along its own x, y, z.", unit="m", gt=0)
+    size: Vec3 = spec(doc="Edge lengths along its own x, y, z.", unit="m", ge=MIN_LENGTH)
     yaw: float = spec(0.0, doc="Rotation about +Y.", unit="deg")
 
 
@@ -131,8 +135,8 @@ class BoxObstacle(Obstacle):
 class CylinderObstacle(Obstacle):
     KIND: ClassVar[str] = "cylinder"
     center: Vec3 = spec(doc="Centre (the axis is vertical).", unit="m")
-    radius: float = spec(doc="Radius.", unit="m", gt=0)
-    height: float = spec(doc="Height.", unit="m", gt=0)
+    radius: float = spec(doc="Radius.", unit="m", ge=MIN_LENGTH)
+    height: float = spec(doc="Height.", unit="m", ge=MIN_LENGTH)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -141,8 +145,8 @@ class WallObstacle(Obstacle):
     METHOD: ClassVar[str] = "SPD"
     start: Vec3 = spec(doc="One end of the wall's base line on the ground.", unit="m")
     end: Vec3 = spec(doc="The other end.", unit="m")
-    height: float = spec(2.0, doc="Height above the base line.", unit="m", gt=0)
-    thickness: float = spec(0.2, doc="Thickness.", unit="m", gt=0)
+    height: float = spec(2.0, doc="Height above the base line.", unit="m", ge=MIN_LENGTH)
+    thickness: float = spec(0.2, doc="Thickness.", unit="m", ge=MIN_LENGTH)
 
     def as_box(self) -> BoxObstacle:
         """The wall as the box it is: centred over its base line, long side along it."""
@@ -159,7 +163,7 @@ class PlaneObstacle(Obstacle):
     METHOD: ClassVar[str] = "SPD"
     normal: Vec3 = spec(doc="Normal n (normalised on load); the free side is where `n·C + D > 0`.")
     point: Vec3 = spec((0.0, 0.0, 0.0), doc="A point P0 on the plane: `D = -P0·n` (eq. 2).", unit="m")
-    size: float = spec(20.0, doc="Side of the square drawn for the (infinite) plane.", unit="m", gt=0)
+    size: float = spec(20.0, doc="Side of the square drawn for the (infinite) plane.", unit="m", ge=MIN_LENGTH)
 
 
 @dataclass(frozen=True, kw_only=True)

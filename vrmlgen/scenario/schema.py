@@ -14,10 +14,12 @@ import types
 import typing
 from functools import cache
 
-from ..errors import ScenarioError
-from .model import OBSTACLE_KINDS, Color, Obstacle
+from ..errors import ScenarioError, shown
+from .model import NUMBER_LIMIT, OBSTACLE_KINDS, Color, Obstacle
 
 _HEX_COLOR = re.compile(r"#([0-9a-fA-F]{6})")
+# what no name or text may hold: control characters, lone surrogates and Unicode non-characters
+_NOT_TEXT = re.compile("[\x00-\x1f\x7f-\x9f\ud800-\udfff\ufdd0-\ufdef%s]" % "".join(chr(plane + 0xFFFE) + chr(plane + 0xFFFF) for plane in range(0, 0x110000, 0x10000)))
 
 
 def build(cls, data, path: str = ""):
@@ -27,9 +29,9 @@ def build(cls, data, path: str = ""):
     known = schema_fields(cls)
     for key in data:
         if key not in known:
-            hint = difflib.get_close_matches(str(key), list(known), n=1, cutoff=0.6)
+            hint = difflib.get_close_matches(key, list(known), n=1, cutoff=0.6) if isinstance(key, str) else None
             suggestion = f" (did you mean '{hint[0]}'?)" if hint else f"; known: {', '.join(known)}"
-            raise ScenarioError(f"unknown key '{key}'{suggestion}", field=_join(path, key))
+            raise ScenarioError(f"unknown key {shown(key)}{suggestion}", field=_join(path, key))
     values = {}
     for name, (hint, meta, required) in known.items():
         where = _join(path, name)
@@ -58,10 +60,10 @@ def _convert(hint, value, where: str, meta):
         inner = next(a for a in args if a is not type(None))
         return None if value is None else _convert(inner, value, where, meta)
     if origin is typing.Literal:
-        if value not in args:
-            hint_ = difflib.get_close_matches(str(value), [str(a) for a in args], n=1)
+        if not isinstance(value, str) or value not in args:
+            hint_ = difflib.get_close_matches(value, [str(a) for a in args], n=1) if isinstance(value, str) else None
             extra = f" (did you mean '{hint_[0]}'?)" if hint_ else ""
-            raise ScenarioError(f"expected one of {', '.join(map(repr, args))}, got {value!r}{extra}", field=where)
+            raise ScenarioError(f"expected one of {', '.join(map(repr, args))}, got {shown(value)}{extra}", field=where)
         return value
     if hint is Obstacle:
         return _obstacle(value, where)
@@ -84,6 +86,8 @@ def _convert(hint, value, where: str, meta):
     if hint is str:
         if not isinstance(value, str) or not value.strip():
             raise ScenarioError(f"expected a non-empty string, got {_describe(value)}", field=where)
+        if _NOT_TEXT.search(value):
+            raise ScenarioError(f"expected text without control characters, lone surrogates or non-characters, got {shown(value)}", field=where)
         return value
     raise TypeError(f"schema cannot convert {hint!r}")  # a model defect, never user input
 
@@ -97,7 +101,7 @@ def _color(value, where):
         rgb = tuple(_number(c, f"{where}[{i}]", {}) for i, c in enumerate(value))
         if all(0 <= c <= 1 for c in rgb):
             return rgb
-    raise ScenarioError(f"expected a colour '#rrggbb' or [r, g, b] with components in 0..1, got {value!r}", field=where)
+    raise ScenarioError(f"expected a colour '#rrggbb' or [r, g, b] with components in 0..1, got {shown(value)}", field=where)
 
 
 def _sequence(args, value, where, meta):
@@ -113,8 +117,10 @@ def _sequence(args, value, where, meta):
 def _number(value, where, meta):
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ScenarioError(f"expected a number, got {_describe(value)}", field=where)
-    if not math.isfinite(value):
+    if not (isinstance(value, int) or math.isfinite(value)):
         raise ScenarioError(f"expected a finite number, got {value}", field=where)
+    if not -NUMBER_LIMIT <= value <= NUMBER_LIMIT:
+        raise ScenarioError(f"expected a number of magnitude at most {NUMBER_LIMIT:g}, got {shown(value, 24)}", field=where)
     value = _bounded(float(value), where, meta)
     return math.radians(value) if meta.get("unit") == "deg" else value
 
@@ -132,10 +138,10 @@ def _obstacle(value, where):
     if not isinstance(value, dict):
         raise ScenarioError(f"expected a table of fields, got {_describe(value)}", field=where)
     kind = value.get("type")
-    if kind not in OBSTACLE_KINDS:
-        hint = difflib.get_close_matches(str(kind), list(OBSTACLE_KINDS), n=1)
+    if not isinstance(kind, str) or kind not in OBSTACLE_KINDS:
+        hint = difflib.get_close_matches(kind, list(OBSTACLE_KINDS), n=1) if isinstance(kind, str) else None
         extra = f" (did you mean '{hint[0]}'?)" if hint else ""
-        got = "nothing" if kind is None else repr(kind)
+        got = "nothing" if kind is None else shown(kind)
         raise ScenarioError(f"expected a type among {', '.join(OBSTACLE_KINDS)}, got {got}{extra}", field=_join(where, "type"))
     return build(OBSTACLE_KINDS[kind], {k: v for k, v in value.items() if k != "type"}, where)
 
@@ -149,4 +155,4 @@ def _describe(value) -> str:
         return "a table"
     if isinstance(value, (list, tuple)):
         return "a list"
-    return f"{type(value).__name__} {value!r}"
+    return f"{type(value).__name__} {shown(value)}"

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..atomic import write_files
+from ..errors import ResultError
 
 _ARRAYS = ("times", "positions", "headings", "obstacle_positions", "spd_detect", "ssd_detect")
 EVENT_KINDS = ("detect_start", "detect_end", "contact_start", "contact_end", "pushed")
@@ -72,10 +73,11 @@ class SimResult:
 
     def metrics_text(self) -> str:
         """The `.metrics.json` text: `metrics_json()` with an indent of 2 and a final newline."""
-        return json.dumps({"agents": [_fields(m) for m in self.metrics]}, indent=2) + "\n"
+        return json.dumps({"agents": [_fields(m) for m in self.metrics]}, indent=2, allow_nan=False) + "\n"
 
     def to_csv(self) -> str:
-        """`t,name,x,y,z` rows, time-major, to the micrometre (numbers formatted in bulk)."""
+        """`t,name,x,y,z` rows, time-major, to the micrometre (numbers formatted in bulk); names
+        quoted as RFC 4180 says, and a name a spreadsheet would take for a formula behind a `'`."""
         return b"".join(self.csv_chunks()).decode("utf-8")
 
     def csv_chunks(self, rows: int = CSV_CHUNK_ROWS) -> Iterator[bytes]:
@@ -88,10 +90,7 @@ class SimResult:
         count, n = self.positions.shape[:2]
         if n == 0:
             return
-        names = [f",{name},".encode("utf-8") for name in self.agent_names]
-        if any(b"\0" in name for name in names):  # a NUL would be taken for a blank cell
-            yield from self._csv_chunks_by_row(rows)
-            return
+        names = [f",{csv_cell(name)},".encode("utf-8") for name in self.agent_names]
         name_width = max(map(len, names))
         name_cells = np.frombuffer(b"".join(name.ljust(name_width, b"\0") for name in names), np.uint8).reshape(n, name_width)
         frames = max(1, rows // n)
@@ -107,18 +106,6 @@ class SimResult:
             matrix[:, :, t_width : t_width + name_width] = name_cells
             matrix[:, :, t_width + name_width :] = xyz.reshape(last - first, n, xyz_width)
             yield matrix.tobytes().translate(None, b"\0")
-
-    def _csv_chunks_by_row(self, rows: int) -> Iterator[bytes]:
-        """`csv_chunks` row by row in Python, for names that hold a NUL character."""
-        from ..writers.numbers import join
-
-        names = [f",{name}," for name in self.agent_names]
-        n = len(names)
-        frames = max(1, rows // n)
-        for first in range(0, len(self.times), frames):
-            times = join(self.times[first : first + frames], 6, row_sep="\n").split("\n")
-            xyz = join(self.positions[first : first + frames].reshape(-1, 3), 6, ",", "\n").split("\n")
-            yield "".join(f"{times[k // n]}{names[k % n]}{row}\n" for k, row in enumerate(xyz)).encode("utf-8")
 
     def write_csv(self, file) -> None:
         """`to_csv()` into a binary file, piece by piece."""
@@ -158,13 +145,46 @@ class SimResult:
         write_files({path: self.write_npz})
 
     @classmethod
-    def load_npz(cls, path) -> SimResult:
-        with np.load(Path(path), allow_pickle=False) as data:
-            meta = json.loads(data["meta"].item())  # a 0-d text array
-            arrays = {k: data[k] for k in _ARRAYS}
-        return cls(name=meta["name"], agent_names=tuple(meta["agent_names"]), obstacle_names=tuple(meta["obstacle_names"]),
-                   dynamic_names=tuple(meta["dynamic_names"]), events=tuple(Event(**e) for e in meta["events"]),
-                   metrics=tuple(AgentMetrics(**m) for m in meta["metrics"]), **arrays)
+    def load_npz(cls, path, scenario=None) -> SimResult:
+        """A result saved by `save_npz`; ResultError for a file that is not one (or is damaged), or
+        not of `scenario`'s agents when one is given."""
+        try:
+            with np.load(Path(path), allow_pickle=False) as data:
+                meta = json.loads(data["meta"].item())  # a 0-d text array
+                arrays = {k: data[k] for k in _ARRAYS}
+            result = cls(name=meta["name"], agent_names=tuple(meta["agent_names"]), obstacle_names=tuple(meta["obstacle_names"]),
+                         dynamic_names=tuple(meta["dynamic_names"]), events=tuple(Event(**e) for e in meta["events"]),
+                         metrics=tuple(AgentMetrics(**m) for m in meta["metrics"]), **arrays)
+        except OSError as error:
+            raise ResultError(f"{path}: cannot read: {error.strerror or error}") from None
+        except (ValueError, KeyError, TypeError, EOFError, zipfile.BadZipFile, json.JSONDecodeError) as error:
+            raise ResultError(f"{path}: not a result saved by `vrmlgen simulate` ({type(error).__name__}: {error})") from None
+        result.check_shapes(path)
+        if scenario is not None and result.agent_names != tuple(a.name for a in scenario.agents):
+            raise ResultError(f"{path}: the saved result's agents {list(result.agent_names)[:8]} are not the scenario's")
+        return result
+
+    def check_shapes(self, path) -> None:
+        """ResultError unless the arrays agree with each other and the names, and are finite."""
+        t, n, m = len(self.times), len(self.agent_names), len(self.dynamic_names)
+        expected = {"times": (t,), "positions": (t, n, 3), "headings": (t, n), "obstacle_positions": (t, m, 3), "spd_detect": (t, n),
+                    "ssd_detect": (t, n)}
+        for key, shape in expected.items():
+            array = getattr(self, key)
+            if array.shape != shape or not (array.dtype == bool or (array.dtype.kind == "f" and np.isfinite(array).all())):
+                raise ResultError(f"{path}: not a result saved by `vrmlgen simulate` ({key}: expected finite {shape}, got {array.dtype} {array.shape})")
+        if t < 2:
+            raise ResultError(f"{path}: not a result saved by `vrmlgen simulate` (expected at least 2 frames, got {t})")
+
+
+def csv_cell(text: str) -> str:
+    """A CSV cell (RFC 4180) of a name: quoted when it holds a comma, quote or line break; a leading
+    `=`, `+`, `-`, `@` or tab (a formula to a spreadsheet) gets a `'` before it; a NUL (a blank cell
+    to the writer) becomes U+FFFD."""
+    text = text.replace("\0", "\ufffd")
+    if text[:1] in ("=", "+", "-", "@", "\t", "\r"):
+        text = "'" + text
+    return '"' + text.replace('"', '""') + '"' if any(c in text for c in ',"\r\n') else text
 
 
 def _fields(record) -> dict:

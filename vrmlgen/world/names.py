@@ -1,7 +1,8 @@
 """DEF names: a user's name made a valid identifier in both VRML97 and X3D XML, and unique.
 
 The scheme users route to: an agent's or obstacle's Transform is DEF'd with its name made an
-identifier (`[A-Za-z_][A-Za-z0-9_]*`, other characters become `_`, a leading digit gets `_`);
+identifier (`[A-Za-z_][A-Za-z0-9_]*`, other characters become `_`, a leading digit gets `_`, a
+keyword of the grammars a trailing `_`);
 its other nodes add a suffix (`A1_POS`, `A1_MAT`, ...). A name that would clash gets `_2`, `_3`...
 """
 
@@ -9,12 +10,21 @@ from __future__ import annotations
 
 import re
 
+# words of the VRML97 and ClassicVRML grammars (and X3D's access types): a DEF name that is one of
+# them ends a parser's reading of the file
+KEYWORDS = frozenset({
+    "DEF", "USE", "ROUTE", "TO", "IS", "PROTO", "EXTERNPROTO", "NULL", "TRUE", "FALSE", "field", "eventIn", "eventOut",
+    "exposedField", "initializeOnly", "inputOnly", "outputOnly", "inputOutput", "COMPONENT", "EXPORT", "IMPORT", "META",
+    "PROFILE", "UNIT", "AS", "Script", "X3D", "head", "Scene",
+})
 SUFFIXES = ("BODY", "SHAPE", "MAT", "POS", "ROT", "COL", "SENSOR", "PATH", "SCRIPT", "FOLLOW")
 
 
 def identifier(name: str) -> str:
+    """`name` as an identifier of both encodings that is no keyword: a keyword gets a trailing `_`."""
     ident = re.sub(r"[^A-Za-z0-9_]", "_", name)
-    return ident if re.match(r"[A-Za-z_]", ident) else f"_{ident}"
+    ident = ident if re.match(r"[A-Za-z_]", ident) else f"_{ident}"
+    return f"{ident}_" if ident in KEYWORDS else ident
 
 
 class Namer:

@@ -1,4 +1,5 @@
-"""Writers by file ending: `export(world, path)` picks one; an unknown ending lists the known ones."""
+"""Writers by format (`wrl`, `x3d`, `x3dv`, `html`, `xite`); `export(world, path)` picks one by the
+file's ending, and an unknown ending lists the known ones."""
 
 from __future__ import annotations
 
@@ -8,22 +9,27 @@ from ..atomic import write_files
 from ..errors import ExportError
 from . import html, vrml, x3d
 
-WRITERS = {".xite.html": html.xite_page, ".html": html.x3dom_page, ".x3d": x3d.document, ".x3dv": vrml.classic, ".wrl": vrml.document}
 FORMATS = {"wrl": ".wrl", "x3d": ".x3d", "x3dv": ".x3dv", "html": ".html", "xite": ".xite.html"}
+WRITERS = {"wrl": vrml.document, "x3d": x3d.document, "x3dv": vrml.classic, "html": html.x3dom_page, "xite": html.xite_page}
 
 
-def writer_for(path) -> tuple[str, object]:
+def format_of(path) -> str:
+    """The format a file's ending names (the longest ending that matches: `.xite.html` before `.html`)."""
     name = Path(path).name.lower()
-    for ending, writer in WRITERS.items():
+    for fmt, ending in sorted(FORMATS.items(), key=lambda item: -len(item[1])):
         if name.endswith(ending):
-            return ending, writer
-    raise ExportError(f"{path}: unknown file ending; known: {', '.join(WRITERS)}")
+            return fmt
+    raise ExportError(f"{path}: unknown file ending; known: {', '.join(FORMATS.values())}")
+
+
+def render_as(world, fmt: str, path=None, **options) -> str:
+    """The text of `world` in format `fmt` (a page's relative links are taken from `path`)."""
+    return WRITERS[fmt](world, None if path is None else Path(path), **options)
 
 
 def render(world, path, **options) -> str:
     """The text of `world` in the encoding that `path`'s ending names."""
-    _, writer = writer_for(path)
-    return writer(world, Path(path), **options)
+    return render_as(world, format_of(path), path, **options)
 
 
 def export(world, path, **options) -> Path:

@@ -12,6 +12,10 @@ from functools import cache
 
 import numpy as np
 
+from ..errors import ExportError
+
+LIMIT = 1e12  # no number beyond it is written: viewers hold coordinates as 32-bit floats long before
+
 
 def join(values, decimals: int, item_sep: str = " ", row_sep: str = ", ") -> str:
     """Format `values` (scalar, (K,) or (K, D)): items of a row joined by `item_sep`, rows by `row_sep`."""
@@ -21,8 +25,7 @@ def join(values, decimals: int, item_sep: str = " ", row_sep: str = ", ") -> str
     if flat.size == 0:
         return ""
     if flat.size <= SMALL:
-        if not np.isfinite(flat).all():
-            raise ValueError("cannot format NaN or infinity")
+        _check_range(flat)
         return _join_small(flat.tolist(), decimals, width, item_sep, row_sep)
     separators = _separators(item_sep, row_sep, width)
     matrix = cells(flat, decimals, spare=separators.shape[1])  # NaN and infinity raise
@@ -30,6 +33,12 @@ def join(values, decimals: int, item_sep: str = " ", row_sep: str = ", ") -> str
     matrix.reshape(-1, width, matrix.shape[1])[:, :, cut:] = separators
     matrix[-1, cut:] = 0
     return matrix.tobytes().translate(None, b"\0").decode("ascii")
+
+
+def _check_range(flat: np.ndarray) -> None:
+    if flat.size and not (np.abs(flat).max() <= LIMIT):  # also false for NaN
+        bad = flat[~(np.abs(flat) <= LIMIT)][0]
+        raise ExportError(f"cannot write the number {bad:g}: expected finite numbers of magnitude at most {LIMIT:g}")
 
 
 @cache
@@ -46,8 +55,7 @@ def cells(values, decimals: int, spare: int = 0) -> np.ndarray:
     (flattened) as `join` writes it, padded with 0 bytes (blank cells, to be deleted); the last
     `spare` columns are left for the caller to fill (separators; their content is undefined)."""
     flat = np.asarray(values, float).ravel()
-    if not np.isfinite(flat).all():
-        raise ValueError("cannot format NaN or infinity")
+    _check_range(flat)
     scaled = np.rint(flat * 10.0**decimals)
     magnitude = np.abs(scaled)
     top = float(magnitude.max()) if flat.size else 0.0
