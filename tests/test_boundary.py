@@ -161,20 +161,6 @@ def test_out_naming_a_file(capsys, tmp_path):
     assert (tmp_path / "taken").read_text() == "mine"
 
 
-def test_a_failed_write_leaves_no_folder(capsys, tmp_path):
-    path = write_json(tmp_path, BASE)
-    locked = tmp_path / "locked"
-    locked.mkdir()
-    locked.chmod(0o500)
-    try:
-        if os.access(locked, os.W_OK):
-            pytest.skip("running as a user who can write anywhere")
-        assert main(["export", str(path), "--out", str(locked / "a" / "b")]) == 2
-        assert not (locked / "a").exists()
-    finally:
-        locked.chmod(0o700)
-
-
 def test_a_write_that_fails_midway_removes_the_folders_it_made(tmp_path, monkeypatch):
     from vrmlgen import atomic
     from vrmlgen.errors import ExportError

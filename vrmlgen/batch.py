@@ -18,7 +18,7 @@ from pathlib import Path
 
 from . import __version__
 from .atomic import safe_stem, write_files
-from .errors import ExportError, ScenarioError, VrmlgenError
+from .errors import ExportError, ScenarioError, VrmlgenError, printable
 from .scenario.load import PARSERS, load_scenario, read_data
 from .scenario.model import MeshObstacle, Scenario
 from .sim import SimResult, simulate
@@ -97,9 +97,9 @@ def key_metrics(result: SimResult) -> list[dict]:
 
 
 def describe(error: Exception) -> str:
-    """One line: a user error as it reads, anything else with its type."""
+    """One printable line: a user error as it reads, anything else with its type."""
     text = str(error) if isinstance(error, VrmlgenError) else f"{type(error).__name__}: {error}"
-    return " ".join(text.split())
+    return printable(" ".join(text.split()))
 
 
 def sha256_file(path: Path) -> str:

@@ -12,7 +12,7 @@ import sys
 from contextlib import contextmanager
 from pathlib import Path
 
-from ..errors import ExportError
+from ..errors import ExportError, printable
 from .export import add_export_options, export_options
 
 
@@ -86,7 +86,7 @@ def summary(report) -> str:
     for entry, status in zip(report.entries, report.statuses):
         metrics = entry.get("metrics")
         reached = f"{sum(m['reached'] for m in metrics)}/{len(metrics)}" if metrics else "-"
-        rows.append((status, reached, entry["name"], entry.get("error") or entry["input"]))
+        rows.append((status, reached, printable(entry["name"]), printable(entry.get("error") or entry["input"])))
     widths = [max(len(r[c]) for r in rows) for c in range(3)]
     lines = ["  ".join([*(cell.ljust(w) for cell, w in zip(row[:3], widths)), row[3]]).rstrip() for row in rows]
     counts = ", ".join(f"{report.count(s)} {s}" for s in ("ok", "skipped", "failed"))
