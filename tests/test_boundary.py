@@ -107,13 +107,12 @@ def test_a_run_beyond_the_budgets_is_refused_before_it_starts(capsys, tmp_path):
 
 
 def test_a_yaml_alias_bomb_is_refused_quickly_and_not_echoed(capsys, tmp_path):
-    bomb = "a: &a [x, x, x, x, x, x, x, x, x]\n" + "".join(
-        f"{c}: &{c} [*{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}]\n" for p, c in zip("abcdefgh", "bcdefghi"))
-    path = tmp_path / "bomb.yaml"
-    path.write_text(f"world:\n  name: bomb\n{''.join('  ' + line + chr(10) for line in bomb.splitlines())}", encoding="utf-8")
+    levels = ["&a [x, x, x, x, x, x, x, x, x]"] + [f"&{c} [{', '.join([f'*{p}'] * 9)}]" for p, c in zip("abcdefgh", "bcdefghi")]
+    path = tmp_path / "bomb.yaml"  # 9^9 leaves in the colour, in a few hundred bytes
+    path.write_text(f"agents:\n  - {{name: A, start: [0, 0, 0], goal: [1, 0, 0], color: [{', '.join(levels)}]}}\n", encoding="utf-8")
     started = time.perf_counter()
-    err = refused(capsys, tmp_path, ["export", path], "world.a: unknown key")
-    assert time.perf_counter() - started < 10 and len(err) < 600
+    err = refused(capsys, tmp_path, ["export", path], "agents[0].color: expected a colour")
+    assert time.perf_counter() - started < 10 and len(err) < 300
 
 
 def test_a_yaml_syntax_error_is_one_line(capsys, tmp_path):
