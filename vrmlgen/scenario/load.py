@@ -132,10 +132,9 @@ def load_mesh(path: Path, where: str) -> Mesh:
     try:
         mesh = trimesh.load(path, force="mesh")
         vertices, faces = np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int64)
-        normals = np.asarray(mesh.vertex_normals, float) if len(faces) else None
     except Exception as error:  # trimesh raises many kinds for unreadable files
         raise ScenarioError(f"unreadable mesh {path}: {error}", field=where) from None
     if len(faces) == 0:
         raise ScenarioError(f"mesh {path} has no triangles", field=where)
     center, radius = trimesh.nsphere.minimum_nsphere(vertices)
-    return Mesh(vertices=vertices - center, faces=faces, normals=normals, radius=float(radius))
+    return Mesh(vertices=vertices - center, faces=faces, radius=float(radius))

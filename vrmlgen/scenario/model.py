@@ -78,7 +78,6 @@ class Mesh:
 
     vertices: np.ndarray
     faces: np.ndarray
-    normals: np.ndarray  # per vertex
     radius: float
 
 

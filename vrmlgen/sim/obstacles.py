@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import bisect
 import itertools
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
 
 import numpy as np
 
-from ..scenario.model import Motion, Obstacle, PlaneObstacle, WallObstacle
+from ..scenario.model import (BoxObstacle, CylinderObstacle, MeshObstacle, Motion, Obstacle, PlaneObstacle, SphereObstacle,
+                              WallObstacle)
 from . import detect, meshes
 
 
@@ -58,6 +60,20 @@ def center_of(obstacle: Obstacle) -> np.ndarray:
     if isinstance(obstacle, WallObstacle):
         obstacle = obstacle.as_box()
     return np.asarray(obstacle.point if isinstance(obstacle, PlaneObstacle) else obstacle.center, float)
+
+
+def bound_of(obstacle: Obstacle) -> float:
+    """The radius of the obstacle's bounding sphere about `center_of` (inf for a plane)."""
+    o = obstacle.as_box() if isinstance(obstacle, WallObstacle) else obstacle
+    if isinstance(o, SphereObstacle):
+        return float(o.radius)
+    if isinstance(o, BoxObstacle):
+        return float(np.linalg.norm(o.size)) / 2
+    if isinstance(o, CylinderObstacle):
+        return float(np.hypot(o.radius, o.height / 2))
+    if isinstance(o, MeshObstacle):
+        return float(o.scale * o.loaded_mesh.radius)
+    return math.inf
 
 
 @dataclass(frozen=True, eq=False)
@@ -221,22 +237,23 @@ def _groups(obstacles) -> list[_Group]:
     for shape, members in by_shape.items():
         index = np.array([m for m, _ in members])
         items = [o for _, o in members]
+        bound = np.array([bound_of(o) for o in items])
         if shape == "sphere":
             radius = np.array([o.radius for o in items])
-            groups.append(_Group(index, radius, lambda p, c, s, r=radius: detect.sphere_distance(p, c, r[s])))
+            groups.append(_Group(index, bound, lambda p, c, s, r=radius: detect.sphere_distance(p, c, r[s])))
         elif shape == "box":
             half, yaw = np.array([o.size for o in items]) / 2, np.array([o.yaw for o in items])
-            groups.append(_Group(index, np.linalg.norm(half, axis=1), lambda p, c, s, h=half, y=yaw: detect.box_distance(p, c, h[s], y[s])))
+            groups.append(_Group(index, bound, lambda p, c, s, h=half, y=yaw: detect.box_distance(p, c, h[s], y[s])))
         elif shape == "mesh":
             fields = tuple(meshes.field_of(o.loaded_mesh) for o in items)
             scale, yaw = np.array([o.scale for o in items]), np.array([o.yaw for o in items])
-            groups.append(_Group(index, scale * np.array([f.radius for f in fields]), partial(_mesh_pairs, fields, scale, yaw)))
+            groups.append(_Group(index, bound, partial(_mesh_pairs, fields, scale, yaw)))
         elif shape == "cylinder":
             radius, half = np.array([o.radius for o in items]), np.array([o.height for o in items]) / 2
-            groups.append(_Group(index, np.hypot(radius, half), lambda p, c, s, r=radius, h=half: detect.cylinder_distance(p, c, r[s], h[s])))
+            groups.append(_Group(index, bound, lambda p, c, s, r=radius, h=half: detect.cylinder_distance(p, c, r[s], h[s])))
         else:
             normal = np.array([o.normal for o in items], float)
-            groups.append(_Group(index, np.full(len(items), np.inf), lambda p, c, s, u=normal: detect.plane_distance(p, c, u[s])))
+            groups.append(_Group(index, bound, lambda p, c, s, u=normal: detect.plane_distance(p, c, u[s])))
     return groups
 
 

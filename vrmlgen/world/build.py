@@ -13,13 +13,19 @@ import numpy as np
 from .. import __version__
 from ..scenario.model import (Agent, BoxObstacle, CylinderObstacle, MeshObstacle, PlaneObstacle, Scenario,
                               SphereObstacle, WallObstacle)
-from ..sim.obstacles import center_of
+from ..sim.obstacles import bound_of, center_of
 from ..sim.result import SimResult
-from . import animate, scripts
+from . import animate, framing, scripts
 from .model import Node, Route, World
 from .names import Namer
 
-GLOBAL_NAMES = ("CLOCK", "CLOCK_START", "TICK", "VP_OVERVIEW", "VP_TOP", "VP_FOLLOW", "GROUND", "WORLD_INFO", "NAV", "SCENE")
+GLOBAL_NAMES = ("CLOCK", "CLOCK_START", "TICK", "VP_OVERVIEW", "VP_TOP", "VP_FOLLOW", "GROUND", "WORLD_INFO", "NAV", "SCENE", "SUN", "SKY_LIGHT")
+# a sun from above one side and a weaker light of the sky from the other, with soft ambient light:
+# every face gets some light whichever way it turns (no headlight, so faces seen edge-on are not black)
+SUN = {"direction": (-0.35, -1.0, -0.5), "intensity": 0.75, "ambientIntensity": 0.35, "color": (1.0, 0.97, 0.9)}
+SKY_LIGHT = {"direction": (0.45, -0.35, 0.6), "intensity": 0.35, "ambientIntensity": 0.0, "color": (0.85, 0.9, 1.0)}
+CREASE_ANGLE = 0.5  # rad (29 degrees)
+PATH_LIFT = 0.02  # m: trajectories drawn at least this far above the ground's top face
 
 
 def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = None, loop: bool = True,
@@ -47,7 +53,7 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
         into.append(Route(def_, "value_changed", target, target_field))
         return Node(interpolator, def_, key=keys.key, keyValue=keys.value)
 
-    nodes = _environment(scenario)
+    nodes = _environment(scenario, result)
     scene: list = []
     stand_in_nodes, stand_in_routes = [], []  # baked colours where live scripts cannot run
     dynamic = {name: k for k, name in enumerate(result.dynamic_names)}
@@ -65,7 +71,7 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
     all_rot_keys = animate.heading_keys(times, result.headings, math.radians(heading_tolerance))
     for a, (agent, def_) in enumerate(zip(scenario.agents, agent_defs)):
         pos_keys, rot = all_pos_keys[a], all_rot_keys[a]
-        scene.append(_agent_node(agent, def_, sensors))
+        scene.append(_agent_node(agent, def_, sensors, scenario.world.ground_level))
         scene.append(animate_field("PositionInterpolator", f"{def_}_POS", pos_keys, def_, "set_translation", "position_keys"))
         rot = animate.Keys(rot.key, np.column_stack([np.zeros_like(rot.value), np.ones_like(rot.value), np.zeros_like(rot.value), rot.value]))
         scene.append(animate_field("OrientationInterpolator", f"{def_}_ROT", rot, f"{def_}_BODY", "set_rotation", "heading_keys"))
@@ -75,7 +81,9 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
         else:
             stand_in_nodes.append(animate_field("ColorInterpolator", f"{def_}_COL", col, f"{def_}_MAT", "set_diffuseColor", "color_keys", stand_in_routes))
         if paths:
-            scene.append(_path_node(def_, pos_keys.value, agent.color))
+            lifted = pos_keys.value.copy()
+            lifted[:, 1] = np.maximum(lifted[:, 1], scenario.world.ground_level + PATH_LIFT)
+            scene.append(_path_node(def_, lifted, agent.color))
 
     live = []  # Script nodes stay at the root, where `World.without_scripts` finds them
     if colors == "live":
@@ -84,11 +92,14 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
             live.append(script)
             routes += script_routes
 
-    first = agent_defs[[a.name for a in scenario.agents].index(follow)] if follow else agent_defs[0]
-    scene.append(Node("Transform", f"{first}_FOLLOW", translation=scenario.agents[agent_defs.index(first)].start, children=[
-        Node("Viewpoint", "VP_FOLLOW", description=f"Following {scenario.agents[agent_defs.index(first)].name}",
-             position=(0.0, 4.0, 10.0), orientation=(1.0, 0.0, 0.0, -0.3805), fieldOfView=0.785398)]))
+    followed = [a.name for a in scenario.agents].index(follow) if follow else 0
+    first, agent = agent_defs[followed], scenario.agents[followed]
+    position, orientation = framing.follow(agent.radius)
+    scene.append(Node("Transform", f"{first}_FOLLOW", translation=agent.start, rotation=(0.0, 1.0, 0.0, float(result.headings[0, followed])), children=[
+        Node("Viewpoint", "VP_FOLLOW", description=f"Following {agent.name}", position=position, orientation=orientation,
+             fieldOfView=framing.FIELD_OF_VIEW)]))
     routes.append(Route(f"{first}_POS", "value_changed", f"{first}_FOLLOW", "set_translation"))
+    routes.append(Route(f"{first}_ROT", "value_changed", f"{first}_FOLLOW", "set_rotation"))
 
     nodes.append(Node("Transform", "SCENE", children=scene))
     nodes.append(Node("TimeSensor", "CLOCK", cycleInterval=duration, loop=loop))
@@ -100,31 +111,81 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
                  stand_ins=(stand_in_nodes, stand_in_routes))
 
 
-def _environment(scenario: Scenario) -> list:
+def _scene_box(scenario: Scenario, result: SimResult) -> tuple[np.ndarray, np.ndarray]:
+    """The bounding box of the whole run: every agent over every frame and every bounded
+    obstacle (a moving one along its track); planes and the drawn ground do not count."""
+    radius = np.array([a.radius for a in scenario.agents])
+    points, radii = [result.positions.reshape(-1, 3)], [np.tile(radius, len(result.times))]
+    dynamic = {name: k for k, name in enumerate(result.dynamic_names)}
+    for o in scenario.obstacles:
+        bound = bound_of(o)
+        if math.isfinite(bound):
+            track = result.obstacle_positions[:, dynamic[o.name]] if o.name in dynamic else center_of(o)[None]
+            points.append(track)
+            radii.append(np.full(len(track), bound))
+    return framing.bounding_box(np.concatenate(points), np.concatenate(radii))
+
+
+def _occluders(scenario: Scenario) -> np.ndarray:
+    """(M, 2, 3) axis-aligned boxes round the static bounded obstacles: what can hide an agent."""
+    boxes = []
+    for o in scenario.obstacles:
+        o = o.as_box() if isinstance(o, WallObstacle) else o
+        if o.motion is not None or not math.isfinite(bound_of(o)):
+            continue
+        center = center_of(o)
+        if isinstance(o, BoxObstacle):
+            c, s = abs(math.cos(o.yaw)), abs(math.sin(o.yaw))
+            half = np.array([c * o.size[0] + s * o.size[2], o.size[1], s * o.size[0] + c * o.size[2]]) / 2
+        else:
+            half = np.full(3, bound_of(o))
+        boxes.append((center - half, center + half))
+    return np.array(boxes, float).reshape(-1, 2, 3)
+
+
+def _environment(scenario: Scenario, result: SimResult) -> list:
     world = scenario.world
     w, d = world.ground
-    extent = max(w, d)
+    low, high = _scene_box(scenario, result)
+    over_position, over_orientation = framing.overview(low, high, result.positions, _occluders(scenario))
+    top_position, top_orientation = framing.top(low, high)
     return [
         Node("WorldInfo", "WORLD_INFO", title=scenario.name, info=[f"generator: vrmlgen {__version__}", "simulated with SPD/SSD detection and repulsive fields"]),
-        Node("NavigationInfo", "NAV", type=["EXAMINE", "ANY"], speed=max(1.0, extent / 20), headlight=True),
+        Node("NavigationInfo", "NAV", type=["EXAMINE", "ANY"], speed=max(1.0, float(np.linalg.norm(high - low)) / 20), headlight=False),
         Node("Background", skyColor=[(0.62, 0.75, 0.9)], groundColor=[(0.62, 0.75, 0.9)]),
-        Node("Viewpoint", "VP_OVERVIEW", description="Overview", position=(0.0, 0.4 * extent, 0.6 * extent),
-             orientation=(1.0, 0.0, 0.0, -math.atan2(0.4, 0.6)), fieldOfView=0.785398),
-        Node("Viewpoint", "VP_TOP", description="Top", position=(0.0, 1.25 * extent, 0.0), orientation=(1.0, 0.0, 0.0, -math.pi / 2), fieldOfView=0.785398),
+        Node("DirectionalLight", "SUN", **_light(SUN)),
+        Node("DirectionalLight", "SKY_LIGHT", **_light(SKY_LIGHT)),
+        Node("Viewpoint", "VP_OVERVIEW", description="Overview", position=over_position, orientation=over_orientation, fieldOfView=framing.FIELD_OF_VIEW),
+        Node("Viewpoint", "VP_TOP", description="Top", position=top_position, orientation=top_orientation, fieldOfView=framing.FIELD_OF_VIEW),
         Node("Transform", "GROUND", translation=(0.0, world.ground_level - 0.005, 0.0), children=[
             Node("Shape", appearance=_appearance(None, world.ground_color), geometry=Node("Box", size=(w, 0.01, d)))]),
     ]
 
 
+def _light(light: dict) -> dict:
+    direction = np.asarray(light["direction"], float)
+    return {**light, "direction": tuple(direction / np.linalg.norm(direction))}
+
+
 def _appearance(def_, color, transparency=None, emissive=None) -> Node:
-    return Node("Appearance", material=Node("Material", def_, diffuseColor=color, emissiveColor=emissive, transparency=transparency))
+    """A Material lit fully by the ambient light (VRML97's default takes a fifth of it)."""
+    return Node("Appearance", material=Node("Material", def_, diffuseColor=color, ambientIntensity=1.0, emissiveColor=emissive,
+                                            transparency=transparency))
 
 
-def _agent_node(agent: Agent, def_: str, sensors: bool) -> Node:
+def _foot(agent: Agent, ground_level: float) -> float:
+    """The height of an agent's foot at its start: its body's bottom, or the ground where the body
+    reaches into it."""
+    return max(agent.start[1] - agent.radius, ground_level)
+
+
+def _agent_node(agent: Agent, def_: str, sensors: bool, ground_level: float) -> Node:
     if agent.shape == "mesh":
         mesh = agent.loaded_mesh
         s = agent.radius / mesh.radius
-        body = Node("Transform", scale=(s, s, s), children=[_mesh_shape(f"{def_}_SHAPE", mesh, _appearance(f"{def_}_MAT", agent.color))])
+        foot = _foot(agent, ground_level) - agent.start[1] - s * float(mesh.vertices[:, 1].min())  # its lowest point on its foot
+        body = Node("Transform", translation=(0.0, foot, 0.0), scale=(s, s, s),
+                    children=[_mesh_shape(f"{def_}_SHAPE", mesh, _appearance(f"{def_}_MAT", agent.color))])
     else:
         if agent.shape == "cylinder":
             height = agent.height or agent.radius * math.sqrt(2)
@@ -162,10 +223,11 @@ def _obstacle_node(obstacle, def_: str) -> Node:
 
 
 def _mesh_shape(def_: str, mesh, appearance) -> Node:
+    """The mesh's triangles; the viewer computes the normals, smooth across edges flatter than
+    CREASE_ANGLE and sharp at the others, so flat faces stay flat."""
     index = np.column_stack([mesh.faces, np.full(len(mesh.faces), -1)])
     return Node("Shape", def_, appearance=appearance, geometry=Node(
-        "IndexedFaceSet", coordIndex=index, solid=False, normalPerVertex=True,
-        coord=Node("Coordinate", point=mesh.vertices), normal=Node("Normal", vector=mesh.normals)))
+        "IndexedFaceSet", coordIndex=index, solid=False, creaseAngle=CREASE_ANGLE, coord=Node("Coordinate", point=mesh.vertices)))
 
 
 def _path_node(def_: str, points, color) -> Node:

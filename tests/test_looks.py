@@ -1,0 +1,177 @@
+"""Worlds that look right (issue 11): lights that leave no face black, an overview that frames the
+whole run for any window shape without buildings hiding the agents, meshes on the ground, paths
+clear of it. Checked by projection with scipy's rotations and by screenshots of Castle
+(view3dscene) and X_ITE, read with OpenCV."""
+
+import json
+import math
+import os
+import shutil
+import subprocess
+
+import cv2
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+import vrmlgen
+from vrmlgen.world import framing
+from vrmlgen.writers import export
+
+from .support import EXAMPLES, ROOT
+from .validators import require_tool
+
+PROBE = ROOT / "tests" / "viewers" / "probe.mjs"
+# four agents in unmistakable colours in lanes 4 m apart (never within each other's sensor), from
+# one end of the street to the other; buildings in front of them as seen from +Z
+AGENT_COLOURS = {"Red": (0.9, 0.1, 0.1), "Green": (0.1, 0.75, 0.1), "Blue": (0.1, 0.2, 0.95), "Cyan": (0.0, 0.75, 0.75)}
+LANES = {"Red": (-18, -8), "Green": (18, -4), "Blue": (-18, 4), "Cyan": (18, 8)}
+SHAPES = {"4:3": (640, 480), "16:9": (800, 450), "1:1": (480, 480), "9:16": (360, 640)}
+
+
+@pytest.fixture(scope="module")
+def crossing(tmp_path_factory):
+    agents = [{"name": n, "start": [x, 0.8, z], "goal": [-x, 0.8, z], "radius": 0.8, "sensor_radius": 1.0, "max_speed": 2.0,
+               "color": list(AGENT_COLOURS[n])} for n, (x, z) in LANES.items()]
+    buildings = [{"type": "box", "name": f"House{k}", "center": [x, 3.0, 11.5], "size": [5.0, 6.0, 3.0], "color": [0.6, 0.6, 0.6]}
+                 for k, x in enumerate((-18, -6, 6, 18))]
+    data = {"world": {"name": "crossing", "duration": 30.0, "time_step": 0.1, "ground": [50.0, 30.0]}, "agents": agents,
+            "obstacles": buildings}
+    folder = tmp_path_factory.mktemp("looks")
+    path = folder / "crossing.json"
+    path.write_text(json.dumps(data))
+    scenario = vrmlgen.load_scenario(path)
+    result = vrmlgen.simulate(scenario)
+    world = vrmlgen.build_world(scenario, result, sensors=False, paths=False)
+    return scenario, result, world, {ext: export(world, folder / f"crossing.{ext}") for ext in ("wrl", "x3d")}
+
+
+def viewpoint(world, name):
+    node = _find(world.nodes, name)
+    return np.asarray(node.fields["position"].data, float), np.asarray(node.fields["orientation"].data, float), node.fields["fieldOfView"].data
+
+
+def projected(points, position, orientation, fov, width, height):
+    """Window coordinates in [-1, 1] of `points` seen from the viewpoint, with X3D's rule: the
+    field of view is the smaller of the two angles."""
+    view = Rotation.from_rotvec(orientation[:3] / np.linalg.norm(orientation[:3]) * orientation[3]).inv().apply(points - position)
+    depth = -view[:, 2]
+    assert (depth > 0).all()
+    t = math.tan(fov / 2)
+    tx, ty = (t * width / height, t) if width >= height else (t, t * height / width)
+    return np.column_stack([view[:, 0] / depth / tx, view[:, 1] / depth / ty])
+
+
+def test_fit_of_a_unit_cube_by_hand():
+    position, distance = framing.fit((-0.5, -0.5, -0.5), (0.5, 0.5, 0.5), (0, 0, 1), (0, 1, 0))
+    expected = 1.05 * (0.5 + 0.5 / math.tan(math.pi / 8))  # the nearest corner, 0.5 closer, 0.5 off the axis
+    assert distance == pytest.approx(expected) and position == pytest.approx((0, 0, expected))
+
+
+def test_hidden_share_by_hand():
+    box = np.array([[[-1.0, -1.0, 4.0], [1.0, 1.0, 6.0]]])
+    points = np.array([[0.0, 0.0, 10.0], [5.0, 0.0, 10.0], [0.0, 0.0, 3.0]])  # behind the box, beside it, before it
+    assert framing.hidden_share((0.0, 0.0, 0.0), points, box) == pytest.approx(1 / 3)
+
+
+@pytest.mark.parametrize("example", ["paper_fig10", "avoidance_road", "city_blocks", "u_trap"])
+@pytest.mark.parametrize("shape", SHAPES)
+def test_overview_and_top_frame_the_whole_run(example, shape):
+    scenario = vrmlgen.load_scenario(EXAMPLES / f"{example}.toml")
+    result = vrmlgen.simulate(scenario)
+    world = vrmlgen.build_world(scenario, result)
+    points = result.positions.reshape(-1, 3)
+    for name in ("VP_OVERVIEW", "VP_TOP"):
+        xy = projected(points, *viewpoint(world, name), *SHAPES[shape])
+        assert np.abs(xy).max() <= 1.0, f"{name} loses agents at {shape}: {np.abs(xy).max():.3f}"
+
+
+def test_the_overview_looks_over_the_buildings(crossing):
+    scenario, result, world, _ = crossing
+    position, orientation, _ = viewpoint(world, "VP_OVERVIEW")
+    from vrmlgen.world.build import _occluders
+
+    assert framing.hidden_share(position, result.positions.reshape(-1, 3), _occluders(scenario)) <= framing.HIDDEN_SHARE
+    low_from_front = (0.0, 5.0, 45.0)  # what the old overview was like: low, from +Z
+    assert framing.hidden_share(low_from_front, result.positions.reshape(-1, 3), _occluders(scenario)) > 0.05
+
+
+def test_the_follow_view_stays_behind_its_agent(crossing):
+    _, result, world, _ = crossing
+    position, orientation, _ = viewpoint(world, "VP_FOLLOW")
+    look = Rotation.from_rotvec(orientation[:3] / np.linalg.norm(orientation[:3]) * orientation[3]).apply((0.0, 0.0, -1.0))
+    assert position[0] < 0 and look[0] > 0.8 and look[1] < 0  # behind (-X of a body facing +X), looking forward and down
+    routes = {(r.from_node, r.to_node, r.to_field) for r in world.routes}
+    assert ("Red_ROT", "Red_FOLLOW", "set_rotation") in routes and ("Red_POS", "Red_FOLLOW", "set_translation") in routes
+
+
+def test_meshes_stand_on_the_ground_and_paths_lie_above_it():
+    scenario = vrmlgen.load_scenario(EXAMPLES / "avoidance_road.toml")
+    result = vrmlgen.simulate(scenario)
+    world = vrmlgen.build_world(scenario, result)
+    car = scenario.agents[0]
+    body = _find(world.nodes, "Car1_BODY").fields["children"][0]
+    s, foot = body.fields["scale"].data[0], body.fields["translation"].data[1]
+    lowest = car.start[1] + foot + s * car.loaded_mesh.vertices[:, 1].min()
+    assert lowest == pytest.approx(scenario.world.ground_level, abs=1e-9)
+    geometry = _find(world.nodes, "Car1_SHAPE").fields["geometry"]
+    assert "normal" not in geometry.fields and geometry.fields["creaseAngle"].data == pytest.approx(0.5)
+    path = _find(world.nodes, "Car1_PATH").fields["geometry"].fields["coord"].fields["point"].data
+    assert path[:, 1].min() >= scenario.world.ground_level + 0.02 - 1e-12
+
+
+def _find(nodes, name):
+    for node in nodes:
+        if getattr(node, "DEF", None) == name:
+            return node
+        for value in getattr(node, "fields", {}).values():
+            children = value if isinstance(value, list) else [value] if hasattr(value, "fields") else []
+            found = _find(children, name)
+            if found is not None:
+                return found
+    return None
+
+
+# ---- screenshots ------------------------------------------------------------------------------
+
+def castle_shot(world_file, t, size, png):
+    require_tool("view3dscene")
+    if shutil.which("xvfb-run") is None:
+        pytest.fail("xvfb-run is not installed (tests/setup.sh installs it)") if os.environ.get("CI") else pytest.skip("no xvfb-run")
+    config = png.parent / f"{png.stem}-config"
+    config.mkdir()
+    subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 1280x1024x24", "view3dscene", str(world_file), "--geometry", f"{size[0]}x{size[1]}",
+                    "--screenshot", str(t), str(png)], env={**os.environ, "XDG_CONFIG_HOME": str(config)}, capture_output=True,
+                   timeout=180, check=True)
+    return cv2.imread(str(png))[:, :, ::-1] / 255.0
+
+
+def xite_shot(world_file, t, size, png):
+    if shutil.which("node") is None or not (PROBE.parent / "node_modules").is_dir():
+        pytest.fail("the browser probe is not installed") if os.environ.get("CI") else pytest.skip("no browser probe")
+    done = subprocess.run(["node", str(PROBE), "xite", str(world_file), "--origin", "start", "--at", str(t), "--size", f"{size[0]}x{size[1]}",
+                           "--screenshot", str(png)], capture_output=True, text=True, timeout=300, cwd=PROBE.parent)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert json.loads(done.stdout)["loaded"]
+    return cv2.imread(str(png))[:, :, ::-1] / 255.0
+
+
+def agent_pixels(image, colour) -> int:
+    """Pixels of an agent's hue: its direction in RGB within a few degrees, and lit."""
+    c = np.asarray(colour) / np.linalg.norm(colour)
+    norm = np.linalg.norm(image, axis=2)
+    cosine = (image @ c) / np.maximum(norm, 1e-9)
+    return int(((cosine > 0.995) & (norm > 0.2)).sum())
+
+
+@pytest.mark.parametrize("viewer", ["castle", "xite"])
+@pytest.mark.parametrize("shape", ["4:3", "16:9"])
+def test_screenshots_show_every_agent_and_no_black_face(crossing, tmp_path, viewer, shape):
+    scenario, result, world, files = crossing
+    shot = castle_shot if viewer == "castle" else xite_shot
+    for t in (0.0, float(result.times[-1]) - 0.05):
+        image = shot(files["wrl" if viewer == "castle" else "x3d"], t, SHAPES[shape], tmp_path / f"{viewer}-{t:g}.png")
+        black = (image.max(axis=2) < 0.06).mean()
+        assert black < 0.001, f"{viewer} at {shape}, t = {t}: {black:.2%} of the picture is black"
+        for name, colour in AGENT_COLOURS.items():
+            assert agent_pixels(image, colour) >= 12, f"{viewer} at {shape}, t = {t}: agent {name} not seen"
