@@ -431,3 +431,21 @@ def test_page_slider_scrubs(outdir, world):
     samples = run["sliderSamples"] + run["clickSamples"]
     check_positions(scenario, result, defs, samples, lambda s: s["playerTime"])
     check_colours(scenario, result, defs, samples, lambda s: s["playerTime"])
+
+
+@pytest.mark.parametrize("ending", [".html", ".xite.html"])
+def test_page_fills_small_windows_and_follows_a_resize(outdir, ending):
+    """In an 800 x 600 window the canvas spans its width and every control is on screen; made a
+    400 x 700 phone window, the canvas shrinks with it and the controls wrap under it."""
+    path = export_world(outdir, "paper_fig10", "baked", ending)
+    run = probed(("layout", ending), lambda: run_probe("page", path, "--window", "800x600", "--resize", "400x700", "--timeout", "30"))
+    assert_loaded(run, VIEWER_OF[ending])
+    for layout in (run["layout"], run["layoutResized"]):
+        width, height = layout["window"]["width"], layout["window"]["height"]
+        world = layout["world"]
+        assert layout["scrollWidth"] <= width and world["x"] >= 0 and world["x"] + world["width"] <= width
+        assert world["width"] >= 0.95 * width, f"the canvas does not fill the window: {world} in {layout['window']}"
+        assert world["width"] / world["height"] == pytest.approx(960 / 600, rel=0.02)
+        for name, box in layout["controls"].items():
+            assert box["x"] >= 0 and box["x"] + box["width"] <= width and box["y"] + box["height"] <= height, f"{name} off screen: {box}"
+            assert box["y"] >= world["y"] + world["height"] - 4, f"{name} over the canvas: {box}"

@@ -25,6 +25,9 @@
 //   --click F[,F...]     (page) mouse clicks on the slider track at fraction F of its width
 //   --screenshot F.png   where to write the screenshot (always taken, after the last time)
 //   --size WxH           viewer size in xite mode [default 480x360]
+//   --window WxH         (page) the browser window [default 1100x800]; the JSON's "layout" has the
+//                        window and the boxes of the canvas and the player's controls
+//   --resize WxH         (page) then resize the window to this and report "layoutResized" too
 //   --timeout S          load timeout [default 60]
 //
 // Network: a static server on 127.0.0.1 (ephemeral port) serves the file's directory under
@@ -57,7 +60,7 @@ const version = (pkg) => JSON.parse(fs.readFileSync(path.join(MODULES, pkg, 'pac
 // ---------------------------------------------------------------- arguments
 function parse(argv) {
   const o = { mode: argv[0], file: argv[1], at: [], field: [], slider: [], click: [], clock: 'CLOCK', origin: 'load',
-    screenshot: null, size: '480x360', timeout: 60 };
+    screenshot: null, size: '480x360', window: '1100x800', resize: null, timeout: 60 };
   const lists = new Set(['at', 'field', 'slider', 'click']);
   for (let i = 2; i < argv.length; i++) {
     const m = /^--([a-z]+)(?:=(.*))?$/s.exec(argv[i]);
@@ -304,6 +307,14 @@ async function probePage(o, page, base, result, messages) {
   result.viewer = state.version;
   result.loaded = !!(state.viewer && state.player && state.canvas && state.missing.length === 0);
   if (!result.loaded) { result.loadError = `not ready: ${JSON.stringify(state)}`; return; }
+  result.layout = await layout(page);
+  if (o.resize) {
+    const [rw, rh] = o.resize.split('x').map(Number);
+    await page.setViewportSize({ width: rw, height: rh });
+    await page.waitForTimeout(300);
+    await frames(page, 2);
+    result.layoutResized = await layout(page);
+  }
   const read = state.viewer === 'x3dom' ? (specs) => page.evaluate(readX3dom, { specs })
     : (specs) => page.evaluate(readXite, { selector: '#vrmlgen-world', specs, clock: null });
   // The player starts playing at load: its time must advance by itself.
@@ -350,6 +361,19 @@ async function probePage(o, page, base, result, messages) {
   }
 }
 
+// The window and the boxes (x, y, width, height in CSS pixels) of the canvas and the controls.
+function layout(page) {
+  return page.evaluate(() => {
+    const box = (id) => { const e = document.getElementById(id); if (!e) return null; const r = e.getBoundingClientRect();
+      return { x: r.x, y: r.y, width: r.width, height: r.height }; };
+    const canvas = document.querySelector('#vrmlgen-world canvas');
+    const c = canvas ? canvas.getBoundingClientRect() : null;
+    return { window: { width: window.innerWidth, height: window.innerHeight }, scrollWidth: document.documentElement.scrollWidth,
+      world: box('vrmlgen-world'), canvas: c && { x: c.x, y: c.y, width: c.width, height: c.height },
+      controls: Object.fromEntries(['vrmlgen-play', 'vrmlgen-slider', 'vrmlgen-time', 'vrmlgen-speed', 'vrmlgen-loop'].map((id) => [id, box(id)])) };
+  });
+}
+
 // ---------------------------------------------------------------- main
 let o;
 try { o = parse(process.argv.slice(2)); } catch (e) { console.error(String(e.message)); process.exit(2); }
@@ -366,7 +390,8 @@ try {
 <style>html, body { margin: 0; background: #fff; } x3d-canvas { display: block; width: ${w}px; height: ${h}px; }</style>
 </head><body><x3d-canvas id="world" splashScreen="false" notifications="false" contextMenu="false" timings="false"></x3d-canvas></body></html>`;
   srv = await serve(path.dirname(o.file), { '/probe.html': probeHtml });
-  br = await launch(o.mode === 'xite' ? { width: w, height: h } : { width: 1100, height: 800 }, requests, messages);
+  const [ww, wh] = o.window.split('x').map(Number);
+  br = await launch(o.mode === 'xite' ? { width: w, height: h } : { width: ww, height: wh }, requests, messages);
   if (o.mode === 'xite') await probeXite(o, br.page, srv.base, result);
   else await probePage(o, br.page, srv.base, result, messages);
   if (result.loaded) {

@@ -22,7 +22,7 @@ from .names import Namer
 GLOBAL_NAMES = ("CLOCK", "CLOCK_START", "TICK", "VP_OVERVIEW", "VP_TOP", "VP_FOLLOW", "GROUND", "WORLD_INFO", "NAV", "SCENE", "SUN", "SKY_LIGHT")
 # a sun from above one side and a weaker light of the sky from the other, with soft ambient light:
 # every face gets some light whichever way it turns (no headlight, so faces seen edge-on are not black)
-SUN = {"direction": (-0.35, -1.0, -0.5), "intensity": 0.75, "ambientIntensity": 0.35, "color": (1.0, 0.97, 0.9)}
+SUN = {"direction": (-0.35, -1.0, -0.5), "intensity": 0.8, "ambientIntensity": 0.25, "color": (1.0, 0.97, 0.9)}
 SKY_LIGHT = {"direction": (0.45, -0.35, 0.6), "intensity": 0.35, "ambientIntensity": 0.0, "color": (0.85, 0.9, 1.0)}
 CREASE_ANGLE = 0.5  # rad (29 degrees)
 PATH_LIFT = 0.02  # m: trajectories drawn at least this far above the ground's top face

@@ -16,25 +16,27 @@ X_ITE_JS = "https://cdn.jsdelivr.net/npm/x_ite@15.0.1/dist/x_ite.min.js"
 
 
 def x3dom_page(world, path=None, *, js_url: str = X3DOM_JS, css_url: str = X3DOM_CSS, self_contained: bool = False,
-               width: int = 960, height: int = 600) -> str:
+               width: int = 960, height: int = 600, max_width: int | None = None) -> str:
     """A page with the scene inline for X3DOM (which runs no Script: those nodes are left out).
 
-    `self_contained` inlines `js_url` and `css_url`, which must then be local files."""
+    The canvas has the aspect ratio `width` x `height` and fills the window's width, or at most
+    `max_width` pixels. `self_contained` inlines `js_url` and `css_url`, which must then be local
+    files."""
     plain = world.without_scripts()
     js_inline = css_inline = None
     if self_contained:
         js_inline, css_inline = text.script_text(_read(js_url)), _read(css_url).replace("</style", "<\\/style")
     return render("page_x3dom.html", title=text.html_text(world.title), generator=text.html_text(world.meta["generator"]),
                   js_url=text.html_text(js_url), css_url=text.html_text(css_url), js_inline=js_inline, css_inline=css_inline,
-                  nodes=prepare(plain.nodes, "x3d"), routes=plain.routes, width=width, height=height, options=_options(world),
+                  nodes=prepare(plain.nodes, "x3d"), routes=plain.routes, width=width, height=height, max_width=max_width, options=_options(world),
                   interpolators=json.dumps(_driven(plain)))
 
 
-def xite_page(world, path=None, *, js_url: str = X_ITE_JS, width: int = 960, height: int = 600) -> str:
+def xite_page(world, path=None, *, js_url: str = X_ITE_JS, width: int = 960, height: int = 600, max_width: int | None = None) -> str:
     """A page that loads the X3D document (a JavaScript string in the page) into X_ITE, scripts and
     all, with the same player."""
     return render("page_xite.html", title=text.html_text(world.title), generator=text.html_text(world.meta["generator"]),
-                  js_url=text.html_text(js_url), document=text.script_text(json.dumps(x3d.document(world))), width=width, height=height,
+                  js_url=text.html_text(js_url), document=text.script_text(json.dumps(x3d.document(world))), width=width, height=height, max_width=max_width,
                   interpolators=json.dumps(_driven(world)), options=_options(world))
 
 
