@@ -42,3 +42,16 @@ function vrmlgenPlayer(adapter, options) {
   window.vrmlgen = { show: show, pause: function () { setPlaying(false); }, play: function () { setPlaying(true); },
                      time: function () { return t; }, duration: duration };
 }
+
+// A page whose viewer did not load says so where the scene would be, instead of an empty view.
+function vrmlgenFailed(message) {
+  var note = document.createElement("p");
+  note.id = "vrmlgen-error";
+  note.setAttribute("role", "alert");
+  note.style.cssText = "padding: 1em; border: 2px solid #b00; color: #b00; max-width: 40em";
+  note.textContent = message;
+  var world = document.getElementById("vrmlgen-world");
+  world.parentNode.insertBefore(note, world);
+  world.style.display = "none";
+  document.querySelector(".vrmlgen-player").style.display = "none";
+}

@@ -1,5 +1,6 @@
 """What a plain (non-editable) install carries: every package of the source tree and its data."""
 
+import fnmatch
 import tomllib
 
 from .support import ROOT
@@ -13,3 +14,9 @@ def test_every_package_of_the_tree_is_installed():
     for package in listed - found:  # a data package: its folder and files are declared
         folder = ROOT / config["package-dir"][package]
         assert folder.is_dir() and config["package-data"][package]
+
+
+def test_the_viewer_runtimes_are_package_data():
+    patterns = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]["vrmlgen"]
+    files = [p.relative_to(ROOT / "vrmlgen").as_posix() for p in (ROOT / "vrmlgen" / "runtimes").rglob("*") if p.is_file()]
+    assert files and all(any(fnmatch.fnmatchcase(f, pattern) and f.count("/") == pattern.count("/") for pattern in patterns) for f in files)

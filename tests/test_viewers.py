@@ -20,6 +20,7 @@ import math
 import os
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -449,3 +450,28 @@ def test_page_fills_small_windows_and_follows_a_resize(outdir, ending):
         for name, box in layout["controls"].items():
             assert box["x"] >= 0 and box["x"] + box["width"] <= width and box["y"] + box["height"] <= height, f"{name} off screen: {box}"
             assert box["y"] >= world["y"] + world["height"] - 4, f"{name} over the canvas: {box}"
+
+
+@pytest.mark.parametrize("ending", [".html", ".xite.html"])
+def test_self_contained_pages_need_no_network(outdir, tmp_path, ending):
+    """`--self-contained` alone: X3DOM inlined, X_ITE written beside the page; the page loads and
+    plays without a single request beyond its own folder."""
+    out = tmp_path / "offline"
+    done = subprocess.run([sys.executable, "-m", "vrmlgen", "export", str(EXAMPLES / "paper_fig10.toml"), "--out", str(out),
+                           "--format", "html" if ending == ".html" else "xite", "--colors", "live", "--self-contained"],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    run = run_probe("page", out / f"paper_fig10{ending}", "--at", "9.5", "--timeout", "30")
+    assert_loaded(run, VIEWER_OF[ending])
+    assert_clean_console(run)
+    assert run["requests"]["mapped"] == [] and run["requests"]["aborted"] == [], run["requests"]
+    assert run["autoplay"]["after"] > run["autoplay"]["before"]
+
+
+@pytest.mark.parametrize("ending", [".html", ".xite.html"])
+def test_a_page_whose_viewer_does_not_load_says_so(tmp_path, ending):
+    scenario, result = simulated("ssd_demo")
+    world = build_world(scenario, result)
+    path = export(world, tmp_path / f"w{ending}", js_url="https://viewer.invalid/nowhere.js")
+    run = run_probe("page", path, "--timeout", "15")
+    assert not run["loaded"] and "could not be loaded from https://viewer.invalid/nowhere.js" in run.get("errorNote", ""), run

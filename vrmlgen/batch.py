@@ -80,7 +80,8 @@ def run_task(task: Task) -> Outcome:
     try:
         scenario = task.scenario or load_scenario(task.source)
         result = simulate(scenario)
-        files = {name: text.encode("utf-8") for name, text in task.options.render(task.options.world(scenario, result), task.stem).items()}
+        rendered = task.options.render(task.options.world(scenario, result), task.stem)
+        files = {name: data.encode("utf-8") if isinstance(data, str) else data for name, data in rendered.items()}
         files[f"{task.stem}{RESULT_ENDING}"] = result.to_npz()
         return Outcome(files=files, metrics=key_metrics(result), meshes=_mesh_hashes(scenario))
     except Exception as error:  # one bad scenario never stops the others: its message is its record
@@ -237,8 +238,8 @@ def _written(out: Path, outcome: Outcome) -> Outcome:
     if outcome.error is None:
         try:
             write_files({out / name: data for name, data in outcome.files.items()})
-        except OSError as error:
-            return Outcome(error=f"cannot write into {out}: {error.strerror or error}")
+        except ExportError as error:
+            return Outcome(error=describe(error))
     return outcome
 
 

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 from .world import build_world
 from .writers import FORMATS, render_as
+from .writers.html import companions
 
 
 @dataclass(frozen=True)
@@ -29,8 +30,13 @@ class ExportOptions:
         return build_world(scenario, result, colors=self.colors, loop=self.loop, sensors=self.sensors, paths=self.paths,
                            position_tolerance=self.position_tolerance, heading_tolerance=self.heading_tolerance)
 
-    def render(self, world, stem: str) -> dict[str, str]:
-        """`{file name: text}` of every format."""
+    def render(self, world, stem: str) -> dict[str, str | bytes]:
+        """`{file name: text}` of every format, and `{path: bytes}` of what the pages need beside
+        them (a self-contained X_ITE page's runtime, under `x_ite/`)."""
         page = {k: v for k, v in (("js_url", self.x3dom_js), ("css_url", self.x3dom_css)) if v} | {"self_contained": self.self_contained}
-        options = {"x3d": {"version": self.x3d_version}, "x3dv": {"version": self.x3d_version}, "html": page}
-        return {f"{stem}{FORMATS[f]}": render_as(world, f, **options.get(f, {})) for f in self.formats}
+        options = {"x3d": {"version": self.x3d_version}, "x3dv": {"version": self.x3d_version}, "html": page,
+                   "xite": {"self_contained": self.self_contained}}
+        files = {f"{stem}{FORMATS[f]}": render_as(world, f, **options.get(f, {})) for f in self.formats}
+        for f in self.formats:
+            files |= companions(f, **options.get(f, {}))
+        return files

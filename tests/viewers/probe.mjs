@@ -28,6 +28,8 @@
 //   --window WxH         (page) the browser window [default 1100x800]; the JSON's "layout" has the
 //                        window and the boxes of the canvas and the player's controls
 //   --resize WxH         (page) then resize the window to this and report "layoutResized" too
+//   (page) a page that shows its #vrmlgen-error note (its viewer did not load) ends the wait:
+//   the JSON has "errorNote", its text
 //   --timeout S          load timeout [default 60]
 //
 // Network: a static server on 127.0.0.1 (ephemeral port) serves the file's directory under
@@ -295,9 +297,12 @@ async function probePage(o, page, base, result, messages) {
       const version = viewer === 'x3dom' ? `X3DOM ${x3dom.about.version}` : (viewer === 'x_ite' && window.X3D
         ? (() => { const b = X3D.getBrowser('#vrmlgen-world'); return `${b.name} ${b.version}`; })() : null);
       const canvas = viewer === 'x3dom' ? x3dom.canvases.length > 0 : true;
-      return { viewer, version, player: !!window.vrmlgen, missing, canvas };
+      const note = document.getElementById('vrmlgen-error');
+      const errorNote = note && note.offsetParent !== null ? note.textContent : null;  // shown, not just present
+      return { viewer, version, player: !!window.vrmlgen, missing, canvas, errorNote };
     }, defs);
-    if (state.viewer && state.player && state.canvas && state.missing.length === 0) break;
+    if (state.errorNote) { result.errorNote = state.errorNote; }
+    if (state.errorNote || (state.viewer && state.player && state.canvas && state.missing.length === 0)) break;
     if (Date.now() > deadline) break;
     // An uncaught page error and still no player 5 s later: the page is broken, stop waiting.
     if (firstPageError === null && messages.some((m) => m.type === 'pageerror')) firstPageError = Date.now();

@@ -29,9 +29,11 @@ def add_export_options(parser) -> None:
     parser.add_argument("--tolerance", type=float, default=1e-3, metavar="M", help="keyframe tolerance for positions (default 0.001 m; 0 keeps every frame)")
     parser.add_argument("--heading-tolerance", type=float, default=0.5, metavar="DEG", help="keyframe tolerance for headings (default 0.5 degrees)")
     parser.add_argument("--x3d-version", choices=("4.0", "3.3"), default="4.0")
-    parser.add_argument("--x3dom-js", default=None, metavar="URL", help="X3DOM script for the .html page (a local file with --self-contained)")
+    parser.add_argument("--x3dom-js", default=None, metavar="URL", help="X3DOM script for the .html page (default x3dom.org; a local file with --self-contained)")
     parser.add_argument("--x3dom-css", default=None, metavar="URL", help="X3DOM style sheet for the .html page")
-    parser.add_argument("--self-contained", action="store_true", help="inline the X3DOM script and style sheet into the page")
+    parser.add_argument("--self-contained", action="store_true",
+                        help="pages that work offline: X3DOM (packaged, or --x3dom-js/--x3dom-css) inlined into the .html page, "
+                             "the packaged X_ITE written beside the .xite.html page (in x_ite/)")
 
 
 def export_options(args):
@@ -65,7 +67,11 @@ def run(args) -> int:
     files = {args.out / name: text for name, text in options.render(world, safe_stem(scenario.name)).items()}
     write_files(files)
     for path in files:
-        print(path)
+        if path.parent == args.out:  # the worlds; a page's runtime goes into a folder of its own
+            print(path)
+    for folder in sorted({path.parent for path in files} - {args.out}):
+        if folder.parent == args.out:
+            print(f"{folder}/ (the X_ITE runtime the self-contained page loads)")
     for what, (before, after) in world.stats.items():
         print(f"{what.replace('_', ' ')}: {before} -> {after}")
     return 0

@@ -48,7 +48,7 @@ def _worlds(world, stem: str, camera) -> dict:
     from ..writers import FORMATS, render_as
 
     w, h = camera.image_size
-    return {f"{stem}{FORMATS[fmt]}": render_as(world, fmt, **({"width": w, "height": h, "max_width": w} if fmt == "html" else {})) for fmt in BAKED}
+    return {f"{stem}{FORMATS[fmt]}": render_as(world, fmt, **({"width": w, "height": h, "max_width": w, "self_contained": True} if fmt == "html" else {})) for fmt in BAKED}
 
 
 def bake_photo(world, photo, camera, size: float, *, stem: str, marker: int | None = None, preferred: int | None = None,

@@ -33,6 +33,9 @@ def render(world, path, **options) -> str:
 
 
 def export(world, path, **options) -> Path:
-    """Write `world` to `path` (atomically) in the encoding its ending names."""
-    write_files({path: render(world, path, **options)})
-    return Path(path)
+    """Write `world` to `path` (atomically) in the encoding its ending names, with the files a
+    page needs beside it (a self-contained X_ITE page's runtime)."""
+    path = Path(path)
+    companions = {path.parent / name: data for name, data in html.companions(format_of(path), **options).items()}
+    write_files({path: render(world, path, **options)} | companions)
+    return path
