@@ -175,3 +175,23 @@ def test_screenshots_show_every_agent_and_no_black_face(crossing, tmp_path, view
         assert black < 0.001, f"{viewer} at {shape}, t = {t}: {black:.2%} of the picture is black"
         for name, colour in AGENT_COLOURS.items():
             assert agent_pixels(image, colour) >= 12, f"{viewer} at {shape}, t = {t}: agent {name} not seen"
+
+
+def test_cielab_by_hand():
+    from vrmlgen.world import palette
+
+    assert palette.lab((1.0, 1.0, 1.0)) == pytest.approx((100.0, 0.0, 0.0), abs=0.05)
+    assert palette.lab((1.0, 0.0, 0.0)) == pytest.approx((53.24, 80.09, 67.20), abs=0.05)  # sRGB red, the textbook value
+
+
+def test_a_detection_colour_like_a_colour_of_the_scene_is_replaced(tmp_path):
+    from vrmlgen.world import palette
+
+    data = {"agents": [{"name": "A", "start": [-3, 0.5, 0], "goal": [3, 0.5, 0], "color": [0.8, 0.5, 1.0]},  # the default SSD purple
+                       {"name": "B", "start": [3, 0.5, 0.3], "goal": [-3, 0.5, 0.3]}], "world": {"duration": 8.0}}
+    scenario = vrmlgen.scenario.from_dict(data)
+    spd, ssd = palette.detection_colors(scenario)
+    assert spd == (1.0, 1.0, 0.0) and ssd == palette.OKABE_ITO[0]  # orange: the first Okabe-Ito colour apart from all of them
+    world = vrmlgen.build_world(scenario, vrmlgen.simulate(scenario))
+    values = _find(world.nodes, "A_COL").fields["keyValue"].data
+    assert any(tuple(v) == pytest.approx(palette.OKABE_ITO[0]) for v in values)  # A met B: shown orange, not its own purple

@@ -59,8 +59,8 @@ class Field:
 
 @dataclass(frozen=True, kw_only=True)
 class Response:
-    spd_color: Color = spec((1.0, 1.0, 0.0), doc="Agent colour while its sensor detects a plane-like object (box, wall, plane): SPD.")
-    ssd_color: Color = spec((0.6, 0.2, 0.8), doc="Agent colour while its sensor detects a sphere-like object (sphere, cylinder, mesh, agent): SSD.")
+    spd_color: Color = spec((1.0, 1.0, 0.0), doc="Agent colour while its sensor detects a plane-like object (box, wall, plane): SPD. A world shows another (an Okabe-Ito colour) where this one is too like a colour of the scene.")
+    ssd_color: Color = spec((0.8, 0.5, 1.0), doc="Agent colour while its sensor detects a sphere-like object (sphere, cylinder, mesh, agent): SSD. The default purple is lighter than the default agent blue, so that colour-blind viewers tell them apart.")
     mode: Literal["baked", "live"] = spec("baked", doc="Colour response precomputed (every viewer) or computed by a live Script node (viewers that run scripts).")
 
 

@@ -15,7 +15,7 @@ from ..scenario.model import (Agent, BoxObstacle, CylinderObstacle, MeshObstacle
                               SphereObstacle, WallObstacle)
 from ..sim.obstacles import bound_of, center_of
 from ..sim.result import SimResult
-from . import animate, framing, scripts
+from . import animate, framing, palette, scripts
 from .model import Node, Route, World
 from .names import Namer
 
@@ -64,8 +64,8 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
             keys = tracks[dynamic[obstacle.name]]
             scene.append(animate_field("PositionInterpolator", f"{def_}_POS", keys, def_, "set_translation", "position_keys"))
 
-    palette = np.array([[a.color for a in scenario.agents], [scenario.response.spd_color] * len(scenario.agents),
-                        [scenario.response.ssd_color] * len(scenario.agents)])
+    spd_color, ssd_color = palette.detection_colors(scenario)
+    colours = np.array([[a.color for a in scenario.agents], [spd_color] * len(scenario.agents), [ssd_color] * len(scenario.agents)])
     states = np.where(result.spd_detect, 1, np.where(result.ssd_detect, 2, 0))  # SPD's colour first
     all_pos_keys = animate.position_keys(times, result.positions, position_tolerance)
     all_rot_keys = animate.heading_keys(times, result.headings, math.radians(heading_tolerance))
@@ -75,7 +75,7 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
         scene.append(animate_field("PositionInterpolator", f"{def_}_POS", pos_keys, def_, "set_translation", "position_keys"))
         rot = animate.Keys(rot.key, np.column_stack([np.zeros_like(rot.value), np.ones_like(rot.value), np.zeros_like(rot.value), rot.value]))
         scene.append(animate_field("OrientationInterpolator", f"{def_}_ROT", rot, f"{def_}_BODY", "set_rotation", "heading_keys"))
-        col = animate.step_keys(times, states[:, a], palette[:, a])
+        col = animate.step_keys(times, states[:, a], colours[:, a])
         if colors == "baked":
             scene.append(animate_field("ColorInterpolator", f"{def_}_COL", col, f"{def_}_MAT", "set_diffuseColor", "color_keys"))
         else:
@@ -88,7 +88,7 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
     live = []  # Script nodes stay at the root, where `World.without_scripts` finds them
     if colors == "live":
         for a in range(len(agent_defs)):
-            script, script_routes = scripts.sensor_script(scenario, a, agent_defs, obstacle_defs, dynamic)
+            script, script_routes = scripts.sensor_script(scenario, a, agent_defs, obstacle_defs, dynamic, (spd_color, ssd_color))
             live.append(script)
             routes += script_routes
 

@@ -24,8 +24,9 @@ def clock_start() -> tuple[list, list[Route]]:
     return [Node("TimeSensor", "TICK", loop=True), script], routes
 
 
-def sensor_script(scenario, a: int, agent_defs, obstacle_defs, dynamic) -> tuple[Script, list[Route]]:
-    """Agent a's live sensor: fed its own, the obstacles' and the other agents' positions through ROUTEs."""
+def sensor_script(scenario, a: int, agent_defs, obstacle_defs, dynamic, detection_colors) -> tuple[Script, list[Route]]:
+    """Agent a's live sensor: fed its own, the obstacles' and the other agents' positions through
+    ROUTEs; it shows `detection_colors` (SPD, SSD) as the baked colours do."""
     agent, def_ = scenario.agents[a], agent_defs[a]
     rows, routes, moving = [], [Route(f"{def_}_POS", "value_changed", f"{def_}_SCRIPT", "set_position")], []
     for obstacle, odef in zip(scenario.obstacles, obstacle_defs):
@@ -38,14 +39,14 @@ def sensor_script(scenario, a: int, agent_defs, obstacle_defs, dynamic) -> tuple
             moving.append(len(rows))
             routes.append(Route(f"{agent_defs[b]}_POS", "value_changed", f"{def_}_SCRIPT", f"set_object{len(rows)}"))
             rows.append([KIND["agent"], *other.start, other.radius, 0.0, 0.0, 0.0])
-    response = scenario.response
+    spd_color, ssd_color = detection_colors
     interface = [
         ScriptField("initializeOnly", "MFFloat", "data", np.array(rows, float).reshape(-1)),
         ScriptField("initializeOnly", "SFVec3f", "start", agent.start),
         ScriptField("initializeOnly", "SFFloat", "sensor", agent.sensor_radius),
         ScriptField("initializeOnly", "SFColor", "baseColor", agent.color),
-        ScriptField("initializeOnly", "SFColor", "spdColor", response.spd_color),
-        ScriptField("initializeOnly", "SFColor", "ssdColor", response.ssd_color),
+        ScriptField("initializeOnly", "SFColor", "spdColor", spd_color),
+        ScriptField("initializeOnly", "SFColor", "ssdColor", ssd_color),
         ScriptField("inputOnly", "SFVec3f", "set_position"),
         *[ScriptField("inputOnly", "SFVec3f", f"set_object{k}") for k in moving],
         ScriptField("outputOnly", "SFColor", "color_changed"),
