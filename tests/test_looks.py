@@ -195,3 +195,21 @@ def test_a_detection_colour_like_a_colour_of_the_scene_is_replaced(tmp_path):
     world = vrmlgen.build_world(scenario, vrmlgen.simulate(scenario))
     values = _find(world.nodes, "A_COL").fields["keyValue"].data
     assert any(tuple(v) == pytest.approx(palette.OKABE_ITO[0]) for v in values)  # A met B: shown orange, not its own purple
+
+
+def test_hidden_share_matches_every_box_tested():
+    rng = np.random.default_rng(4)
+    low = np.column_stack([rng.uniform(-30, 30, 300), np.zeros(300), rng.uniform(-30, 30, 300)])
+    boxes = np.stack([low, low + rng.uniform(0.5, 6, (300, 3))], axis=1)
+    points = np.column_stack([rng.uniform(-35, 35, 400), rng.uniform(0, 2, 400), rng.uniform(-35, 35, 400)])
+    for camera in ((0.0, 40.0, 60.0), (50.0, 70.0, 0.0), (0.0, 120.0, 0.0)):
+        hidden = []
+        for p in points:  # the plain slab test of one segment against every box
+            d = p - np.asarray(camera)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t1, t2 = (boxes[:, 0] - camera) / d, (boxes[:, 1] - camera) / d
+            enter = np.nan_to_num(np.minimum(t1, t2), nan=-np.inf).max(axis=1)
+            leave = np.nan_to_num(np.maximum(t1, t2), nan=np.inf).min(axis=1)
+            hidden.append(((leave >= np.maximum(enter, 0)) & (enter < 1 - 1e-9)).any())
+        assert framing.hidden_share(camera, points, boxes) == pytest.approx(np.mean(hidden))
+        assert 0 < np.mean(hidden) < 1

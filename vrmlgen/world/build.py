@@ -115,7 +115,8 @@ def _scene_box(scenario: Scenario, result: SimResult) -> tuple[np.ndarray, np.nd
     """The bounding box of the whole run: every agent over every frame and every bounded
     obstacle (a moving one along its track); planes and the drawn ground do not count."""
     radius = np.array([a.radius for a in scenario.agents])
-    points, radii = [result.positions.reshape(-1, 3)], [np.tile(radius, len(result.times))]
+    points = [result.positions.min(axis=0), result.positions.max(axis=0)]  # each agent's extremes over the run
+    radii = [radius, radius]
     dynamic = {name: k for k, name in enumerate(result.dynamic_names)}
     for o in scenario.obstacles:
         bound = bound_of(o)

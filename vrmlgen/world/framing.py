@@ -64,24 +64,39 @@ def overview(low, high, points, boxes) -> tuple[tuple, tuple]:
     return best[1], best[2]
 
 
-def hidden_share(camera, points, boxes, chunk: int = 2048) -> float:
+def hidden_share(camera, points, boxes) -> float:
     """The share of `points` whose line of sight from `camera` passes through one of `boxes`
-    (axis-aligned, (M, 2, 3) low and high corners): slab tests, boxes a chunk at a time."""
+    (axis-aligned, (M, 2, 3) low and high corners). A line from a point up to the camera climbs
+    past the highest box top within a horizontal reach, so each point is tested (slab test)
+    against the boxes near it only (a k-d tree of the boxes' footprints)."""
+    from scipy.spatial import cKDTree
+
+    points, boxes = np.asarray(points, float).reshape(-1, 3), np.asarray(boxes, float).reshape(-1, 2, 3)
     if len(points) == 0 or len(boxes) == 0:
         return 0.0
     camera = np.asarray(camera, float)
-    direction = points - camera
-    hidden = np.zeros(len(points), bool)
+    direction = camera - points
+    rise = direction[:, 1]
+    if (rise <= 0).any():  # a point at or above the camera: every box may be in the way
+        reach = np.inf
+    else:
+        climb = np.maximum(boxes[:, 1, 1].max() - points[:, 1], 0.0)
+        reach = float((climb * np.hypot(direction[:, 0], direction[:, 2]) / rise).max())
+    half = np.linalg.norm((boxes[:, 1] - boxes[:, 0])[:, ::2], axis=1) / 2
+    centers = (boxes[:, 0] + boxes[:, 1])[:, ::2] / 2
+    near = cKDTree(centers).query_ball_point(points[:, ::2], reach + float(half.max()))
+    rows = np.repeat(np.arange(len(points)), [len(n) for n in near])
+    which = np.fromiter((m for n in near for m in n), int, count=len(rows))
+    if len(rows) == 0:
+        return 0.0
     with np.errstate(divide="ignore", invalid="ignore"):
-        inverse = 1.0 / direction
-        for start in range(0, len(boxes), chunk):
-            low, high = boxes[start : start + chunk, 0], boxes[start : start + chunk, 1]
-            t1 = (low[None] - camera) * inverse[:, None]
-            t2 = (high[None] - camera) * inverse[:, None]
-            near = np.nan_to_num(np.minimum(t1, t2), nan=-np.inf).max(axis=2)
-            far = np.nan_to_num(np.maximum(t1, t2), nan=np.inf).min(axis=2)
-            hidden |= ((far >= np.maximum(near, 0.0)) & (near < 1.0 - 1e-9)).any(axis=1)
-    return float(hidden.mean())
+        inverse = 1.0 / (points[rows] - camera)
+        t1 = (boxes[which, 0] - camera) * inverse
+        t2 = (boxes[which, 1] - camera) * inverse
+        enter = np.nan_to_num(np.minimum(t1, t2), nan=-np.inf).max(axis=1)
+        leave = np.nan_to_num(np.maximum(t1, t2), nan=np.inf).min(axis=1)
+    blocked = (leave >= np.maximum(enter, 0.0)) & (enter < 1.0 - 1e-9)
+    return float(np.isin(np.arange(len(points)), rows[blocked]).mean())
 
 
 def _look(azimuth: float, elevation: float) -> tuple:
