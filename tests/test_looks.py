@@ -213,3 +213,33 @@ def test_hidden_share_matches_every_box_tested():
             hidden.append(((leave >= np.maximum(enter, 0)) & (enter < 1 - 1e-9)).any())
         assert framing.hidden_share(camera, points, boxes) == pytest.approx(np.mean(hidden))
         assert 0 < np.mean(hidden) < 1
+
+
+def page_shot(page_file, png):
+    if shutil.which("node") is None or not (PROBE.parent / "node_modules").is_dir():
+        pytest.fail("the browser probe is not installed") if os.environ.get("CI") else pytest.skip("no browser probe")
+    done = subprocess.run(["node", str(PROBE), "page", str(page_file), "--window", "670x500", "--screenshot", str(png)],
+                          capture_output=True, text=True, timeout=300, cwd=PROBE.parent)
+    assert done.returncode == 0 and json.loads(done.stdout)["loaded"], done.stderr[-2000:]
+    return cv2.imread(str(png))[:, :, ::-1] / 255.0
+
+
+def ground_colour(image) -> np.ndarray:
+    """The commonest colour that is not the sky's (the ground, lit by the sun from above)."""
+    colours, counts = np.unique((image.reshape(-1, 3) * 255).round().astype(int) // 4, axis=0, return_counts=True)
+    order = np.argsort(-counts)
+    return colours[order[1]] * 4 / 255.0  # [0] is the sky
+
+
+def test_the_three_viewers_agree_on_brightness(tmp_path):
+    scenario = vrmlgen.load_scenario(EXAMPLES / "paper_fig10.toml")
+    world = vrmlgen.build_world(scenario, vrmlgen.simulate(scenario))
+    files = {ext: export(world, tmp_path / f"w.{ext}") for ext in ("wrl", "x3d", "html")}
+    grounds = {"castle": ground_colour(castle_shot(files["wrl"], 1.0, (640, 400), tmp_path / "c.png")),
+               "xite": ground_colour(xite_shot(files["x3d"], 1.0, (640, 400), tmp_path / "x.png")),
+               "x3dom": ground_colour(page_shot(files["html"], tmp_path / "d.png"))}
+    lit = np.asarray(scenario.world.ground_color)
+    for viewer, colour in grounds.items():  # the ground's own hue, lit: neither washed out nor dark
+        assert np.dot(colour, lit) / np.linalg.norm(colour) / np.linalg.norm(lit) > 0.995, (viewer, colour)
+    brightness = {viewer: float(colour.sum()) for viewer, colour in grounds.items()}
+    assert max(brightness.values()) / min(brightness.values()) < 1.3, grounds
