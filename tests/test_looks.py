@@ -243,3 +243,21 @@ def test_the_three_viewers_agree_on_brightness(tmp_path):
         assert np.dot(colour, lit) / np.linalg.norm(colour) / np.linalg.norm(lit) > 0.995, (viewer, colour)
     brightness = {viewer: float(colour.sum()) for viewer, colour in grounds.items()}
     assert max(brightness.values()) / min(brightness.values()) < 1.3, grounds
+
+
+def test_crowd_pages_draw_coarser_bodies_without_sensors_or_paths(tmp_path):
+    from lxml import html
+
+    def page(n):
+        agents = [{"name": f"A{k}", "start": [k * 1.5 - 200, 0.5, -5], "goal": [k * 1.5 - 200, 0.5, 5], "radius": 0.5,
+                   "sensor_radius": 0.6} for k in range(n)]
+        scenario = vrmlgen.scenario.from_dict({"world": {"duration": 2.0, "ground": [400.0, 20.0]}, "agents": agents})
+        world = vrmlgen.build_world(scenario, vrmlgen.simulate(scenario))
+        return html.fromstring(export(world, tmp_path / f"w{n}.html").read_bytes()), export(world, tmp_path / f"w{n}.xite.html").read_text()
+
+    few, few_xite = page(3)
+    crowd, crowd_xite = page(250)
+    assert {s.get("subdivision") for s in crowd.xpath("//sphere")} == {"10 8"} and len(crowd.xpath("//sphere")) == 250  # bodies only
+    assert not [s for s in few.xpath("//sphere") if s.get("subdivision")] and len(few.xpath("//sphere")) == 6  # bodies and sensors
+    assert few.xpath("//shape[@def='A0_PATH']") and not crowd.xpath("//shape[@def='A0_PATH' or @def='A0_SENSOR']")
+    assert '"coarse": true' in crowd_xite and '"coarse": false' in few_xite

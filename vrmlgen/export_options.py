@@ -17,8 +17,8 @@ class ExportOptions:
     formats: tuple[str, ...] = ("wrl", "x3d", "html")
     colors: str | None = None
     loop: bool = True
-    sensors: bool = True
-    paths: bool = True
+    sensors: bool | None = None  # None: drawn below CROWD_AGENTS agents
+    paths: bool | None = None
     position_tolerance: float = 1e-3
     heading_tolerance: float = 0.5
     x3d_version: str = "4.0"

@@ -3,9 +3,11 @@ it shares with `batch` and `sweep`."""
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 from ..errors import ExportError
+from ..world.model import CROWD_AGENTS
 from .progress import QUIET_HELP, progress_bar
 
 
@@ -24,8 +26,10 @@ def add_export_options(parser) -> None:
     parser.add_argument("--format", default="wrl,x3d,html", help="comma-separated: wrl, x3d, x3dv (ClassicVRML), html (X3DOM page), xite (X_ITE page)")
     parser.add_argument("--colors", choices=("baked", "live"), help="colour response: precomputed, or live Script nodes (default: the scenario's)")
     parser.add_argument("--no-loop", dest="loop", action="store_false", help="play the run once instead of looping")
-    parser.add_argument("--no-sensors", dest="sensors", action="store_false", help="do not draw the sensor spheres")
-    parser.add_argument("--no-paths", dest="paths", action="store_false", help="do not draw the trajectories")
+    parser.add_argument("--sensors", action=argparse.BooleanOptionalAction, default=None,
+                        help=f"draw the sensor spheres (default: below {CROWD_AGENTS} agents)")
+    parser.add_argument("--paths", action=argparse.BooleanOptionalAction, default=None,
+                        help=f"draw the trajectories (default: below {CROWD_AGENTS} agents)")
     parser.add_argument("--tolerance", type=float, default=1e-3, metavar="M", help="keyframe tolerance for positions (default 0.001 m; 0 keeps every frame)")
     parser.add_argument("--heading-tolerance", type=float, default=0.5, metavar="DEG", help="keyframe tolerance for headings (default 0.5 degrees)")
     parser.add_argument("--x3d-version", choices=("4.0", "3.3"), default="4.0")

@@ -16,7 +16,7 @@ from ..scenario.model import (Agent, BoxObstacle, CylinderObstacle, MeshObstacle
 from ..sim.obstacles import bound_of, center_of
 from ..sim.result import SimResult
 from . import animate, framing, palette, scripts
-from .model import Node, Route, World
+from .model import CROWD_AGENTS, Node, Route, World
 from .names import Namer
 
 GLOBAL_NAMES = ("CLOCK", "CLOCK_START", "TICK", "VP_OVERVIEW", "VP_TOP", "VP_FOLLOW", "GROUND", "WORLD_INFO", "NAV", "SCENE", "SUN", "SKY_LIGHT")
@@ -29,16 +29,19 @@ PATH_LIFT = 0.02  # m: trajectories drawn at least this far above the ground's t
 
 
 def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = None, loop: bool = True,
-                sensors: bool = True, paths: bool = True, position_tolerance: float = 1e-3,
+                sensors: bool | None = None, paths: bool | None = None, position_tolerance: float = 1e-3,
                 heading_tolerance: float = 0.5, follow: str | None = None) -> World:
     """The World of a simulated scenario.
 
     colors: "baked" (step ColorInterpolators, every viewer) or "live" (a sphere-sensor Script per
     agent, viewers that run scripts); default the scenario's `response.mode`.
     position_tolerance (m) and heading_tolerance (degrees) bound the keyframe reduction (0 keeps
-    every frame); sensors and paths draw the sensor spheres and the trajectories.
+    every frame); sensors and paths draw the sensor spheres and the trajectories (default: below
+    CROWD_AGENTS agents).
     """
     colors = colors or scenario.response.mode
+    small = len(scenario.agents) < CROWD_AGENTS
+    sensors, paths = small if sensors is None else sensors, small if paths is None else paths
     namer = Namer(GLOBAL_NAMES)
     agent_defs = [namer.base(a.name) for a in scenario.agents]
     obstacle_defs = [namer.base(o.name) for o in scenario.obstacles]
@@ -108,7 +111,7 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
     routes += clock_routes
     meta = {"title": scenario.name, "generator": f"vrmlgen {__version__}", "description": f"{len(scenario.agents)} agents, {len(scenario.obstacles)} obstacles, {duration:g} s"}
     return World(title=scenario.name, nodes=nodes, routes=routes, meta=meta, stats=stats, duration=duration,
-                 stand_ins=(stand_in_nodes, stand_in_routes))
+                 stand_ins=(stand_in_nodes, stand_in_routes), agents=len(scenario.agents))
 
 
 def _scene_box(scenario: Scenario, result: SimResult) -> tuple[np.ndarray, np.ndarray]:

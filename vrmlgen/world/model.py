@@ -10,6 +10,8 @@ from dataclasses import dataclass, field
 
 from .types import FIELD_TYPES
 
+CROWD_AGENTS = 200  # from this many agents a world is a crowd: no sensor spheres or paths unless asked, coarser bodies in the pages
+
 
 @dataclass(frozen=True)
 class Value:
@@ -76,6 +78,13 @@ class World:
     stats: dict = field(default_factory=dict)  # keyframe counts before and after reduction
     duration: float = 0.0
     stand_ins: tuple = ((), ())  # (nodes, routes) that do the Scripts' work where scripts do not run
+    agents: int = 0  # how many agents the world shows
+
+    @property
+    def crowd(self) -> bool:
+        """Whether the world shows a crowd (CROWD_AGENTS or more): software-rendered, the triangles
+        of its bodies cost most of a page's frames."""
+        return self.agents >= CROWD_AGENTS
 
     def without_scripts(self) -> World:
         """The world for viewers without scripting: no Script nodes or routes touching them, and
@@ -84,7 +93,7 @@ class World:
         nodes, routes = self.stand_ins
         return World(self.title, [n for n in self.nodes if not isinstance(n, Script)] + list(nodes),
                      [r for r in self.routes if r.from_node not in scripts and r.to_node not in scripts] + list(routes),
-                     self.meta, self.stats, self.duration)
+                     self.meta, self.stats, self.duration, agents=self.agents)
 
     def _repr_html_(self) -> str:
         from ..writers import html

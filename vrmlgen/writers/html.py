@@ -13,6 +13,7 @@ from .scene import prepare
 X3DOM_JS = "https://www.x3dom.org/download/1.8.3/x3dom.js"
 X3DOM_CSS = "https://www.x3dom.org/download/1.8.3/x3dom.css"
 X_ITE_JS = "https://cdn.jsdelivr.net/npm/x_ite@15.0.1/dist/x_ite.min.js"
+X3DOM_COARSE = {"Sphere": ("subdivision", "10 8"), "Cylinder": ("subdivision", "12")}  # X3DOM's own fields (24 24, 32)
 
 
 def x3dom_page(world, path=None, *, js_url: str | None = None, css_url: str | None = None, self_contained: bool = False,
@@ -29,9 +30,11 @@ def x3dom_page(world, path=None, *, js_url: str | None = None, css_url: str | No
         js_inline = text.script_text(_read(js_url or runtimes.X3DOM_JS))
         css_inline = _read(css_url or runtimes.X3DOM_CSS).replace("</style", "<\\/style")
     js_url, css_url = js_url or X3DOM_JS, css_url or X3DOM_CSS
+    nodes = prepare(plain.nodes, "x3d")
     return render("page_x3dom.html", title=text.html_text(world.title), generator=text.html_text(world.meta["generator"]),
                   js_url=text.html_text(js_url), css_url=text.html_text(css_url), js_inline=js_inline, css_inline=css_inline,
-                  missing=_missing("X3DOM", js_url), nodes=prepare(plain.nodes, "x3d"), routes=plain.routes, width=width, height=height,
+                  missing=_missing("X3DOM", js_url), nodes=_coarse(nodes) if world.crowd else nodes,
+                  routes=plain.routes, width=width, height=height,
                   max_width=max_width, options=_options(world), interpolators=json.dumps(_driven(plain)))
 
 
@@ -54,8 +57,20 @@ def notebook_frame(world) -> str:
 
 
 def _options(world) -> str:
+    """The player's options; `coarse`: X_ITE draws its primitives with fewer triangles."""
     loop = next(n.fields["loop"].data for n in world.nodes if getattr(n, "DEF", None) == "CLOCK")
-    return json.dumps({"duration": world.duration, "loop": bool(loop)})
+    return json.dumps({"duration": world.duration, "loop": bool(loop), "coarse": world.crowd})
+
+
+def _coarse(items: list[dict]) -> list[dict]:
+    """Prepared nodes with X3DOM's subdivision fields set lower on spheres and cylinders (1000
+    spheres of 24 x 24 take 45 s to load with software GL, of 10 x 8 16 s)."""
+    for item in items:
+        if item["type"] in X3DOM_COARSE:
+            item["attrs"].append(X3DOM_COARSE[item["type"]])
+        for _, children in item["children"]:
+            _coarse(children)
+    return items
 
 
 def _driven(world) -> list[str]:
