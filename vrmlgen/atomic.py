@@ -29,10 +29,15 @@ def write_files(files: dict) -> None:
     staged, made, done = [], [], False
     path = None
     try:
+        by_folder: dict[Path, list[Path]] = {}  # each folder is made and cleaned once
+        for path in map(Path, files):
+            by_folder.setdefault(path.parent, []).append(path)
+        for folder, paths in by_folder.items():
+            path = paths[0]  # the file an error names
+            _make_folders(folder, made)
+            _remove_stale(folder, {p.name[:MAX_STEM] for p in paths})
         for path, data in files.items():
             path = Path(path)
-            _make_folders(path.parent, made)
-            _remove_stale(path)
             fd, temporary = tempfile.mkstemp(prefix=f".{path.name[:MAX_STEM]}.{os.getpid()}.", suffix=".tmp", dir=path.parent)
             staged.append((temporary, path))
             os.chmod(temporary, _FILE_MODE)
@@ -83,12 +88,13 @@ def _make_folders(folder: Path, made: list) -> None:
 _TEMPORARY = re.compile(r"\.(?P<name>.+)\.(?P<pid>\d+)\.[^.]+\.tmp")
 
 
-def _remove_stale(path: Path) -> None:
-    """Delete the temporary files of `path` that a process no longer running left (killed mid-write)."""
-    with os.scandir(path.parent) as entries:
+def _remove_stale(folder: Path, names: set[str]) -> None:
+    """Delete the temporary files in `folder` of the files `names` (cut to MAX_STEM) that a process
+    no longer running left (killed mid-write): one scan of the folder."""
+    with os.scandir(folder) as entries:
         for entry in entries:
             match = _TEMPORARY.fullmatch(entry.name)
-            if match and match["name"] == path.name[:MAX_STEM] and not _running(int(match["pid"])):
+            if match and match["name"] in names and not _running(int(match["pid"])):
                 try:
                     os.unlink(entry.path)
                 except FileNotFoundError:  # another process removed it first

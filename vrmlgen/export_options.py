@@ -6,8 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from .world import build_world
-from .writers import FORMATS, render_as
-from .writers.html import companions
+from .writers import FORMATS, files
 
 
 @dataclass(frozen=True)
@@ -36,7 +35,4 @@ class ExportOptions:
         page = {k: v for k, v in (("js_url", self.x3dom_js), ("css_url", self.x3dom_css)) if v} | {"self_contained": self.self_contained}
         options = {"x3d": {"version": self.x3d_version}, "x3dv": {"version": self.x3d_version}, "html": page,
                    "xite": {"self_contained": self.self_contained}}
-        files = {f"{stem}{FORMATS[f]}": render_as(world, f, **options.get(f, {})) for f in self.formats}
-        for f in self.formats:
-            files |= companions(f, **options.get(f, {}))
-        return files
+        return {name: data for f in self.formats for name, data in files(world, f, f"{stem}{FORMATS[f]}", **options.get(f, {})).items()}

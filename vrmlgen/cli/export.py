@@ -68,14 +68,13 @@ def run(args) -> int:
         with progress_bar(args, "simulate") as progress:
             result = simulate(scenario, progress=progress)
     world = options.world(scenario, result)
-    files = {args.out / name: text for name, text in options.render(world, safe_stem(scenario.name)).items()}
-    write_files(files)
-    for path in files:
-        if path.parent == args.out:  # the worlds; a page's runtime goes into a folder of its own
-            print(path)
-    for folder in sorted({path.parent for path in files} - {args.out}):
-        if folder.parent == args.out:
-            print(f"{folder}/ (the X_ITE runtime the self-contained page loads)")
+    made = options.render(world, safe_stem(scenario.name))
+    write_files({args.out / name: data for name, data in made.items()})
+    for name in made:
+        if "/" not in name:  # the worlds; a page's runtime goes into a folder of its own
+            print(args.out / name)
+    for folder in sorted({name.split("/")[0] for name in made if "/" in name}):
+        print(f"{args.out / folder}/ (the X_ITE runtime the self-contained page loads)")
     for what, (before, after) in world.stats.items():
         print(f"{what.replace('_', ' ')}: {before} -> {after}")
     return 0

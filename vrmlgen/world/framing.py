@@ -33,8 +33,7 @@ def fit(low, high, back, up) -> tuple[tuple, float]:
     center = (low + high) / 2
     back, up = np.asarray(back, float), np.asarray(up, float)
     right = np.cross(up, back)
-    corners = center + (np.array(np.meshgrid([0, 1], [0, 1], [0, 1])).T.reshape(-1, 3) - 0.5) * (high - low)
-    rel = corners - center
+    rel = (np.array(np.meshgrid([0, 1], [0, 1], [0, 1])).T.reshape(-1, 3) - 0.5) * (high - low)  # the corners from the centre
     t = math.tan(FIELD_OF_VIEW / 2)
     need = rel @ back + np.maximum(np.abs(rel @ right), np.abs(rel @ up)) / t  # per corner: the distance that shows it
     distance = max(MARGIN * float(need.max()), 1.0)
@@ -100,7 +99,8 @@ def hidden_share(camera, points, boxes) -> float:
 
 
 def _look(azimuth: float, elevation: float) -> tuple:
-    """The orientation of a view looking down by `elevation` towards -back: yaw about Y, then tilt."""
+    """The orientation of a view turned by `azimuth` about Y and tilted down by `elevation`
+    (quaternions (w, x, y, z): yaw * tilt)."""
     yaw = (math.cos(azimuth / 2), 0.0, math.sin(azimuth / 2), 0.0)
     tilt = (math.cos(-elevation / 2), math.sin(-elevation / 2), 0.0, 0.0)
     return _axis_angle(_multiply(yaw, tilt))
@@ -115,11 +115,7 @@ def top(low, high) -> tuple[tuple, tuple]:
 def follow(radius: float) -> tuple[tuple, tuple]:
     """(position, orientation) in the frame of an agent facing +X: behind it and above, looking at it."""
     back, up = 6.0 + 8.0 * radius, 2.5 + 3.0 * radius
-    pitch = math.atan2(up, back)
-    # turn the view (down -Z) to +X, then tilt it down: q = yaw(-90 deg about Y) * pitch(about X)
-    yaw = (math.cos(-math.pi / 4), 0.0, math.sin(-math.pi / 4), 0.0)  # (w, x, y, z)
-    tilt = (math.cos(-pitch / 2), math.sin(-pitch / 2), 0.0, 0.0)
-    return (-back, up, 0.0), _axis_angle(_multiply(yaw, tilt))
+    return (-back, up, 0.0), _look(-math.pi / 2, math.atan2(up, back))  # the view (down -Z) turned to +X, tilted down
 
 
 def _axis_angle(q) -> tuple:

@@ -32,10 +32,16 @@ def render(world, path, **options) -> str:
     return render_as(world, format_of(path), path, **options)
 
 
+def files(world, fmt: str, name: str, **options) -> dict[str, str | bytes]:
+    """`{name: text}` of `world` in format `fmt`, and `{path beside it: bytes}` of the files the
+    page needs there (a self-contained X_ITE page's runtime)."""
+    beside = Path(name).parent
+    return {name: render_as(world, fmt, name, **options)} | {
+        (beside / relative).as_posix(): data for relative, data in html.companions(fmt, **options).items()}
+
+
 def export(world, path, **options) -> Path:
     """Write `world` to `path` (atomically) in the encoding its ending names, with the files a
-    page needs beside it (a self-contained X_ITE page's runtime)."""
-    path = Path(path)
-    companions = {path.parent / name: data for name, data in html.companions(format_of(path), **options).items()}
-    write_files({path: render(world, path, **options)} | companions)
-    return path
+    page needs beside it."""
+    write_files(files(world, format_of(path), str(path), **options))
+    return Path(path)
