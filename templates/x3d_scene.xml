@@ -1,4 +1,5 @@
 {% macro node(n, pad) -%}
+{% if "USE" in n %}<{{ n.type }} USE='{{ n.USE }}'></{{ n.type }}>{% else %}
 <{{ n.type }}{% if n.DEF %} DEF='{{ n.DEF }}'{% endif %}{% for name, value in n.attrs %} {{ name }}='{{ value }}'{% endfor %}>
 {% if n.script %}
 {% for f in n.script.fields %}
@@ -12,6 +13,7 @@
 {% endfor %}
 {% endfor %}
 {{ pad }}</{{ n.type }}>
+{%- endif %}
 {%- endmacro %}
 {% macro scene(nodes, routes, pad) -%}
 {% for n in nodes %}

@@ -229,7 +229,7 @@ def test_any_executor_and_dask_on_a_local_cluster(folder, tmp_path):
 
 
 @pytest.mark.parametrize("extra, message", [
-    (["--format", "wrl,obj"], "--format: expected some of wrl, x3d, x3dv, html, xite, got 'wrl,obj'"),
+    (["--format", "wrl,obj"], "--format: expected some of wrl, x3d, x3dv, wrz, x3dz, x3dvz, html, xite, got 'wrl,obj'"),
     (["--tolerance", "-1"], "--tolerance and --heading-tolerance: expected finite numbers of at least 0"),
     (["--executor", "dask"], "--executor dask: expected --scheduler ADDRESS"),
     (["--scheduler", "tcp://127.0.0.1:8786"], "--scheduler: needs --executor dask"),

@@ -1,5 +1,6 @@
 """Exported worlds: valid to the X3D schema and to Castle's parser, deterministic, escaped, reduced."""
 
+import gzip
 import math
 import re
 
@@ -32,7 +33,7 @@ def worlds(fig10, tmp_path_factory):
     files = {}
     for colors in ("baked", "live"):
         world = vrmlgen.build_world(scenario, result, colors=colors)
-        for ext in ("wrl", "x3d", "x3dv", "html", "xite.html"):
+        for ext in ("wrl", "x3d", "x3dv", "wrz", "x3dz", "x3dvz", "html", "xite.html"):
             files[colors, ext] = export(world, out / f"fig10_{colors}.{ext}")
         files[colors, "x3d33"] = out / f"fig10_{colors}_33.x3d"
         files[colors, "x3d33"].write_text(render(world, "w.x3d", version="3.3"))
@@ -46,10 +47,19 @@ def test_x3d_validates_against_the_web3d_schema(worlds, colors, ext):
 
 
 @pytest.mark.parametrize("colors", ["baked", "live"])
-@pytest.mark.parametrize("ext", ["wrl", "x3d", "x3dv"])
+@pytest.mark.parametrize("ext", ["wrl", "x3d", "x3dv", "wrz", "x3dz", "x3dvz"])
 def test_castle_parses_without_any_warning(worlds, colors, ext):
     code, stderr = castle_messages(worlds[colors, ext])
     assert (code, stderr) == (0, "")
+
+
+@pytest.mark.parametrize("ext", ["wrz", "x3dz", "x3dvz"])
+def test_gzip_formats_hold_their_encoding(worlds, ext, tmp_path):
+    packed = worlds["baked", ext].read_bytes()
+    assert packed[:2] == b"\x1f\x8b" and gzip.decompress(packed) == worlds["baked", ext[:-1].replace("wr", "wrl")].read_bytes()
+    broken = tmp_path / f"broken.{ext}"  # Castle reads what is inside: a broken world in it makes it speak
+    broken.write_bytes(gzip.compress(gzip.decompress(packed).replace(b"A1_POS", b"A1_PQS", 1)))
+    assert castle_messages(broken)[1] != ""
 
 
 def test_castle_reports_a_broken_world(tmp_path, worlds):
@@ -62,7 +72,7 @@ def test_castle_reports_a_broken_world(tmp_path, worlds):
 def test_same_input_same_bytes(fig10, worlds, tmp_path):
     scenario, result = fig10
     world = vrmlgen.build_world(scenario, result)
-    for ext in ("wrl", "x3d", "html", "xite.html"):
+    for ext in ("wrl", "x3d", "wrz", "x3dz", "html", "xite.html"):
         assert export(world, tmp_path / f"again.{ext}").read_bytes() == worlds["baked", ext].read_bytes()
 
 
@@ -177,8 +187,11 @@ def test_user_text_cannot_break_any_file(nasty, colors):
 
 
 def test_pages_without_scripting_bake_the_live_colours(fig10, worlds):
+    _, result = fig10
+    detecting = (result.spd_detect | result.ssd_detect).any(axis=0)  # an agent that never detects keeps its colour
+    assert detecting.sum() == 3
     page = html.fromstring(worlds["live", "html"].read_bytes())
-    assert not page.xpath("//script[not(@src)]//field") and len(page.xpath("//colorinterpolator")) == 4
+    assert not page.xpath("//script[not(@src)]//field") and len(page.xpath("//colorinterpolator")) == detecting.sum()
     routes = {(r.get("fromnode"), r.get("tonode")) for r in page.xpath("//route")}
     assert ("A1_COL", "A1_MAT") in routes and not [r for r in routes if "SCRIPT" in r[0] + r[1]]
     live = etree.parse(str(worlds["live", "x3d"]))
@@ -187,7 +200,7 @@ def test_pages_without_scripting_bake_the_live_colours(fig10, worlds):
 
 def test_unknown_ending_lists_the_known_ones(fig10, tmp_path):
     world = vrmlgen.build_world(*fig10)
-    with pytest.raises(ExportError, match=r"unknown file ending; known: \.wrl, \.x3d, \.x3dv, \.html, \.xite\.html"):
+    with pytest.raises(ExportError, match=r"unknown file ending; known: \.wrl, \.x3d, \.x3dv, \.wrz, \.x3dz, \.x3dvz, \.html, \.xite\.html"):
         export(world, tmp_path / "w.obj")
     assert not (tmp_path / "w.obj").exists()
 
@@ -199,7 +212,7 @@ def test_cli_export_writes_the_formats_and_reports_keys(tmp_path):
     assert sorted(p.name for p in out.iterdir()) == ["paper_fig10.html", "paper_fig10.wrl", "paper_fig10.x3d"]
     assert re.search(r"position keys: 6005 -> \d+", done.stdout)
     bad = run_cli("export", EXAMPLES / "paper_fig10.toml", "--out", tmp_path / "bad", "--format", "wrl,obj")
-    assert bad.returncode == 2 and bad.stderr == "vrmlgen: error: --format: expected some of wrl, x3d, x3dv, html, xite, got 'wrl,obj'\n"
+    assert bad.returncode == 2 and bad.stderr == "vrmlgen: error: --format: expected some of wrl, x3d, x3dv, wrz, x3dz, x3dvz, html, xite, got 'wrl,obj'\n"
     assert not (tmp_path / "bad").exists()
 
 

@@ -12,9 +12,11 @@ import subprocess
 import cv2
 import numpy as np
 import pytest
+from lxml import etree
 from scipy.spatial.transform import Rotation
 
 import vrmlgen
+from vrmlgen.scenario import from_dict
 from vrmlgen.world import framing
 from vrmlgen.writers import export
 
@@ -225,10 +227,12 @@ def page_shot(page_file, png):
 
 
 def ground_colour(image) -> np.ndarray:
-    """The commonest colour that is not the sky's (the ground, lit by the sun from above)."""
-    colours, counts = np.unique((image.reshape(-1, 3) * 255).round().astype(int) // 4, axis=0, return_counts=True)
-    order = np.argsort(-counts)
-    return colours[order[1]] * 4 / 255.0  # [0] is the sky
+    """The commonest colour of the image's middle (the ground the overview looks down on, lit by
+    the sun from above; the background's gradient lies round it)."""
+    h, w, _ = image.shape
+    middle = image[h // 3 : 2 * h // 3, w // 3 : 2 * w // 3]
+    colours, counts = np.unique((middle.reshape(-1, 3) * 255).round().astype(int) // 4, axis=0, return_counts=True)
+    return colours[np.argmax(counts)] * 4 / 255.0
 
 
 def test_the_three_viewers_agree_on_brightness(tmp_path):
@@ -245,19 +249,29 @@ def test_the_three_viewers_agree_on_brightness(tmp_path):
     assert max(brightness.values()) / min(brightness.values()) < 1.3, grounds
 
 
-def test_crowd_pages_draw_coarser_bodies_without_sensors_or_paths(tmp_path):
-    from lxml import html
-
-    def page(n):
+def test_crowds_share_light_bodies_and_draw_no_sensors_or_paths(tmp_path):
+    def world(n):
         agents = [{"name": f"A{k}", "start": [k * 1.5 - 200, 0.5, -5], "goal": [k * 1.5 - 200, 0.5, 5], "radius": 0.5,
                    "sensor_radius": 0.6} for k in range(n)]
-        scenario = vrmlgen.scenario.from_dict({"world": {"duration": 2.0, "ground": [400.0, 20.0]}, "agents": agents})
-        world = vrmlgen.build_world(scenario, vrmlgen.simulate(scenario))
-        return html.fromstring(export(world, tmp_path / f"w{n}.html").read_bytes()), export(world, tmp_path / f"w{n}.xite.html").read_text()
+        agents[1]["start"][0], agents[1]["goal"][0] = -199.0, -196.0  # 1 m from A0 (sensors of 0.6 m overlap), then away
+        scenario = from_dict({"world": {"duration": 2.0, "ground": [400.0, 20.0]}, "agents": agents})
+        return etree.parse(str(export(vrmlgen.build_world(scenario, vrmlgen.simulate(scenario)), tmp_path / f"w{n}.x3d")))
 
-    few, few_xite = page(3)
-    crowd, crowd_xite = page(250)
-    assert {s.get("subdivision") for s in crowd.xpath("//sphere")} == {"10 8"} and len(crowd.xpath("//sphere")) == 250  # bodies only
-    assert not [s for s in few.xpath("//sphere") if s.get("subdivision")] and len(few.xpath("//sphere")) == 6  # bodies and sensors
-    assert few.xpath("//shape[@def='A0_PATH']") and not crowd.xpath("//shape[@def='A0_PATH' or @def='A0_SENSOR']")
-    assert '"coarse": true' in crowd_xite and '"coarse": false' in few_xite
+    few, crowd = world(3), world(250)
+    # few: real spheres from one DEF'd Sphere (A0's and A1's own Shapes, A2's shared one); one sensor
+    # Shape for the three; a path each
+    assert [s.get("DEF") or s.get("USE") for s in few.xpath("//Shape/Sphere[not(@radius='0.6')]")] == ["BODY_SPHERE"] * 3
+    assert len(few.xpath("//Shape[@DEF='SENSOR']/Sphere[@radius='0.6']")) == 1 and len(few.xpath("//Transform/Shape[@USE='SENSOR']")) == 2
+    assert few.xpath("//Shape[@DEF='A0_PATH']")
+    # a crowd: one icosphere of 80 faces on the body's radius, no sensors, no paths
+    sphere = crowd.xpath("//IndexedFaceSet[@DEF='BODY_SPHERE']")
+    assert len(sphere) == 1 and len(crowd.xpath("//IndexedFaceSet[@USE='BODY_SPHERE']")) == 2 and not crowd.xpath("//Sphere")
+    points = np.array(sphere[0].find("Coordinate").get("point").replace(",", " ").split(), float).reshape(-1, 3)
+    assert len(sphere[0].get("coordIndex").split()) == 80 * 4 and np.linalg.norm(points, axis=1) == pytest.approx(0.5, abs=1e-4)
+    assert not crowd.xpath("//*[contains(@DEF, '_PATH') or contains(@DEF, 'SENSOR')]")
+    # the two that see each other change colour: Shapes of their own; the 248 others share one
+    assert {m.get("DEF") for m in crowd.xpath("//Material[@DEF]")} == {"A0_MAT", "A1_MAT"}
+    assert len(crowd.xpath("//Transform/Shape[@USE='BODY']")) == 247 and len(crowd.xpath("//ColorInterpolator")) == 2
+    # spheres do not turn; only the followed one keeps its heading, for the follow view
+    assert [r.get("DEF") for r in crowd.xpath("//OrientationInterpolator")] == ["A0_ROT"]
+    assert {(r.get("fromNode"), r.get("toNode")) for r in crowd.xpath("//ROUTE[@fromNode='A0_ROT']")} == {("A0_ROT", "A0_FOLLOW")}

@@ -321,6 +321,17 @@ def test_xite_agents_are_where_the_simulation_puts_them(outdir, world):
     assert checked == len(run["samples"]) * len(scenario.agents)
 
 
+@pytest.mark.parametrize("ending", [".wrz", ".x3dz", ".x3dvz"])
+def test_xite_plays_the_gzip_formats(outdir, ending):
+    scenario, result = simulated("paper_fig10")
+    path = export_world(outdir, "paper_fig10", "baked", ending)
+    run = run_probe("xite", path, "--origin", "start", "--at", "0.5,9.5,30", "--field", ",".join(f"{d}.translation" for d in agent_defs(scenario)))
+    assert_loaded(run, f"X_ITE {PACKAGES['x_ite']}")
+    assert_clean_console(run)
+    duration = float(result.times[-1])
+    assert check_positions(scenario, result, agent_defs(scenario), run["samples"], lambda s: world_time(s, duration)) == 3 * len(scenario.agents)
+
+
 @pytest.mark.parametrize("world", XITE_WORLDS, ids=XITE_IDS)
 def test_xite_agent_colours_follow_the_detections(outdir, world):
     """Baked: the step ColorInterpolators; live: the agents' sensor Scripts run by X_ITE."""
@@ -466,6 +477,19 @@ def test_self_contained_pages_need_no_network(outdir, tmp_path, ending):
     assert_clean_console(run)
     assert run["requests"]["mapped"] == [] and run["requests"]["aborted"] == [], run["requests"]
     assert run["autoplay"]["after"] > run["autoplay"]["before"]
+
+
+def test_self_contained_pages_opened_from_the_disk(tmp_path):
+    """file://: the X3DOM page plays; the X_ITE page, whose components browsers refuse to load
+    from the disk, says so and what to do instead."""
+    scenario, result = simulated("paper_fig10")
+    world = build_world(scenario, result)
+    x3dom = run_probe("page", export(world, tmp_path / "w.html", self_contained=True), "--disk", "--field", "A1.translation", "--at", "9.5")
+    assert_loaded(x3dom, VIEWER_OF[".html"])
+    assert_clean_console(x3dom)
+    check_positions(scenario, result, ["A1"], x3dom["samples"], lambda s: s["playerTime"])
+    xite = run_probe("page", export(world, tmp_path / "w.xite.html", self_contained=True), "--disk", "--timeout", "15")
+    assert not xite["loaded"] and "opened from the disk" in xite.get("errorNote", "") and "python -m http.server" in xite["errorNote"], xite
 
 
 @pytest.mark.parametrize("ending", [".html", ".xite.html"])

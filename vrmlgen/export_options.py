@@ -18,7 +18,7 @@ class ExportOptions:
     loop: bool = True
     sensors: bool | None = None  # None: drawn below CROWD_AGENTS agents
     paths: bool | None = None
-    position_tolerance: float = 1e-3
+    position_tolerance: float | None = None  # None: 1 mm, 1 cm from CROWD_AGENTS agents
     heading_tolerance: float = 0.5
     x3d_version: str = "4.0"
     x3dom_js: str | None = None
@@ -33,6 +33,6 @@ class ExportOptions:
         """`{file name: text}` of every format, and `{path: bytes}` of what the pages need beside
         them (a self-contained X_ITE page's runtime, under `x_ite/`)."""
         page = {k: v for k, v in (("js_url", self.x3dom_js), ("css_url", self.x3dom_css)) if v} | {"self_contained": self.self_contained}
-        options = {"x3d": {"version": self.x3d_version}, "x3dv": {"version": self.x3d_version}, "html": page,
-                   "xite": {"self_contained": self.self_contained}}
+        version = {"version": self.x3d_version}
+        options = {"x3d": version, "x3dv": version, "x3dz": version, "x3dvz": version, "html": page, "xite": {"self_contained": self.self_contained}}
         return {name: data for f in self.formats for name, data in files(world, f, f"{stem}{FORMATS[f]}", **options.get(f, {})).items()}

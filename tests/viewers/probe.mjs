@@ -31,6 +31,7 @@
 //   (page) a page that shows its #vrmlgen-error note (its viewer did not load) ends the wait:
 //   the JSON has "errorNote", its text
 //   --timeout S          load timeout [default 60]
+//   --disk               (page) open the page from the disk (file://) instead of the server
 //
 // Network: a static server on 127.0.0.1 (ephemeral port) serves the file's directory under
 // /world/. Every request that is not to that server is aborted, except that x3dom.js / x3dom.css
@@ -62,11 +63,12 @@ const version = (pkg) => JSON.parse(fs.readFileSync(path.join(MODULES, pkg, 'pac
 // ---------------------------------------------------------------- arguments
 function parse(argv) {
   const o = { mode: argv[0], file: argv[1], at: [], field: [], slider: [], click: [], clock: 'CLOCK', origin: 'load',
-    screenshot: null, size: '480x360', window: '1100x800', resize: null, timeout: 60 };
+    screenshot: null, size: '480x360', window: '1100x800', resize: null, timeout: 60, disk: false };
   const lists = new Set(['at', 'field', 'slider', 'click']);
   for (let i = 2; i < argv.length; i++) {
     const m = /^--([a-z]+)(?:=(.*))?$/s.exec(argv[i]);
     if (!m || !(m[1] in o) || m[1] === 'mode' || m[1] === 'file') throw new Error(`unknown argument ${argv[i]}`);
+    if (m[1] === 'disk') { o.disk = true; continue; }
     const v = m[2] !== undefined ? m[2] : argv[++i];
     if (v === undefined) throw new Error(`${argv[i - 1]} needs a value`);
     if (lists.has(m[1])) o[m[1]].push(...v.split(',').filter((s) => s !== ''));
@@ -115,7 +117,7 @@ async function launch(viewport, requests, messages) {
   await context.route(() => true, async (route) => {
     const url = route.request().url();
     const u = new URL(url);
-    if (u.hostname === '127.0.0.1') { requests.local.push(u.pathname); return route.continue(); }
+    if (u.hostname === '127.0.0.1' || u.protocol === 'file:') { requests.local.push(u.pathname); return route.continue(); }
     let m;
     if ((m = /\/x3dom\.(js|css)$/.exec(u.pathname))) {
       const bad = wrongVersion(url, 'x3dom', version('x3dom'));
@@ -281,7 +283,8 @@ async function probePage(o, page, base, result, messages) {
       document.head.appendChild(s);
     });
   });
-  await page.goto(`${base}/world/${encodeURIComponent(path.basename(o.file))}`, { waitUntil: 'load', timeout: o.timeout * 1000 });
+  const url = o.disk ? `file://${o.file}` : `${base}/world/${encodeURIComponent(path.basename(o.file))}`;
+  await page.goto(url, { waitUntil: 'load', timeout: o.timeout * 1000 });
   const defs = [...new Set(o.field.map((s) => s.split('.')[0]))];
   const deadline = Date.now() + o.timeout * 1000;
   let state, firstPageError = null;

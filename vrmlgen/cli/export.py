@@ -23,14 +23,16 @@ def add_command(commands) -> None:
 
 def add_export_options(parser) -> None:
     """The world options of `vrmlgen export`, shared by `batch` and `sweep`."""
-    parser.add_argument("--format", default="wrl,x3d,html", help="comma-separated: wrl, x3d, x3dv (ClassicVRML), html (X3DOM page), xite (X_ITE page)")
+    parser.add_argument("--format", default="wrl,x3d,html", help="comma-separated: wrl, x3d, x3dv (ClassicVRML); wrz, x3dz, x3dvz (the same gzip-compressed); "
+                                                                  "html (X3DOM page), xite (X_ITE page)")
     parser.add_argument("--colors", choices=("baked", "live"), help="colour response: precomputed, or live Script nodes (default: the scenario's)")
     parser.add_argument("--no-loop", dest="loop", action="store_false", help="play the run once instead of looping")
     parser.add_argument("--sensors", action=argparse.BooleanOptionalAction, default=None,
                         help=f"draw the sensor spheres (default: below {CROWD_AGENTS} agents)")
     parser.add_argument("--paths", action=argparse.BooleanOptionalAction, default=None,
                         help=f"draw the trajectories (default: below {CROWD_AGENTS} agents)")
-    parser.add_argument("--tolerance", type=float, default=1e-3, metavar="M", help="keyframe tolerance for positions (default 0.001 m; 0 keeps every frame)")
+    parser.add_argument("--tolerance", type=float, default=None, metavar="M",
+                        help=f"keyframe tolerance for positions (default 0.001 m, 0.01 m from {CROWD_AGENTS} agents; 0 keeps every frame)")
     parser.add_argument("--heading-tolerance", type=float, default=0.5, metavar="DEG", help="keyframe tolerance for headings (default 0.5 degrees)")
     parser.add_argument("--x3d-version", choices=("4.0", "3.3"), default="4.0")
     parser.add_argument("--x3dom-js", default=None, metavar="URL", help="X3DOM script for the .html page (default x3dom.org; a local file with --self-contained)")
@@ -48,7 +50,7 @@ def export_options(args):
     formats = tuple(dict.fromkeys(f.strip() for f in args.format.split(",") if f.strip()))
     if not formats or any(f not in FORMATS for f in formats):
         raise ExportError(f"--format: expected some of {', '.join(FORMATS)}, got {args.format!r}")
-    if not (0 <= args.tolerance < float("inf") and 0 <= args.heading_tolerance < float("inf")):
+    if not (0 <= (args.tolerance or 0) < float("inf") and 0 <= args.heading_tolerance < float("inf")):
         raise ExportError("--tolerance and --heading-tolerance: expected finite numbers of at least 0")
     return ExportOptions(formats=formats, colors=args.colors, loop=args.loop, sensors=args.sensors, paths=args.paths,
                          position_tolerance=args.tolerance, heading_tolerance=args.heading_tolerance, x3d_version=args.x3d_version,

@@ -16,7 +16,7 @@ from ..scenario.model import (Agent, BoxObstacle, CylinderObstacle, MeshObstacle
 from ..sim.obstacles import bound_of, center_of
 from ..sim.result import SimResult
 from . import animate, framing, palette, scripts
-from .model import CROWD_AGENTS, Node, Route, World
+from .model import CROWD_AGENTS, Node, Route, Shared, World
 from .names import Namer
 
 GLOBAL_NAMES = ("CLOCK", "CLOCK_START", "TICK", "VP_OVERVIEW", "VP_TOP", "VP_FOLLOW", "GROUND", "WORLD_INFO", "NAV", "SCENE", "SUN", "SKY_LIGHT")
@@ -24,36 +24,51 @@ GLOBAL_NAMES = ("CLOCK", "CLOCK_START", "TICK", "VP_OVERVIEW", "VP_TOP", "VP_FOL
 # every face gets some light whichever way it turns (no headlight, so faces seen edge-on are not black)
 SUN = {"direction": (-0.35, -1.0, -0.5), "intensity": 0.8, "ambientIntensity": 0.25, "color": (1.0, 0.97, 0.9)}
 SKY_LIGHT = {"direction": (0.45, -0.35, 0.6), "intensity": 0.35, "ambientIntensity": 0.0, "color": (0.85, 0.9, 1.0)}
+# a sky from blue overhead to pale at the horizon, and beyond the ground's edge a haze that greys
+# downwards (its horizon colour just above the horizon: at exactly 90 degrees X_ITE leaves gaps)
+BACKGROUND = {"skyColor": [(0.33, 0.53, 0.82), (0.78, 0.86, 0.95)], "skyAngle": [math.pi / 2],
+              "groundColor": [(0.6, 0.66, 0.72), (0.78, 0.86, 0.95)], "groundAngle": [1.5]}
 CREASE_ANGLE = 0.5  # rad (29 degrees)
+POSITION_TOLERANCE, CROWD_POSITION_TOLERANCE = 1e-3, 1e-2  # m: keyframe tolerance of small worlds and of crowds
+CROWD_BODY = {"subdivisions": 1, "sections": 12}  # a crowd's spheres: icospheres of 80 faces; cylinders: 12-sided prisms
 PATH_LIFT = 0.02  # m: trajectories drawn at least this far above the ground's top face
 
 
 def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = None, loop: bool = True,
-                sensors: bool | None = None, paths: bool | None = None, position_tolerance: float = 1e-3,
+                sensors: bool | None = None, paths: bool | None = None, position_tolerance: float | None = None,
                 heading_tolerance: float = 0.5, follow: str | None = None) -> World:
     """The World of a simulated scenario.
 
     colors: "baked" (step ColorInterpolators, every viewer) or "live" (a sphere-sensor Script per
     agent, viewers that run scripts); default the scenario's `response.mode`.
     position_tolerance (m) and heading_tolerance (degrees) bound the keyframe reduction (0 keeps
-    every frame); sensors and paths draw the sensor spheres and the trajectories (default: below
-    CROWD_AGENTS agents).
+    every frame; default POSITION_TOLERANCE); sensors and paths draw the sensor spheres and the
+    trajectories (default: below CROWD_AGENTS agents).
+
+    A crowd (CROWD_AGENTS or more) is drawn for software-rendered pages: keyframes within
+    CROWD_POSITION_TOLERANCE, low-polygon bodies, and spheres that do not turn (only the followed
+    one keeps its heading, for the follow view).
     """
     colors = colors or scenario.response.mode
-    small = len(scenario.agents) < CROWD_AGENTS
-    sensors, paths = small if sensors is None else sensors, small if paths is None else paths
+    crowd = len(scenario.agents) >= CROWD_AGENTS
+    sensors, paths = not crowd if sensors is None else sensors, not crowd if paths is None else paths
+    if position_tolerance is None:
+        position_tolerance = CROWD_POSITION_TOLERANCE if crowd else POSITION_TOLERANCE
     namer = Namer(GLOBAL_NAMES)
     agent_defs = [namer.base(a.name) for a in scenario.agents]
     obstacle_defs = [namer.base(o.name) for o in scenario.obstacles]
+    shared = Shared(namer)  # bodies and sensors of the same shape drawn from one geometry
     times, duration = result.times, float(result.times[-1])
     routes: list[Route] = []
     stats = {"position_keys": [0, 0], "heading_keys": [0, 0], "color_keys": [0, 0]}
 
-    def animate_field(interpolator: str, def_: str, keys: animate.Keys, target: str, target_field: str, stat: str, into=routes):
+    def animate_field(interpolator: str, def_: str, keys: animate.Keys, target: str | None, target_field: str, stat: str, into=routes):
+        """The interpolator `def_` driven by CLOCK and routed to `target` (if any)."""
         stats[stat][0] += len(times)
         stats[stat][1] += len(keys.key)
         into.append(Route("CLOCK", "fraction_changed", def_, "set_fraction"))
-        into.append(Route(def_, "value_changed", target, target_field))
+        if target:
+            into.append(Route(def_, "value_changed", target, target_field))
         return Node(interpolator, def_, key=keys.key, keyValue=keys.value)
 
     nodes = _environment(scenario, result)
@@ -72,17 +87,24 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
     states = np.where(result.spd_detect, 1, np.where(result.ssd_detect, 2, 0))  # SPD's colour first
     all_pos_keys = animate.position_keys(times, result.positions, position_tolerance)
     all_rot_keys = animate.heading_keys(times, result.headings, math.radians(heading_tolerance))
+    followed = [a.name for a in scenario.agents].index(follow) if follow else 0
     for a, (agent, def_) in enumerate(zip(scenario.agents, agent_defs)):
         pos_keys, rot = all_pos_keys[a], all_rot_keys[a]
-        scene.append(_agent_node(agent, def_, sensors, scenario.world.ground_level))
+        turns = not (crowd and agent.shape == "sphere")  # a sphere's turning is not seen
+        changes = bool(np.any(states[:, a] != states[0, a]))
+        own = changes or colors == "live" or not crowd  # a Material of its own: for interpolators, scripts, or a user's routes
+        body = _body(agent, def_, scenario.world.ground_level, shared, crowd, colours[states[0, a], a], own)
+        scene.append(_agent_node(agent, def_, body, turns, sensors, shared))
         scene.append(animate_field("PositionInterpolator", f"{def_}_POS", pos_keys, def_, "set_translation", "position_keys"))
-        rot = animate.Keys(rot.key, np.column_stack([np.zeros_like(rot.value), np.ones_like(rot.value), np.zeros_like(rot.value), rot.value]))
-        scene.append(animate_field("OrientationInterpolator", f"{def_}_ROT", rot, f"{def_}_BODY", "set_rotation", "heading_keys"))
-        col = animate.step_keys(times, states[:, a], colours[:, a])
-        if colors == "baked":
-            scene.append(animate_field("ColorInterpolator", f"{def_}_COL", col, f"{def_}_MAT", "set_diffuseColor", "color_keys"))
-        else:
-            stand_in_nodes.append(animate_field("ColorInterpolator", f"{def_}_COL", col, f"{def_}_MAT", "set_diffuseColor", "color_keys", stand_in_routes))
+        if turns or a == followed:
+            rot = animate.Keys(rot.key, np.column_stack([np.zeros_like(rot.value), np.ones_like(rot.value), np.zeros_like(rot.value), rot.value]))
+            scene.append(animate_field("OrientationInterpolator", f"{def_}_ROT", rot, f"{def_}_BODY" if turns else None, "set_rotation", "heading_keys"))
+        if changes:  # a colour that never changes is the Material's own
+            col = animate.step_keys(times, states[:, a], colours[:, a])
+            if colors == "baked":
+                scene.append(animate_field("ColorInterpolator", f"{def_}_COL", col, f"{def_}_MAT", "set_diffuseColor", "color_keys"))
+            else:
+                stand_in_nodes.append(animate_field("ColorInterpolator", f"{def_}_COL", col, f"{def_}_MAT", "set_diffuseColor", "color_keys", stand_in_routes))
         if paths:
             lifted = pos_keys.value.copy()
             lifted[:, 1] = np.maximum(lifted[:, 1], scenario.world.ground_level + PATH_LIFT)
@@ -95,7 +117,6 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
             live.append(script)
             routes += script_routes
 
-    followed = [a.name for a in scenario.agents].index(follow) if follow else 0
     first, agent = agent_defs[followed], scenario.agents[followed]
     position, orientation = framing.follow(agent.radius)
     scene.append(Node("Transform", f"{first}_FOLLOW", translation=agent.start, rotation=(0.0, 1.0, 0.0, float(result.headings[0, followed])), children=[
@@ -156,7 +177,7 @@ def _environment(scenario: Scenario, result: SimResult) -> list:
     return [
         Node("WorldInfo", "WORLD_INFO", title=scenario.name, info=[f"generator: vrmlgen {__version__}", "simulated with SPD/SSD detection and repulsive fields"]),
         Node("NavigationInfo", "NAV", type=["EXAMINE", "ANY"], speed=max(1.0, float(np.linalg.norm(high - low)) / 20), headlight=False),
-        Node("Background", skyColor=[(0.62, 0.75, 0.9)], groundColor=[(0.62, 0.75, 0.9)]),
+        Node("Background", **BACKGROUND),
         Node("DirectionalLight", "SUN", **_light(SUN)),
         Node("DirectionalLight", "SKY_LIGHT", **_light(SKY_LIGHT)),
         Node("Viewpoint", "VP_OVERVIEW", description="Overview", position=over_position, orientation=over_orientation, fieldOfView=framing.FIELD_OF_VIEW),
@@ -183,24 +204,40 @@ def _foot(agent: Agent, ground_level: float) -> float:
     return max(agent.start[1] - agent.radius, ground_level)
 
 
-def _agent_node(agent: Agent, def_: str, sensors: bool, ground_level: float) -> Node:
+def _body(agent: Agent, def_: str, ground_level: float, shared: Shared, crowd: bool, color, own: bool) -> Node:
+    """The agent's Shape in `color` (a mesh's in a Transform that puts its lowest point on the
+    foot). Agents of the same shape and size share its geometry; unless the Shape is its `own`,
+    agents of the same colour too share the whole Shape."""
     if agent.shape == "mesh":
         mesh = agent.loaded_mesh
-        s = agent.radius / mesh.radius
-        foot = _foot(agent, ground_level) - agent.start[1] - s * float(mesh.vertices[:, 1].min())  # its lowest point on its foot
-        body = Node("Transform", translation=(0.0, foot, 0.0), scale=(s, s, s),
-                    children=[_mesh_shape(f"{def_}_SHAPE", mesh, _appearance(f"{def_}_MAT", agent.color))])
+        key, name, make = ("mesh", id(mesh)), "BODY_MESH", lambda d: _mesh_geometry(d, mesh)
+    elif agent.shape == "cylinder":
+        height = agent.height or agent.radius * math.sqrt(2)
+        radius = math.sqrt(agent.radius**2 - (height / 2) ** 2)
+        key, name, make = ("cylinder", radius, height), "BODY_CYLINDER", lambda d: (
+            _low_poly(d, _primitives().cylinder(radius, height, sections=CROWD_BODY["sections"])) if crowd
+            else Node("Cylinder", d, radius=radius, height=height))
     else:
-        if agent.shape == "cylinder":
-            height = agent.height or agent.radius * math.sqrt(2)
-            geometry = Node("Cylinder", radius=math.sqrt(agent.radius**2 - (height / 2) ** 2), height=height)
-        else:
-            geometry = Node("Sphere", radius=agent.radius)
-        body = Node("Shape", f"{def_}_SHAPE", appearance=_appearance(f"{def_}_MAT", agent.color), geometry=geometry)
-    children = [Node("Transform", f"{def_}_BODY", children=[body])]
-    if sensors:
-        children.append(Node("Shape", f"{def_}_SENSOR", appearance=_appearance(None, agent.color, transparency=0.85),
-                             geometry=Node("Sphere", radius=agent.sensor_radius)))
+        key, name, make = ("sphere", agent.radius), "BODY_SPHERE", lambda d: (
+            _low_poly(d, _primitives().icosphere(CROWD_BODY["subdivisions"], agent.radius)) if crowd
+            else Node("Sphere", d, radius=agent.radius))
+    if own:
+        shape = Node("Shape", f"{def_}_SHAPE", appearance=_appearance(f"{def_}_MAT", color), geometry=shared.get(key, name, make))
+    else:
+        shape = shared.get((key, tuple(color)), "BODY", lambda d: Node("Shape", d, appearance=_appearance(None, color), geometry=shared.get(key, name, make)))
+    if agent.shape != "mesh":
+        return shape
+    s = agent.radius / mesh.radius
+    foot = _foot(agent, ground_level) - agent.start[1] - s * float(mesh.vertices[:, 1].min())  # its lowest point on its foot
+    return Node("Transform", translation=(0.0, foot, 0.0), scale=(s, s, s), children=[shape])
+
+
+def _agent_node(agent: Agent, def_: str, body: Node, turns: bool, sensors: bool, shared: Shared) -> Node:
+    """The agent's Transform: its body (in a Transform that turns it, if it turns) and sensor."""
+    children = [Node("Transform", f"{def_}_BODY", children=[body]) if turns else body]
+    if sensors:  # one Shape for every sensor of the same size and colour
+        children.append(shared.get(("sensor", agent.sensor_radius, tuple(agent.color)), "SENSOR", lambda d: Node(
+            "Shape", d, appearance=_appearance(None, agent.color, transparency=0.85), geometry=Node("Sphere", radius=agent.sensor_radius))))
     return Node("Transform", def_, translation=agent.start, children=children)
 
 
@@ -222,16 +259,32 @@ def _obstacle_node(obstacle, def_: str) -> Node:
     else:
         assert isinstance(obstacle, MeshObstacle)
         rotation = (0.0, 1.0, 0.0, obstacle.yaw)
-        shape = Node("Transform", scale=(obstacle.scale,) * 3, children=[_mesh_shape(f"{def_}_SHAPE", obstacle.loaded_mesh, appearance)])
+        shape = Node("Transform", scale=(obstacle.scale,) * 3, children=[
+            Node("Shape", f"{def_}_SHAPE", appearance=appearance, geometry=_mesh_geometry(None, obstacle.loaded_mesh))])
     return Node("Transform", def_, translation=tuple(center_of(obstacle)), rotation=rotation, children=[shape])
 
 
-def _mesh_shape(def_: str, mesh, appearance) -> Node:
+def _mesh_geometry(def_: str | None, mesh) -> Node:
     """The mesh's triangles; the viewer computes the normals, smooth across edges flatter than
     CREASE_ANGLE and sharp at the others, so flat faces stay flat."""
-    index = np.column_stack([mesh.faces, np.full(len(mesh.faces), -1)])
-    return Node("Shape", def_, appearance=appearance, geometry=Node(
-        "IndexedFaceSet", coordIndex=index, solid=False, creaseAngle=CREASE_ANGLE, coord=Node("Coordinate", point=mesh.vertices)))
+    return Node("IndexedFaceSet", def_, coordIndex=_face_index(mesh.faces), solid=False, creaseAngle=CREASE_ANGLE,
+                coord=Node("Coordinate", point=mesh.vertices))
+
+
+def _low_poly(def_: str, mesh) -> Node:
+    """A crowd's closed body (a trimesh): smooth but for its rims (a cylinder's caps)."""
+    return Node("IndexedFaceSet", def_, coordIndex=_face_index(mesh.faces), creaseAngle=1.0, coord=Node("Coordinate", point=mesh.vertices))
+
+
+def _face_index(faces) -> np.ndarray:
+    return np.column_stack([faces, np.full(len(faces), -1)])
+
+
+def _primitives():
+    """trimesh's primitives, imported when a crowd needs them."""
+    import trimesh.creation
+
+    return trimesh.creation
 
 
 def _path_node(def_: str, points, color) -> Node:

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 from .types import FIELD_TYPES
 
-CROWD_AGENTS = 200  # from this many agents a world is a crowd: no sensor spheres or paths unless asked, coarser bodies in the pages
+CROWD_AGENTS = 200  # from this many agents a world is a crowd: no sensor spheres or paths unless asked, lighter bodies
 
 
 @dataclass(frozen=True)
@@ -33,10 +33,31 @@ class Node:
         for name, value in fields.items():
             if value is None:
                 continue
-            if isinstance(value, (Node, Script, Value)) or (isinstance(value, list) and value and all(isinstance(v, (Node, Script)) for v in value)):
+            if isinstance(value, (Node, Use, Script, Value)) or (isinstance(value, list) and value and all(isinstance(v, (Node, Use, Script)) for v in value)):
                 self.fields[name] = value
             else:
                 self.fields[name] = Value(FIELD_TYPES[self.type, name], value)
+
+
+@dataclass(frozen=True, eq=False)
+class Use:
+    """Another instance of a DEF'd node (`USE NAME`): the node itself is written once, before."""
+
+    node: Node
+
+
+class Shared:
+    """Nodes shared through DEF/USE: the first `get` of a key makes the node with a fresh DEF name,
+    later ones return a Use of it."""
+
+    def __init__(self, namer):
+        self.namer, self.nodes = namer, {}
+
+    def get(self, key, name: str, make) -> Node | Use:
+        if key in self.nodes:
+            return Use(self.nodes[key])
+        self.nodes[key] = node = make(self.namer.base(name))
+        return node
 
 
 @dataclass(frozen=True)

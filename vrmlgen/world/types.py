@@ -8,6 +8,8 @@ FIELD_TYPES = {
     ("NavigationInfo", "headlight"): "SFBool",
     ("Background", "skyColor"): "MFColor",
     ("Background", "groundColor"): "MFColor",
+    ("Background", "skyAngle"): "MFFloat",
+    ("Background", "groundAngle"): "MFFloat",
     ("Viewpoint", "description"): "SFString",
     ("Viewpoint", "position"): "SFVec3f",
     ("Viewpoint", "orientation"): "SFRotation",

@@ -1,16 +1,20 @@
-"""Writers by format (`wrl`, `x3d`, `x3dv`, `html`, `xite`); `export(world, path)` picks one by the
-file's ending, and an unknown ending lists the known ones."""
+"""Writers by format (`wrl`, `x3d`, `x3dv`, their gzip-compressed `wrz`, `x3dz`, `x3dvz`, and the
+pages `html`, `xite`); `export(world, path)` picks one by the file's ending, and an unknown ending
+lists the known ones."""
 
 from __future__ import annotations
 
+import gzip
 from pathlib import Path
 
 from ..atomic import write_files
 from ..errors import ExportError
 from . import html, vrml, x3d
 
-FORMATS = {"wrl": ".wrl", "x3d": ".x3d", "x3dv": ".x3dv", "html": ".html", "xite": ".xite.html"}
+FORMATS = {"wrl": ".wrl", "x3d": ".x3d", "x3dv": ".x3dv", "wrz": ".wrz", "x3dz": ".x3dz", "x3dvz": ".x3dvz", "html": ".html",
+           "xite": ".xite.html"}
 WRITERS = {"wrl": vrml.document, "x3d": x3d.document, "x3dv": vrml.classic, "html": html.x3dom_page, "xite": html.xite_page}
+GZIPPED = {"wrz": "wrl", "x3dz": "x3d", "x3dvz": "x3dv"}  # a format and the encoding it compresses
 
 
 def format_of(path) -> str:
@@ -23,8 +27,9 @@ def format_of(path) -> str:
 
 
 def render_as(world, fmt: str, path=None, **options) -> str:
-    """The text of `world` in format `fmt` (a page's relative links are taken from `path`)."""
-    return WRITERS[fmt](world, None if path is None else Path(path), **options)
+    """The text of `world` in format `fmt` (of a gzip format: the text it compresses; a page's
+    relative links are taken from `path`)."""
+    return WRITERS[GZIPPED.get(fmt, fmt)](world, None if path is None else Path(path), **options)
 
 
 def render(world, path, **options) -> str:
@@ -33,10 +38,14 @@ def render(world, path, **options) -> str:
 
 
 def files(world, fmt: str, name: str, **options) -> dict[str, str | bytes]:
-    """`{name: text}` of `world` in format `fmt`, and `{path beside it: bytes}` of the files the
-    page needs there (a self-contained X_ITE page's runtime)."""
+    """`{name: text}` of `world` in format `fmt` (bytes for a gzip format: the same input, the same
+    bytes), and `{path beside it: bytes}` of the files the page needs there (a self-contained
+    X_ITE page's runtime)."""
     beside = Path(name).parent
-    return {name: render_as(world, fmt, name, **options)} | {
+    document = render_as(world, fmt, name, **options)
+    if fmt in GZIPPED:
+        document = gzip.compress(document.encode("utf-8"), compresslevel=6, mtime=0)
+    return {name: document} | {
         (beside / relative).as_posix(): data for relative, data in html.companions(fmt, **options).items()}
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -13,7 +14,8 @@ from .scene import prepare
 X3DOM_JS = "https://www.x3dom.org/download/1.8.3/x3dom.js"
 X3DOM_CSS = "https://www.x3dom.org/download/1.8.3/x3dom.css"
 X_ITE_JS = "https://cdn.jsdelivr.net/npm/x_ite@15.0.1/dist/x_ite.min.js"
-X3DOM_COARSE = {"Sphere": ("subdivision", "10 8"), "Cylinder": ("subdivision", "12")}  # X3DOM's own fields (24 24, 32)
+FROM_DISK = ("This page was opened from the disk, where browsers do not let X_ITE load its components from x_ite/ beside it. "
+             "Serve the folder (python -m http.server) and open it from there, or open the X3DOM page (.html), which works from the disk.")
 
 
 def x3dom_page(world, path=None, *, js_url: str | None = None, css_url: str | None = None, self_contained: bool = False,
@@ -24,18 +26,17 @@ def x3dom_page(world, path=None, *, js_url: str | None = None, css_url: str | No
     `max_width` pixels. X3DOM comes from `js_url` and `css_url` (default: x3dom.org);
     `self_contained` inlines them instead (local files; default: the copies packaged with
     vrmlgen), so that the page works offline."""
-    plain = world.without_scripts()
+    plain, driven = _played(world.without_scripts())
     js_inline = css_inline = None
     if self_contained:
         js_inline = text.script_text(_read(js_url or runtimes.X3DOM_JS))
         css_inline = _read(css_url or runtimes.X3DOM_CSS).replace("</style", "<\\/style")
     js_url, css_url = js_url or X3DOM_JS, css_url or X3DOM_CSS
-    nodes = prepare(plain.nodes, "x3d")
     return render("page_x3dom.html", title=text.html_text(world.title), generator=text.html_text(world.meta["generator"]),
                   js_url=text.html_text(js_url), css_url=text.html_text(css_url), js_inline=js_inline, css_inline=css_inline,
-                  missing=_missing("X3DOM", js_url), nodes=_coarse(nodes) if world.crowd else nodes,
-                  routes=plain.routes, width=width, height=height,
-                  max_width=max_width, options=_options(world), interpolators=json.dumps(_driven(plain)))
+                  missing=_missing("X3DOM", js_url), nodes=prepare(plain.nodes, "x3d"),
+                  routes=plain.routes, width=width, height=height, crowd=world.crowd,
+                  max_width=max_width, options=_options(world), interpolators=json.dumps(driven))
 
 
 def xite_page(world, path=None, *, js_url: str | None = None, self_contained: bool = False, width: int = 960, height: int = 600,
@@ -45,9 +46,11 @@ def xite_page(world, path=None, *, js_url: str | None = None, self_contained: bo
     takes it from the folder `x_ite/` beside the page, where `companions` puts the packaged copy
     (served from any local web server, the page works offline)."""
     js_url = runtimes.X_ITE_SCRIPT if self_contained else js_url or X_ITE_JS
+    played, driven = _played(world)
     return render("page_xite.html", title=text.html_text(world.title), generator=text.html_text(world.meta["generator"]),
-                  js_url=text.html_text(js_url), document=text.script_text(json.dumps(x3d.document(world))), missing=_missing("X_ITE", js_url),
-                  width=width, height=height, max_width=max_width, interpolators=json.dumps(_driven(world)), options=_options(world))
+                  js_url=text.html_text(js_url), document=text.script_text(json.dumps(x3d.document(played))), missing=_missing("X_ITE", js_url),
+                  beside=json.dumps(self_contained), from_disk=text.script_text(json.dumps(FROM_DISK)),
+                  width=width, height=height, max_width=max_width, interpolators=json.dumps(driven), options=_options(world))
 
 
 def notebook_frame(world) -> str:
@@ -57,26 +60,17 @@ def notebook_frame(world) -> str:
 
 
 def _options(world) -> str:
-    """The player's options; `coarse`: X_ITE draws its primitives with fewer triangles."""
+    """The player's options; `crowd`: the X_ITE page draws without multisampling."""
     loop = next(n.fields["loop"].data for n in world.nodes if getattr(n, "DEF", None) == "CLOCK")
-    return json.dumps({"duration": world.duration, "loop": bool(loop), "coarse": world.crowd})
+    return json.dumps({"duration": world.duration, "loop": bool(loop), "crowd": world.crowd})
 
 
-def _coarse(items: list[dict]) -> list[dict]:
-    """Prepared nodes with X3DOM's subdivision fields set lower on spheres and cylinders (1000
-    spheres of 24 x 24 take 45 s to load with software GL, of 10 x 8 16 s)."""
-    for item in items:
-        if item["type"] in X3DOM_COARSE:
-            item["attrs"].append(X3DOM_COARSE[item["type"]])
-        for _, children in item["children"]:
-            _coarse(children)
-    return items
-
-
-def _driven(world) -> list[str]:
-    """The interpolators the run's CLOCK drives: the player drives them instead (not, say, an
-    anchor's own clock)."""
-    return sorted({r.to_node for r in world.routes if (r.from_node, r.from_field, r.to_field) == ("CLOCK", "fraction_changed", "set_fraction")})
+def _played(world) -> tuple:
+    """The world as a page plays it, and the interpolators its player drives: those the run's CLOCK
+    drove (not, say, an anchor's own clock), without their routes from CLOCK (a thousand routes
+    from one field cost X_ITE seconds to load)."""
+    driven = {r for r in world.routes if (r.from_node, r.from_field, r.to_field) == ("CLOCK", "fraction_changed", "set_fraction")}
+    return dataclasses.replace(world, routes=[r for r in world.routes if r not in driven]), sorted({r.to_node for r in driven})
 
 
 def companions(fmt: str, **options) -> dict[str, bytes]:

@@ -4,14 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..world.model import Node, Script
+from ..world.model import Node, Script, Use
 from . import text
 
 VRML_ACCESS = {"initializeOnly": "field", "inputOnly": "eventIn", "outputOnly": "eventOut", "inputOutput": "exposedField"}
 
 
 def prepare(nodes, encoding: str) -> list[dict]:
-    """Nodes as dicts: type, DEF, `attrs` [(field, text)], `children` [(field, [dicts])], `script`.
+    """Nodes as dicts: type, DEF, `attrs` [(field, text)], `children` [(field, [dicts])], `script`;
+    a Use as its node's type and `USE` name.
 
     encoding: "vrml" (VRML97), "x3dv" (X3D ClassicVRML: VRML syntax, X3D words) or "x3d" (XML)."""
     memo: dict = {}
@@ -19,6 +20,8 @@ def prepare(nodes, encoding: str) -> list[dict]:
 
 
 def _item(node, encoding, memo) -> dict:
+    if isinstance(node, Use):
+        return {"type": node.node.type, "USE": node.node.DEF}
     if isinstance(node, Script):
         body = ("javascript:" if encoding == "vrml" else "ecmascript:") + "\n" + node.source
         fields = [{"access": VRML_ACCESS[f.access] if encoding == "vrml" else f.access, "type": f.type, "name": f.name,
@@ -27,7 +30,7 @@ def _item(node, encoding, memo) -> dict:
         return {"type": "Script", "DEF": node.DEF, "attrs": [], "children": [], "script": {"fields": fields, "source": source}}
     attrs, children = [], []
     for name, value in node.fields.items():
-        if isinstance(value, Node):
+        if isinstance(value, (Node, Use)):
             children.append((name, [_item(value, encoding, memo)]))
         elif isinstance(value, list):
             children.append((name, [_item(v, encoding, memo) for v in value]))
