@@ -1,5 +1,6 @@
 // vrmlgen sphere sensor of {{ agent }}: SPD against boxes and planes, SSD against spheres,
-// cylinders and other agents, as in the simulation; drives the agent's colour.
+// cylinders and other agents, as in the simulation; drives the agent's colour (SPD's first, then
+// another agent's, then SSD's).
 // objects: [kind, x, y, z, a, b, c, d] per object; kind 0 sphere (a = radius), 1 box (a, b, c =
 // half sizes, d = yaw), 2 cylinder (a = radius, b = half height), 3 plane (a, b, c = normal,
 // d = offset D), 4 agent (a = radius).
@@ -41,11 +42,11 @@ function surfaceDistance(o) {
 }
 
 function update() {
-  var spd = false, ssd = false;
+  var spd = false, ssd = false, agent = false;
   for (var i = 0; i < objects.length; i++) {
     if (surfaceDistance(objects[i]) <= sensor) {
-      if (objects[i][0] == 1 || objects[i][0] == 3) spd = true; else ssd = true;
+      if (objects[i][0] == 1 || objects[i][0] == 3) spd = true; else if (objects[i][0] == 4) agent = true; else ssd = true;
     }
   }
-  color_changed = spd ? spdColor : (ssd ? ssdColor : baseColor);
+  color_changed = spd ? spdColor : (agent ? agentColor : (ssd ? ssdColor : baseColor));
 }

@@ -192,11 +192,14 @@ def test_a_detection_colour_like_a_colour_of_the_scene_is_replaced(tmp_path):
     data = {"agents": [{"name": "A", "start": [-3, 0.5, 0], "goal": [3, 0.5, 0], "color": [0.8, 0.5, 1.0]},  # the default SSD purple
                        {"name": "B", "start": [3, 0.5, 0.3], "goal": [-3, 0.5, 0.3]}], "world": {"duration": 8.0}}
     scenario = vrmlgen.scenario.from_dict(data)
-    spd, ssd = palette.detection_colors(scenario)
+    spd, ssd, agent = palette.detection_colors(scenario)
     assert spd == (1.0, 1.0, 0.0) and ssd == palette.OKABE_ITO[0]  # orange: the first Okabe-Ito colour apart from all of them
+    # the agent colour's default is that orange too: taken, so another Okabe-Ito colour apart from all the others
+    assert agent in palette.OKABE_ITO[1:]
+    assert palette.delta_e(agent, [(0.8, 0.5, 1.0), (0.2, 0.4, 1.0), spd, ssd]).min() >= palette.MIN_DELTA_E
     world = vrmlgen.build_world(scenario, vrmlgen.simulate(scenario))
     values = _find(world.nodes, "A_COL").fields["keyValue"].data
-    assert any(tuple(v) == pytest.approx(palette.OKABE_ITO[0]) for v in values)  # A met B: shown orange, not its own purple
+    assert any(tuple(v) == pytest.approx(agent) for v in values)  # A met B: shown in the agent colour, not its own purple
 
 
 def test_hidden_share_matches_every_box_tested():

@@ -28,6 +28,7 @@ import pytest
 
 import vrmlgen
 from vrmlgen.writers import export
+from vrmlgen.world import palette
 from vrmlgen.world.build import GLOBAL_NAMES, build_world
 from vrmlgen.world.names import Namer
 
@@ -100,19 +101,18 @@ def sim_heading(result, a: int, t: float) -> float:
 def expected_colour(scenario, result, a: int, t: float):
     """The colour the simulation gives agent a at time t, or None when its detection state changes
     within STATE_MARGIN of t (between two simulation frames the state is not defined)."""
-    states = np.where(result.spd_detect[:, a], 1, np.where(result.ssd_detect[:, a], 2, 0))
+    states = palette.detection_states(result)[:, a]
     lo = max(int(np.searchsorted(result.times, t - STATE_MARGIN, "right")) - 1, 0)
     hi = max(int(np.searchsorted(result.times, t + STATE_MARGIN, "right")) - 1, 0)
     window = states[lo:hi + 1]
     if (window != window[0]).any():
         return None
-    response = scenario.response
-    return np.array([scenario.agents[a].color, response.spd_color, response.ssd_color][int(window[0])], float)
+    return np.array([scenario.agents[a].color, *palette.detection_colors(scenario)][int(window[0])], float)
 
 
 def detection_name(scenario, a: int, colour) -> str:
-    response = scenario.response
-    for name, c in (("its own colour", scenario.agents[a].color), ("SPD colour", response.spd_color), ("SSD colour", response.ssd_color)):
+    spd, ssd, agent = palette.detection_colors(scenario)
+    for name, c in (("its own colour", scenario.agents[a].color), ("SPD colour", spd), ("SSD colour", ssd), ("agent colour", agent)):
         if np.allclose(colour, c, atol=COLOUR_TOLERANCE):
             return name
     return "an unexpected colour"
@@ -165,8 +165,8 @@ def export_world(outdir, example: str, colors: str, ending: str) -> Path:
 
 
 # World times (s after CLOCK's start) read from the worlds in X_ITE. fig10: A1 detects Rock1 (SSD)
-# 8.55-10.35 s, C1 Patrol1 (SSD) 9.8-10.4 s, A1 and D1 each other 14.25-15.3 s, A1 Block1 (SPD)
-# 28.25-31.65 s; 75 s is 15 s into the second loop.
+# 8.55-10.45 s, A1 and D1 each other 14.45-15.25 s, A1 Block1 (SPD) 28.3-31.85 s; 75 s is 15 s
+# into the second loop.
 # A grid every 2 s adds position/heading checks all along the run.
 FIG10_TIMES = sorted([0.5, 7.3, 9.5, 10.1, 14.8, 21.1, 30.0, 40.0, 75.0] + [round(0.37 + 2 * k, 2) for k in range(30)])
 
@@ -342,8 +342,8 @@ def test_xite_agent_colours_follow_the_detections(outdir, world):
     seen = check_colours(scenario, result, agent_defs(scenario), run["samples"], lambda s: world_time(s, duration))
     kinds = {name for _, _, name in seen}
     assert "its own colour" in kinds
-    if world[0] == "paper_fig10":  # the chosen times cover both kinds of detection
-        assert {"SPD colour", "SSD colour"} <= kinds, seen
+    if world[0] == "paper_fig10":  # the chosen times cover every kind of detection (A1 and D1 see each other 14.25-15.3 s)
+        assert {"SPD colour", "SSD colour", "agent colour"} <= kinds, seen
     assert len(seen) >= 0.9 * len(run["samples"]) * len(scenario.agents), f"too few unambiguous colour checks: {seen}"
 
 

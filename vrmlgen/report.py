@@ -18,6 +18,7 @@ from .sim.analysis import displacement
 from .sim.detect import ssd_distance
 from .sim.obstacles import center_of
 from .templating import render
+from .world import palette
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 FIG10, NO_FIELD, SPD_DEMO, SSD_DEMO = "paper_fig10.toml", "paper_fig10_no_field.toml", "spd_demo.toml", "ssd_demo.toml"
@@ -191,12 +192,12 @@ def _deviation(path, start, goal) -> float:
 
 
 def _colours(run: plots.Run) -> np.ndarray:
-    """The first agent's colour in every frame, `#rrggbb (field)`: SPD's response wins over SSD's."""
+    """The first agent's colour in every frame, `#rrggbb (field)`: SPD's response first, then
+    another agent's, then SSD's."""
     response, agent = run.scenario.response, run.scenario.agents[0]
-    named = ["#" + "".join(f"{round(c * 255):02x}" for c in rgb) + f" ({what})"
-             for what, rgb in (("own", agent.color), ("spd_color", response.spd_color), ("ssd_color", response.ssd_color))]
-    spd, ssd = run.result.spd_detect[:, 0], run.result.ssd_detect[:, 0]
-    return np.array(named, dtype=object)[np.where(spd, 1, np.where(ssd, 2, 0))]
+    named = ["#" + "".join(f"{round(c * 255):02x}" for c in rgb) + f" ({what})" for what, rgb in (
+        ("own", agent.color), ("spd_color", response.spd_color), ("ssd_color", response.ssd_color), ("agent_color", response.agent_color))]
+    return np.array(named, dtype=object)[palette.detection_states(run.result)[:, 0]]
 
 
 def _yes(flag) -> str:

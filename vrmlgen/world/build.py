@@ -82,9 +82,9 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
             keys = tracks[dynamic[obstacle.name]]
             scene.append(animate_field("PositionInterpolator", f"{def_}_POS", keys, def_, "set_translation", "position_keys"))
 
-    spd_color, ssd_color = palette.detection_colors(scenario)
-    colours = np.array([[a.color for a in scenario.agents], [spd_color] * len(scenario.agents), [ssd_color] * len(scenario.agents)])
-    states = np.where(result.spd_detect, 1, np.where(result.ssd_detect, 2, 0))  # SPD's colour first
+    detection = palette.detection_colors(scenario)  # SPD, SSD, agent
+    colours = np.array([[a.color for a in scenario.agents]] + [[c] * len(scenario.agents) for c in detection])
+    states = palette.detection_states(result)  # indices into colours
     all_pos_keys = animate.position_keys(times, result.positions, position_tolerance)
     all_rot_keys = animate.heading_keys(times, result.headings, math.radians(heading_tolerance))
     followed = [a.name for a in scenario.agents].index(follow) if follow else 0
@@ -113,7 +113,7 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
     live = []  # Script nodes stay at the root, where `World.without_scripts` finds them
     if colors == "live":
         for a in range(len(agent_defs)):
-            script, script_routes = scripts.sensor_script(scenario, a, agent_defs, obstacle_defs, dynamic, (spd_color, ssd_color))
+            script, script_routes = scripts.sensor_script(scenario, a, agent_defs, obstacle_defs, dynamic, detection)
             live.append(script)
             routes += script_routes
 

@@ -1,6 +1,8 @@
-"""The detection colours a world shows: the scenario's, unless one is too like a colour the scene
-already uses (an agent's or an obstacle's own), then the first of the Okabe-Ito colours, made to
-stay apart for colour-blind viewers, that is not.
+"""The detection colours a world shows and which one an agent shows when.
+
+The colours are the scenario's, unless one is too like a colour the scene already uses (an agent's
+or an obstacle's own, or another detection colour), then the first of the Okabe-Ito colours, made
+to stay apart for colour-blind viewers, that is not.
 
 Likeness is the CIE 1976 colour difference (Delta E in CIELAB, D65): below MIN_DELTA_E two colours
 pass for one at a glance.
@@ -29,16 +31,32 @@ def delta_e(a, b) -> np.ndarray:
     return np.linalg.norm(lab(a) - lab(b), axis=-1)
 
 
-def detection_colors(scenario) -> tuple[tuple, tuple]:
-    """(SPD colour, SSD colour) of the world: each the scenario's own unless it is within
-    MIN_DELTA_E of a colour of the scene or of the other, then the first Okabe-Ito colour that is
+OWN, SPD, SSD, AGENT = range(4)  # an agent's detection state: nothing, a plane-like object, a sphere-like one, another agent
+
+
+def detection_colors(scenario) -> tuple[tuple, tuple, tuple]:
+    """(SPD, SSD, agent) colours of the world: each the scenario's own unless it is within
+    MIN_DELTA_E of a colour of the scene or of the others, then the first Okabe-Ito colour that is
     not (or, when none is, the one farthest from them)."""
     taken = [a.color for a in scenario.agents] + [o.color for o in scenario.obstacles]
     chosen = []
-    for wanted in (scenario.response.spd_color, scenario.response.ssd_color):
+    response = scenario.response
+    for wanted in (response.spd_color, response.ssd_color, response.agent_color):
         others = np.array(taken + chosen, float).reshape(-1, 3)
         candidates = np.array([wanted, *OKABE_ITO], float)
         apart = delta_e(candidates[:, None], others[None]).min(axis=1) if len(others) else np.full(len(candidates), np.inf)
         good = np.flatnonzero(apart >= MIN_DELTA_E)
         chosen.append(tuple(map(float, candidates[good[0] if len(good) else int(np.argmax(apart))])))
-    return chosen[0], chosen[1]
+    return chosen[0], chosen[1], chosen[2]
+
+
+def detection_states(result) -> np.ndarray:
+    """(T, N) every agent's state in every frame (OWN, SPD, SSD, AGENT): the first that holds of
+    SPD, another agent (from the detection events), SSD."""
+    agents = {name: k for k, name in enumerate(result.agent_names)}
+    changes = np.zeros((len(result.times) + 1, len(agents)), int)
+    for e in result.events:
+        if e.kind in ("detect_start", "detect_end") and e.other in agents:
+            changes[np.searchsorted(result.times, e.time), agents[e.agent]] += 1 if e.kind == "detect_start" else -1
+    sees_agent = np.cumsum(changes, axis=0)[:-1] > 0
+    return np.where(result.spd_detect, SPD, np.where(sees_agent, AGENT, np.where(result.ssd_detect, SSD, OWN)))

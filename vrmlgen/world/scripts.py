@@ -26,7 +26,7 @@ def clock_start() -> tuple[list, list[Route]]:
 
 def sensor_script(scenario, a: int, agent_defs, obstacle_defs, dynamic, detection_colors) -> tuple[Script, list[Route]]:
     """Agent a's live sensor: fed its own, the obstacles' and the other agents' positions through
-    ROUTEs; it shows `detection_colors` (SPD, SSD) as the baked colours do."""
+    ROUTEs; it shows `detection_colors` (SPD, SSD, agent) as the baked colours do."""
     agent, def_ = scenario.agents[a], agent_defs[a]
     rows, routes, moving = [], [Route(f"{def_}_POS", "value_changed", f"{def_}_SCRIPT", "set_position")], []
     for obstacle, odef in zip(scenario.obstacles, obstacle_defs):
@@ -39,7 +39,7 @@ def sensor_script(scenario, a: int, agent_defs, obstacle_defs, dynamic, detectio
             moving.append(len(rows))
             routes.append(Route(f"{agent_defs[b]}_POS", "value_changed", f"{def_}_SCRIPT", f"set_object{len(rows)}"))
             rows.append([KIND["agent"], *other.start, other.radius, 0.0, 0.0, 0.0])
-    spd_color, ssd_color = detection_colors
+    spd_color, ssd_color, agent_color = detection_colors
     interface = [
         ScriptField("initializeOnly", "MFFloat", "data", np.array(rows, float).reshape(-1)),
         ScriptField("initializeOnly", "SFVec3f", "start", agent.start),
@@ -47,6 +47,7 @@ def sensor_script(scenario, a: int, agent_defs, obstacle_defs, dynamic, detectio
         ScriptField("initializeOnly", "SFColor", "baseColor", agent.color),
         ScriptField("initializeOnly", "SFColor", "spdColor", spd_color),
         ScriptField("initializeOnly", "SFColor", "ssdColor", ssd_color),
+        ScriptField("initializeOnly", "SFColor", "agentColor", agent_color),
         ScriptField("inputOnly", "SFVec3f", "set_position"),
         *[ScriptField("inputOnly", "SFVec3f", f"set_object{k}") for k in moving],
         ScriptField("outputOnly", "SFColor", "color_changed"),
