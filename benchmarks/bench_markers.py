@@ -20,9 +20,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from tests import markers_synth as S  # noqa: E402
 from vrmlgen.markers.board import Board  # noqa: E402
-from vrmlgen.markers.calibrate import calibrate  # noqa: E402
+from vrmlgen.markers.calibration import calibrate  # noqa: E402
 from vrmlgen.markers.camera import Camera  # noqa: E402
-from vrmlgen.markers.detect import detect  # noqa: E402
+from vrmlgen.markers.detection import detect  # noqa: E402
 
 SIZE = 0.1
 

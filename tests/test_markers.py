@@ -14,9 +14,9 @@ from lxml import etree
 from vrmlgen.errors import MarkerError
 from vrmlgen.markers import anchor as anchor_math
 from vrmlgen.markers.board import Board
-from vrmlgen.markers.calibrate import MIN_VIEWS, calibrate
+from vrmlgen.markers.calibration import MIN_VIEWS, calibrate
 from vrmlgen.markers.camera import Camera
-from vrmlgen.markers.detect import detect, object_points, solve_pose
+from vrmlgen.markers.detection import detect, object_points, solve_pose
 from vrmlgen.markers.pipeline import bake_photo
 from vrmlgen.world.model import Node, World
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from lxml import etree
 
-from vrmlgen.markers.detect import find_markers
+from vrmlgen.markers.detection import find_markers
 from vrmlgen.markers.presets import PRESETS
 
 from . import markers_synth as S

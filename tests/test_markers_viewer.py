@@ -18,7 +18,7 @@ import pytest
 
 from vrmlgen.atomic import write_files
 from vrmlgen.markers.camera import Camera
-from vrmlgen.markers.detect import find_markers
+from vrmlgen.markers.detection import find_markers
 from vrmlgen.markers.pipeline import bake_photo
 from vrmlgen.world.model import Node, World
 

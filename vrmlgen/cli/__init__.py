@@ -11,6 +11,7 @@ import signal
 import sys
 from contextlib import contextmanager
 
+from .. import __version__
 from ..errors import VrmlgenError, printable
 from . import batch, check, export, marker, plot, reproduce, simulate
 
@@ -32,6 +33,7 @@ def main(argv=None) -> int:
 
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="vrmlgen", description="Simulate agents avoiding obstacles and export animated VRML97/X3D worlds.")
+    parser.add_argument("--version", action="version", version=f"vrmlgen {__version__}")
     commands = parser.add_subparsers(required=True, metavar="COMMAND")
     for command in COMMANDS:
         command.add_command(commands)

@@ -159,7 +159,7 @@ def _generate_barcode(args) -> int:
 
 def _calibrate(args) -> int:
     from ..atomic import write_files
-    from ..markers.calibrate import calibrate
+    from ..markers.calibration import calibrate
     from ..markers.images import image_paths
 
     result = calibrate(image_paths(args.images), _board(args))

@@ -52,6 +52,11 @@ class Camera:
         return Camera((w, h), m, self.dist, self.rms)
 
 
+def as_camera(camera) -> Camera:
+    """A Camera, or the one in the camera file (`vrmlgen marker calibrate`'s JSON) at that path."""
+    return camera if isinstance(camera, Camera) else load_camera(camera)
+
+
 def load_camera(path) -> Camera:
     """Read and check a camera file; a MarkerError names the file and the field."""
     path = Path(path)

@@ -14,6 +14,15 @@ IMAGE_ENDINGS = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
+def as_image(image) -> np.ndarray:
+    """An image given as an array (BGR or grey, as OpenCV reads them) or as the path of a file."""
+    if isinstance(image, np.ndarray):
+        if image.ndim not in (2, 3) or image.size == 0:
+            raise MarkerError(f"expected an image array of shape (H, W) or (H, W, channels), got shape {image.shape}")
+        return image
+    return read_image(image)
+
+
 def read_image(path) -> np.ndarray:
     """The image as a BGR (or grey) array; a MarkerError when it is missing, not an image or truncated."""
     import cv2

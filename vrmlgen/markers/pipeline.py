@@ -10,8 +10,8 @@ import numpy as np
 
 from ..errors import MarkerError
 from . import dictionaries
-from .bake import bake, fit_scale
-from .detect import choose, detect
+from .baking import bake, fit_scale
+from .detection import choose, detect
 from .images import image_paths, png_bytes, read_image
 from .video import frames, is_video, track
 

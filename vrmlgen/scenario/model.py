@@ -193,3 +193,6 @@ class Scenario:
     @property
     def name(self) -> str:
         return self.world.name
+
+    def __repr__(self) -> str:
+        return f"Scenario({self.name!r}: {len(self.agents)} agents, {len(self.obstacles)} obstacles, {self.world.duration:g} s)"

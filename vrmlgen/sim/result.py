@@ -68,6 +68,10 @@ class SimResult:
     events: tuple[Event, ...] = ()
     metrics: tuple[AgentMetrics, ...] = field(default=())
 
+    def __repr__(self) -> str:
+        return (f"SimResult({self.name!r}: {len(self.agent_names)} agents, {len(self.times)} frames over {float(self.times[-1]):g} s, "
+                f"{len(self.events)} events)")
+
     def metrics_json(self) -> dict:
         return {"agents": [asdict(m) for m in self.metrics]}
 

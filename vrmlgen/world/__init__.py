@@ -12,3 +12,7 @@ def __getattr__(name):
     if name == "build_world":
         return import_module(".build", __name__).build_world
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | {"build_world"})

@@ -28,6 +28,10 @@ class Node:
 
     __slots__ = ("type", "DEF", "fields")
 
+    def __repr__(self) -> str:
+        named = f" {self.DEF}" if self.DEF else ""
+        return f"Node({self.type}{named}: {', '.join(self.fields) or 'no fields'})"
+
     def __init__(self, node_type: str, DEF: str | None = None, /, **fields):
         self.type, self.DEF, self.fields = node_type, DEF, {}
         for name, value in fields.items():
@@ -101,6 +105,9 @@ class World:
     stand_ins: tuple = ((), ())  # (nodes, routes) that do the Scripts' work where scripts do not run
     agents: int = 0  # how many agents the world shows
 
+    def __repr__(self) -> str:
+        return f"World({self.title!r}: {self.agents} agents, {self.duration:g} s, {_count(self.nodes)} nodes, {len(self.routes)} routes)"
+
     @property
     def crowd(self) -> bool:
         """Whether the world shows a crowd (CROWD_AGENTS or more): software-rendered, the triangles
@@ -120,3 +127,14 @@ class World:
         from ..writers import html
 
         return html.notebook_frame(self)
+
+
+def _count(nodes) -> int:
+    """Nodes, Uses and Scripts in `nodes` and below them."""
+    total = 0
+    for node in nodes:
+        total += 1
+        if isinstance(node, Node):
+            total += _count([v for value in node.fields.values() for v in (value if isinstance(value, list) else [value])
+                             if isinstance(v, (Node, Use, Script))])
+    return total

@@ -14,7 +14,7 @@ import numpy as np
 from ..errors import MarkerError
 from .board import Board
 from .camera import Camera
-from .images import read_image
+from .images import as_image
 
 MIN_VIEWS = 4
 MIN_CORNERS = 8  # board corners a view needs to count
@@ -60,13 +60,15 @@ def _window(corners: np.ndarray) -> int:
     return int(np.clip(gaps.min() / 10, 2, 10))
 
 
-def calibrate(paths, board: Board = Board()) -> Calibration:
-    """Calibrate from photos of the board; views without the board are rejected and reported."""
+def calibrate(images, board: Board = Board()) -> Calibration:
+    """Calibrate from photos of the board (paths, or arrays named `image K` in the report); views
+    without the board are rejected and reported."""
     import cv2
 
     objects, points, used, rejected, size = [], [], [], [], None
-    for path in map(Path, paths):
-        image = read_image(path)
+    for k, item in enumerate(images):
+        path = Path(f"image {k}") if isinstance(item, np.ndarray) else Path(item)
+        image = as_image(item)
         h, w = image.shape[:2]
         if size is not None and (w, h) != size:
             rejected.append((path, f"{w}x{h}, the other views are {size[0]}x{size[1]}"))

@@ -15,6 +15,8 @@ import numpy as np
 from ..errors import MarkerError
 from . import dictionaries
 from .anchor import Anchor
+from .camera import as_camera
+from .images import as_image
 from .refine import refine_corners
 
 AMBIGUITY_RATIO = 2.0  # the other IPPE solution is a contender when its error is within this factor
@@ -112,11 +114,14 @@ def _angle_between(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.arccos(np.clip((np.trace(a.T @ b) - 1) / 2, -1, 1)))
 
 
-def detect(image: np.ndarray, camera, size: float, dictionary: str = dictionaries.DEFAULT, previous: dict | None = None) -> list[Detection]:
-    """Every marker of `dictionary` in the photo with its pose; `previous` maps ids to last frame's R."""
+def detect(image, camera, size: float, dictionary: str = dictionaries.DEFAULT, previous: dict | None = None) -> list[Detection]:
+    """Every marker of `dictionary` in the photo with its pose. `image`: an array (BGR or grey) or
+    a path; `camera`: a Camera or a camera.json path; `previous` maps ids to last frame's R."""
     if not size > 0:
         raise MarkerError(f"--size: expected the marker's side in metres (> 0), got {size}")
     import cv2
+
+    image, camera = as_image(image), as_camera(camera)
 
     name = dictionaries.canonical(dictionary)
     gray = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)

@@ -13,14 +13,17 @@ import numpy as np
 
 from ..world.model import Node, Route, Script, World
 from .anchor import Anchor, backdrop
+from .camera import as_camera
 
 MOVED = ("SCENE", "GROUND")  # root Transforms that go inside the anchor
 BACKDROP_DEPTH = 10.0  # the backdrop sits this many times farther than the farthest scene point
 
 
 def bake(world: World, anchor, camera, texture: str, *, form: str = "camera") -> World:
-    """The baked World. `anchor`: an Anchor (photo) or a Track (video, see video.py);
-    `texture`: the backdrop's file name (an image, or a video for a Track)."""
+    """The baked World. `anchor`: an Anchor (photo) or a Track (video, see video.py); `camera`: a
+    Camera or a camera.json path; `texture`: the backdrop's file name (an image, or a video for a
+    Track)."""
+    camera = as_camera(camera)
     names = _Names(world.nodes)
     track = anchor if not isinstance(anchor, Anchor) else None
     first = anchor if track is None else track.anchor(0)
