@@ -75,7 +75,10 @@ def main() -> None:
         modes = {"jobs 1": ["--jobs", "1"], "jobs 2": ["--jobs", "2"]}
         cluster = None
         if args.dask:
-            from distributed import LocalCluster
+            try:
+                from distributed import LocalCluster
+            except ImportError:
+                sys.exit("the Dask runs need dask.distributed (pip install '.[dask]'); --no-dask leaves them out")
 
             start = time.perf_counter()
             cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None,

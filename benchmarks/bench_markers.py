@@ -8,6 +8,7 @@ fx, fy, cx, cy within 0.5 px) and the time per frame. Run: python benchmarks/ben
 
 from __future__ import annotations
 
+import argparse
 import sys
 import tempfile
 import time
@@ -69,6 +70,7 @@ def calibration_accuracy():
 
 
 def main():
+    argparse.ArgumentParser(description=__doc__.split("\n\n")[0]).parse_args()  # --help, and no stray arguments
     K = S.camera_matrix()
     camera = Camera((1280, 720), K, np.zeros(5))
     print("pose of a 0.1 m marker at 0.3-2.2 m, tilt 0-60 deg, 1280x720 (targets: median <= 1 mm / 0.1 deg, worst <= 5 mm / 1 deg)")

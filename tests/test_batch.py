@@ -108,7 +108,8 @@ def test_batch_records_failures_and_writes_only_whole_outputs(folder, tmp_path):
     data = manifest(out)
     assert set(data) == {"vrmlgen", "options", "scenarios"} and data["options"]["formats"] == ["wrl", "x3d", "html"]
     entries = {e["name"]: e for e in data["scenarios"]}
-    assert [e["input"] for e in data["scenarios"]] == [(folder / n).as_posix() for n in ("bad.toml", "broken.toml", "good.toml", "other.json")]
+    # inputs relative to the manifest's folder: out/ and scenarios/ are siblings
+    assert [e["input"] for e in data["scenarios"]] == [f"../scenarios/{n}" for n in ("bad.toml", "broken.toml", "good.toml", "other.json")]
     for entry in data["scenarios"]:
         assert entry["sha256"] == sha256(folder / entry["input"].rsplit("/", 1)[1])
     assert entries["bad"]["status"] == "failed" and "outputs" not in entries["bad"] and "radius" in entries["bad"]["error"]

@@ -122,6 +122,21 @@ def test_cli_plots_a_sweep_folder(write, tmp_path):
         assert imread(tmp_path / "plots" / name).shape[2] == 4
 
 
+def test_a_batch_folder_plots_from_any_folder(write, tmp_path):
+    """The manifest names its inputs relative to itself: a batch run with relative paths in one
+    folder is plotted from another (and after both were moved together)."""
+    work, elsewhere = tmp_path / "work", tmp_path / "elsewhere"
+    (work / "scenes").mkdir(parents=True), elsewhere.mkdir()
+    write(SCENE).rename(work / "scenes" / "a.toml")
+    assert run_cli("batch", "scenes", "--out", "out", "--format", "x3d", cwd=work).returncode == 0
+    result = run_cli("plot", work / "out", "--out", "plots", "--format", "png", cwd=elsewhere)
+    assert result.returncode == 0, result.stderr
+    work.rename(tmp_path / "moved")
+    again = run_cli("plot", tmp_path / "moved" / "out", "--out", "plots2", "--format", "png", cwd=elsewhere)
+    assert again.returncode == 0, again.stderr
+    assert sorted(p.name for p in (elsewhere / "plots").iterdir()) == sorted(p.name for p in (elsewhere / "plots2").iterdir())
+
+
 def test_cli_plot_errors(write, tmp_path):
     path = write(SCENE)
     saved = tmp_path / "saved"

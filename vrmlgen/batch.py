@@ -12,6 +12,7 @@ import dataclasses
 import glob
 import hashlib
 import json
+import os
 from concurrent.futures import BrokenExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,7 +34,6 @@ RESULT_ENDING = ".npz"  # every scenario's SimResult, beside its worlds: plots a
 class Input:
     """One scenario of a batch: a file, or a sweep's variant of one (`scenario` built, `assignments` set)."""
 
-    key: str  # the file as the user named it
     source: Path
     name: str
     sha256: str
@@ -41,9 +41,6 @@ class Input:
     assignments: tuple[tuple[str, object], ...] = ()
     error: str | None = None  # the file could not even be read
 
-    @property
-    def identity(self) -> tuple:
-        return self.key, json.dumps(dict(self.assignments), sort_keys=True)
 
 
 @dataclass(frozen=True)
@@ -140,10 +137,10 @@ def file_inputs(paths) -> list[Input]:
             digest = sha256_file(path)
             world = read_data(path).get("world")
         except (OSError, ScenarioError) as error:
-            inputs.append(Input(key=path.as_posix(), source=path, name=path.stem, sha256=digest, error=describe(error)))
+            inputs.append(Input(source=path, name=path.stem, sha256=digest, error=describe(error)))
             continue
         name = world.get("name") if isinstance(world, dict) else None
-        inputs.append(Input(key=path.as_posix(), source=path, name=name if isinstance(name, str) and name.strip() else path.stem, sha256=digest))
+        inputs.append(Input(source=path, name=name if isinstance(name, str) and name.strip() else path.stem, sha256=digest))
     return inputs
 
 
@@ -192,9 +189,9 @@ def run_batch(inputs: list[Input], out, options: ExportOptions, executor, *, for
         entries[k], statuses[k], lines[k] = entry, status, json.dumps(entry)
 
     for k, (item, stem) in enumerate(zip(inputs, stems)):
-        old = done.get(item.identity)
+        old = done.get((manifest_path(item.source, out), json.dumps(dict(item.assignments), sort_keys=True)))
         if item.error:
-            record(k, _entry(item, stem, Outcome(error=item.error)), "failed")
+            record(k, _entry(item, stem, Outcome(error=item.error), out), "failed")
         elif old and _unchanged(old, item, stem, out):
             record(k, old, "skipped")
         else:
@@ -214,7 +211,7 @@ def run_batch(inputs: list[Input], out, options: ExportOptions, executor, *, for
         for future in as_completed(futures):
             k = futures[future]
             outcome = _written(out, _outcome(future))
-            record(k, _entry(inputs[k], stems[k], outcome), "failed" if outcome.error else "ok")
+            record(k, _entry(inputs[k], stems[k], outcome, out), "failed" if outcome.error else "ok")
             save()
             if progress:
                 progress(entries[k], statuses[k])
@@ -243,8 +240,14 @@ def _written(out: Path, outcome: Outcome) -> Outcome:
     return outcome
 
 
-def _entry(item: Input, stem: str, outcome: Outcome) -> dict:
-    entry = {"input": item.key}
+def manifest_path(source: Path, out: Path) -> str:
+    """An input as the manifest names it: relative to the manifest's folder, so that the folder is
+    read the same from anywhere (`vrmlgen plot OUT`)."""
+    return Path(os.path.relpath(Path(source).resolve(), Path(out).resolve())).as_posix()
+
+
+def _entry(item: Input, stem: str, outcome: Outcome, out: Path) -> dict:
+    entry = {"input": manifest_path(item.source, out)}
     if item.assignments:
         entry["set"] = dict(item.assignments)
     entry |= {"sha256": item.sha256, "name": item.name, "stem": stem, "meshes": outcome.meshes,

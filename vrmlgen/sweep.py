@@ -123,7 +123,7 @@ def variants(path: Path, settings: list[Setting]) -> list[Input]:
     for values in itertools.product(*(s.values for s in settings)):
         name = f"{base}-" + ",".join(f"{key}={show(value)}" for key, value in zip(keys, values))
         assignments = tuple((s.path, v) for s, v in zip(settings, values))
-        inputs.append(Input(key=path.as_posix(), source=path, name=name, sha256=digest, assignments=assignments,
+        inputs.append(Input(source=path, name=name, sha256=digest, assignments=assignments,
                             scenario=build(changed(data, path, (("world.name", name),) + assignments), path, name)))
     return inputs
 

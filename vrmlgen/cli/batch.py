@@ -76,17 +76,18 @@ def _run(args, inputs, options):
             print(f"vrmlgen: interrupted: {finished} of {len(inputs)} scenarios finished (see {args.out / 'manifest.json'}); "
                   "run the same command again to resume", file=sys.stderr)
             raise SystemExit(130) from None
-    print(summary(report))
+    print(summary(report, args.out))
     return report
 
 
-def summary(report) -> str:
-    """The table printed at the end: one row per scenario, then the counts."""
+def summary(report, out) -> str:
+    """The table printed at the end: one row per scenario (its input from here, as the manifest in
+    `out` names it from there), then the counts."""
     rows = [("status", "reached", "scenario", "input / error")]
     for entry, status in zip(report.entries, report.statuses):
         metrics = entry.get("metrics")
         reached = f"{sum(m['reached'] for m in metrics)}/{len(metrics)}" if metrics else "-"
-        rows.append((status, reached, printable(entry["name"]), printable(entry.get("error") or entry["input"])))
+        rows.append((status, reached, printable(entry["name"]), printable(entry.get("error") or os.path.relpath(Path(out) / entry["input"]))))
     widths = [max(len(r[c]) for r in rows) for c in range(3)]
     lines = ["  ".join([*(cell.ljust(w) for cell, w in zip(row[:3], widths)), row[3]]).rstrip() for row in rows]
     counts = ", ".join(f"{report.count(s)} {s}" for s in ("ok", "skipped", "failed"))

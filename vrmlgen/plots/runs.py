@@ -68,7 +68,7 @@ def _from_folder(folder: Path) -> list[Run]:
         raise ExportError(f"{folder}: no {MANIFEST}: expected a folder written by `vrmlgen batch` or `vrmlgen sweep`")
     runs = []
     for entry in (e for e in manifest["scenarios"] if e["status"] == "ok"):
-        source = Path(entry["input"])
+        source = folder / entry["input"]  # relative to the manifest's folder (an absolute path stays itself)
         if not source.is_file() or sha256_file(source) != entry["sha256"]:
             raise ExportError(f"{folder / MANIFEST}: {source} is missing or changed since the run; run it again")
         scenario = sweep.build(sweep.changed(read_data(source), source, entry.get("set", {}).items()), source)

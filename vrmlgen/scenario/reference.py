@@ -83,4 +83,6 @@ def update(path: Path) -> None:
 
 
 if __name__ == "__main__":
+    if len(sys.argv) != 2:
+        sys.exit("usage: python -m vrmlgen.scenario.reference docs/scenario.md  (rewrites its field reference)")
     update(Path(sys.argv[1]))
