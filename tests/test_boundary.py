@@ -151,6 +151,20 @@ def test_bad_saved_results(capsys, tmp_path):
         refused(capsys, tmp_path, ["export", path, "--result", tmp_path / name], f"{name}: ")
 
 
+def test_a_result_of_another_scenario_is_refused(capsys, tmp_path):
+    """The same agent names are not enough: the result must be a run of this very scenario."""
+    path = write_json(tmp_path, BASE)
+    assert main(["simulate", str(path), "--out", str(tmp_path / "sim"), "--quiet"]) == 0
+    saved = tmp_path / "sim" / "scenario.npz"
+    same = {"world.name": "scenario"}  # the name the saved run has (its file's stem), so that only the change differs
+    others = {"renamed": (scenario(**{"world.name": "other"}), "a run of scenario 'scenario', not of 'other'"),
+              "finer": (scenario(**same, **{"world.time_step": 0.05}), "steps 0.1 s, the scenario's world.time_step is 0.05 s"),
+              "moved": (scenario(**same, **{"agents.0.start": [-3.0, 0.5, 1.0]}), "'A' starts 1 m from its start in the scenario")}
+    capsys.readouterr()
+    for name, (data, expected) in others.items():
+        refused(capsys, tmp_path, ["export", write_json(tmp_path, data, f"{name}.json"), "--result", saved], expected)
+
+
 def test_out_naming_a_file(capsys, tmp_path):
     path = write_json(tmp_path, BASE)
     (tmp_path / "taken").write_text("mine")

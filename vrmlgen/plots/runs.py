@@ -71,7 +71,8 @@ def _from_folder(folder: Path) -> list[Run]:
         source = folder / entry["input"]  # relative to the manifest's folder (an absolute path stays itself)
         if not source.is_file() or sha256_file(source) != entry["sha256"]:
             raise ExportError(f"{folder / MANIFEST}: {source} is missing or changed since the run; run it again")
-        scenario = sweep.build(sweep.changed(read_data(source), source, entry.get("set", {}).items()), source)
+        variant = (("world.name", entry["name"]), *entry["set"].items()) if "set" in entry else ()  # as sweep.variants built it
+        scenario = sweep.build(sweep.changed(read_data(source), source, variant), source)
         runs.append(Run(entry["name"], *_matched(scenario, folder / f"{entry['stem']}{RESULT_ENDING}")))
     if not runs:
         raise ExportError(f"{folder / MANIFEST}: no scenario finished")

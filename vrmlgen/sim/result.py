@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..atomic import write_files
-from ..errors import ResultError
+from ..errors import ResultError, shown
 
 _ARRAYS = ("times", "positions", "headings", "obstacle_positions", "spd_detect", "ssd_detect")
 EVENT_KINDS = ("detect_start", "detect_end", "contact_start", "contact_end", "pushed")
@@ -164,9 +164,23 @@ class SimResult:
         except (ValueError, KeyError, TypeError, EOFError, zipfile.BadZipFile, json.JSONDecodeError) as error:
             raise ResultError(f"{path}: not a result saved by `vrmlgen simulate` ({type(error).__name__}: {error})") from None
         result.check_shapes(path)
-        if scenario is not None and result.agent_names != tuple(a.name for a in scenario.agents):
-            raise ResultError(f"{path}: the saved result's agents {list(result.agent_names)[:8]} are not the scenario's")
+        if scenario is not None:
+            result.check_matches(scenario, path)
         return result
+
+    def check_matches(self, scenario, path) -> None:
+        """ResultError unless this is a run of `scenario`: its name, agents, time step and starts."""
+        if self.name != scenario.name:
+            raise ResultError(f"{path}: the saved result is a run of scenario {shown(self.name)}, not of {shown(scenario.name)}")
+        if self.agent_names != tuple(a.name for a in scenario.agents):
+            raise ResultError(f"{path}: the saved result's agents {list(self.agent_names)[:8]} are not the scenario's")
+        step = float(self.times[1] - self.times[0])
+        if not math.isclose(step, scenario.world.time_step, rel_tol=1e-6):
+            raise ResultError(f"{path}: the saved result steps {step:g} s, the scenario's world.time_step is {scenario.world.time_step:g} s")
+        moved = np.linalg.norm(self.positions[0] - np.array([a.start for a in scenario.agents], float), axis=1)
+        if moved.max() > 1e-6:
+            k = int(np.argmax(moved))
+            raise ResultError(f"{path}: in the saved result {shown(self.agent_names[k])} starts {moved[k]:.6g} m from its start in the scenario")
 
     def check_shapes(self, path) -> None:
         """ResultError unless the arrays agree with each other and the names, and are finite."""
