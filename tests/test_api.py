@@ -63,3 +63,30 @@ def test_reprs_are_short_and_say_what_it_is():
     assert repr(result) == f"SimResult('paper_fig10': 4 agents, 1201 frames over 60 s, {len(result.events)} events)"  # 60 s / 0.05 s + 1
     assert repr(world).startswith("World('paper_fig10': 4 agents, 60 s, ") and repr(world).endswith(f" nodes, {len(world.routes)} routes)")
     assert repr(world.nodes[0]) == "Node(WorldInfo WORLD_INFO: title, info)"
+
+
+def test_every_argument_says_what_it_is_for():
+    import argparse
+
+    from vrmlgen.cli import _parser
+
+    missing = []
+
+    def walk(parser, name):
+        for action in parser._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                for command, sub in action.choices.items():
+                    walk(sub, f"{name} {command}")
+            elif not isinstance(action, (argparse._HelpAction, argparse._VersionAction)) and not action.help:
+                missing.append(f"{name} {'/'.join(action.option_strings) or action.dest}")
+
+    walk(_parser(), "vrmlgen")
+    assert not missing
+    assert "matplotlib" in run_cli("plot", "--help").stdout
+    assert "(default wrl,x3d,html)" in " ".join(run_cli("export", "--help").stdout.split())
+
+
+def test_a_subcommand_mistake_shows_that_subcommand_usage():
+    done = run_cli("marker", "generate", "aruco", "--out", "x")
+    assert done.returncode == 2 and done.stderr.startswith("usage: vrmlgen marker generate aruco ")
+    assert done.stderr.rstrip().endswith("vrmlgen marker generate aruco: error: the following arguments are required: ID")

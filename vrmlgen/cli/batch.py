@@ -23,7 +23,7 @@ def add_command(subparsers) -> None:
     batch.set_defaults(run=_batch)
 
     sweep = subparsers.add_parser("sweep", help="run the grid of a scenario's variants (--set) as a batch, with a table of metrics")
-    sweep.add_argument("scenario", type=Path)
+    sweep.add_argument("scenario", type=Path, help="the scenario file whose variants are run")
     sweep.add_argument("--set", dest="settings", action="append", required=True, metavar="PATH=V1,V2,...",
                        help="dotted path into the scenario (list index, item name or * for every item) and its values as TOML; repeat for a grid")
     _run_options(sweep)

@@ -8,7 +8,7 @@ from pathlib import Path
 
 def add_command(commands) -> None:
     check = commands.add_parser("check", help="validate a scenario file without simulating")
-    check.add_argument("scenario", type=Path)
+    check.add_argument("scenario", type=Path, help="a scenario file (.toml, .json, .yaml)")
     check.set_defaults(run=run)
 
 

@@ -13,7 +13,7 @@ from .progress import QUIET_HELP, progress_bar
 
 def add_command(commands) -> None:
     export = commands.add_parser("export", help="simulate (or load a saved result) and write animated worlds")
-    export.add_argument("scenario", type=Path)
+    export.add_argument("scenario", type=Path, help="a scenario file (.toml, .json, .yaml)")
     export.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
     export.add_argument("--result", type=Path, metavar="NPZ", help="use a result saved by `vrmlgen simulate` instead of simulating")
     export.add_argument("--quiet", action="store_true", help=QUIET_HELP)
@@ -24,7 +24,7 @@ def add_command(commands) -> None:
 def add_export_options(parser) -> None:
     """The world options of `vrmlgen export`, shared by `batch` and `sweep`."""
     parser.add_argument("--format", default="wrl,x3d,html", help="comma-separated: wrl, x3d, x3dv (ClassicVRML); wrz, x3dz, x3dvz (the same gzip-compressed); "
-                                                                  "html (X3DOM page), xite (X_ITE page)")
+                                                                  "html (X3DOM page), xite (X_ITE page) (default wrl,x3d,html)")
     parser.add_argument("--colors", choices=("baked", "live"), help="colour response: precomputed, or live Script nodes (default: the scenario's)")
     parser.add_argument("--no-loop", dest="loop", action="store_false", help="play the run once instead of looping")
     parser.add_argument("--sensors", action=argparse.BooleanOptionalAction, default=None,
@@ -34,7 +34,7 @@ def add_export_options(parser) -> None:
     parser.add_argument("--tolerance", type=float, default=None, metavar="M",
                         help=f"keyframe tolerance for positions (default 0.001 m, 0.01 m from {CROWD_AGENTS} agents; 0 keeps every frame)")
     parser.add_argument("--heading-tolerance", type=float, default=0.5, metavar="DEG", help="keyframe tolerance for headings (default 0.5 degrees)")
-    parser.add_argument("--x3d-version", choices=("4.0", "3.3"), default="4.0")
+    parser.add_argument("--x3d-version", choices=("4.0", "3.3"), default="4.0", help="X3D version of .x3d/.x3dv files (default 4.0)")
     parser.add_argument("--x3dom-js", default=None, metavar="URL", help="X3DOM script for the .html page (default x3dom.org; a local file with --self-contained)")
     parser.add_argument("--x3dom-css", default=None, metavar="URL", help="X3DOM style sheet for the .html page")
     parser.add_argument("--self-contained", action="store_true",

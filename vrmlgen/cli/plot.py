@@ -10,7 +10,8 @@ PLOT_FORMATS = ("png", "svg")
 
 
 def add_command(commands) -> None:
-    plot = commands.add_parser("plot", help="paths, coordinates and obstacle distances (PNG, SVG); overlays for several runs")
+    plot = commands.add_parser("plot", help="paths, coordinates and obstacle distances (PNG, SVG); overlays for several runs",
+                               description="Figures of runs; needs matplotlib (pip install 'vrmlgen[plot]').")
     plot.add_argument("inputs", nargs="+", metavar="RESULT_OR_SCENARIO", help="a scenario file, a saved .npz result, or a batch / sweep folder")
     plot.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
     plot.add_argument("--scenario", type=Path, help="the scenario of .npz results (for the obstacles)")

@@ -9,7 +9,7 @@ from .progress import QUIET_HELP, progress_bar
 
 def add_command(commands) -> None:
     simulate = commands.add_parser("simulate", help="simulate a scenario: trajectories (CSV, NPZ) and metrics (JSON)")
-    simulate.add_argument("scenario", type=Path)
+    simulate.add_argument("scenario", type=Path, help="a scenario file (.toml, .json, .yaml)")
     simulate.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
     simulate.add_argument("--quiet", action="store_true", help=QUIET_HELP)
     simulate.set_defaults(run=run)
