@@ -205,4 +205,6 @@ def test_video_anchor_is_keyed_per_frame_and_fills_lost_frames(setup, tmp_path):
     routes = {(r.get("fromNode"), r.get("toNode"), r.get("toField")) for r in doc.iter("ROUTE")}
     assert {("ANCHOR_POS", "ANCHOR", "set_translation"), ("ANCHOR_ROT", "ANCHOR", "set_rotation")} <= routes
     assert doc.find(".//MovieTexture").get("url") == '"ssd_demo.backdrop.webm"' and (out / "ssd_demo.backdrop.webm").stat().st_size > 0
+    backdrop = cv2.VideoCapture(str(out / "ssd_demo.backdrop.webm"))  # the clip's 10 fps: as long as the anchor's clock
+    assert backdrop.get(cv2.CAP_PROP_FPS) == pytest.approx(10) and backdrop.get(cv2.CAP_PROP_FRAME_COUNT) == 10
     assert xsd_errors(out / "ssd_demo.x3d") == [] and castle_messages(out / "ssd_demo.wrl") == (0, "")

@@ -87,7 +87,7 @@ def _camera_options(parser):
     parser.add_argument("--camera", type=Path, required=True, metavar="CAMERA_JSON", help="the camera file of `vrmlgen marker calibrate`")
     parser.add_argument("--size", type=float, required=True, metavar="METRES", help="the marker's printed side (black square)")
     parser.add_argument("--dictionary", default="DICT_4X4_50", help="ArUco dictionary of the marker (default DICT_4X4_50)")
-    parser.add_argument("--fps", type=float, default=30.0, help="frame rate of a folder of frames (default 30)")
+    parser.add_argument("--fps", type=float, default=None, help="frame rate: a video's own by default, a folder of frames' 30; given, it overrides either")
 
 
 def _board(args):

@@ -13,12 +13,12 @@ from . import dictionaries
 from .baking import bake, fit_scale
 from .detection import choose, detect
 from .images import image_paths, png_bytes, read_image
-from .video import frames, is_video, track
+from .video import frame_rate, frames, is_video, track
 
 BAKED = ("wrl", "x3d", "html")
 
 
-def detect_source(source, camera, size: float, dictionary: str = dictionaries.DEFAULT, fps: float = 30.0):
+def detect_source(source, camera, size: float, dictionary: str = dictionaries.DEFAULT, fps: float | None = None):
     """[(label, time or None, camera for the frame, detections)] for a photo, a folder of photos or a video."""
     source = Path(source)
     if is_video(source):
@@ -70,8 +70,10 @@ def bake_photo(world, photo, camera, size: float, *, stem: str, marker: int | No
 
 
 def bake_video(world, source, camera, size: float, *, stem: str, marker: int | None = None, preferred: int | None = None,
-               scale: float | None = None, form: str = "camera", dictionary: str = dictionaries.DEFAULT, fps: float = 30.0, smooth: int = 5):
-    """({file name: content}, report lines): the world anchored on the marker through a video."""
+               scale: float | None = None, form: str = "camera", dictionary: str = dictionaries.DEFAULT, fps: float | None = None,
+               smooth: int = 5):
+    """({file name: content}, report lines): the world anchored on the marker through a video (at
+    its own frame rate unless `fps` is given; a folder of frames at FOLDER_RATE)."""
     import cv2
 
     times, per_frame, cam = [], [], None
@@ -86,7 +88,7 @@ def bake_video(world, source, camera, size: float, *, stem: str, marker: int | N
             times.append(t)
             per_frame.append({d.marker_id: d for d in found})
             if writer is None:
-                writer = cv2.VideoWriter(str(movie), cv2.VideoWriter_fourcc(*"VP90"), fps, cam.image_size)
+                writer = cv2.VideoWriter(str(movie), cv2.VideoWriter_fourcc(*"VP90"), frame_rate(source, fps), cam.image_size)
             writer.write(_undistorted(image, cam))
         writer.release()
         movie_bytes = movie.read_bytes()

@@ -51,8 +51,26 @@ def is_video(path) -> bool:
     return Path(path).suffix.lower() in VIDEO_ENDINGS
 
 
-def frames(source, fps: float = 30.0):
-    """(time, image) of every frame: a video file (times from the video) or a folder of images (at `fps`)."""
+FOLDER_RATE = 30.0  # frames per second of a folder of frames, unless told
+
+
+def frame_rate(source, fps: float | None = None) -> float:
+    """Frames per second of a source: `fps` when given, else a video's own (a folder's: FOLDER_RATE)."""
+    if fps:
+        return fps
+    if Path(source).is_dir():
+        return FOLDER_RATE
+    import cv2
+
+    capture = cv2.VideoCapture(str(source))
+    rate = capture.get(cv2.CAP_PROP_FPS)
+    capture.release()
+    return rate if rate > 0 else FOLDER_RATE
+
+
+def frames(source, fps: float | None = None):
+    """(time, image) of every frame: a video file (times from the video, or at `fps` when given) or
+    a folder of images (at `fps`, default FOLDER_RATE)."""
     import cv2
 
     source = Path(source)
@@ -61,12 +79,12 @@ def frames(source, fps: float = 30.0):
         if not paths:
             raise MarkerError(f"{source}: no images in the folder")
         for k, path in enumerate(paths):
-            yield k / fps, read_image(path)
+            yield k / frame_rate(source, fps), read_image(path)
         return
     if not source.is_file():
         raise MarkerError(f"{source}: no such video file or folder")
     capture = cv2.VideoCapture(str(source))
-    rate = capture.get(cv2.CAP_PROP_FPS) or fps
+    rate = fps or capture.get(cv2.CAP_PROP_FPS) or FOLDER_RATE
     count, last = 0, -1.0
     try:
         while True:
@@ -74,7 +92,7 @@ def frames(source, fps: float = 30.0):
             if not ok:
                 break
             t = capture.get(cv2.CAP_PROP_POS_MSEC) / 1000.0
-            t = t if t > last else count / rate  # some containers report no timestamps
+            t = t if t > last and not fps else count / rate  # some containers report no timestamps
             last = t
             count += 1
             yield t, image
