@@ -479,6 +479,37 @@ def test_self_contained_pages_need_no_network(outdir, tmp_path, ending):
     assert run["autoplay"]["after"] > run["autoplay"]["before"]
 
 
+@pytest.mark.parametrize("ending", [".html", ".xite.html"])
+def test_a_crowd_page_plays_what_the_simulation_says(tmp_path, ending):
+    """250 agents (a crowd: low-polygon shared bodies, multisampling off): 100 pairs meet head-on
+    and see each other, 50 walk alone and share one Shape; positions and colours at two times."""
+    pairs = [({"name": f"P{k}", "start": [3.0 * k - 150, 0.3, -4], "goal": [3.0 * k - 150, 0.3, 4]},
+              {"name": f"Q{k}", "start": [3.0 * k - 150, 0.3, 4], "goal": [3.0 * k - 150, 0.3, -4]}) for k in range(100)]
+    alone = [{"name": f"L{k}", "start": [6.0 * k - 150, 0.3, 30], "goal": [6.0 * k - 147, 0.3, 30]} for k in range(50)]
+    agents = [dict(a, radius=0.3, sensor_radius=1.0) for pair in pairs for a in pair] + [dict(a, radius=0.3, sensor_radius=1.0) for a in alone]
+    scenario = vrmlgen.scenario.from_dict({"world": {"name": "crowd", "duration": 8.0, "ground": [320.0, 80.0]}, "agents": agents})
+    result = vrmlgen.simulate(scenario)
+    world = build_world(scenario, result)
+    assert world.crowd
+    path = export(world, tmp_path / f"crowd{ending}")
+    watched = ["P0", "Q0", "P57", "L3"]  # two of a pair, another pair's, one alone (in the shared Shape)
+    run = run_probe("page", path, "--at", "1,4.2", "--field", ",".join([f"{d}.translation" for d in watched] + ["P0_MAT.diffuseColor", "Q57_MAT.diffuseColor"]),
+                    "--timeout", "60")
+    assert_loaded(run, VIEWER_OF[ending])
+    assert_clean_console(run)
+    assert_not_blank(run)
+    index = [a.name for a in scenario.agents]
+    for sample in run["samples"]:
+        for d in watched:
+            want = sim_position(result, index.index(d), sample["playerTime"])
+            assert np.linalg.norm(np.subtract(sample["fields"][f"{d}.translation"], want)) < POSITION_TOLERANCE * 10, (d, sample)  # a crowd's 1 cm
+        for d in ("P0", "Q57"):  # agents that change colour: Materials of their own
+            want = expected_colour(scenario, result, index.index(d), sample["playerTime"])
+            assert want is not None and np.allclose(sample["fields"][f"{d}_MAT.diffuseColor"], want, atol=COLOUR_TOLERANCE), (d, sample, want)
+    states = {detection_name(scenario, index.index("P0"), expected_colour(scenario, result, index.index("P0"), s["playerTime"])) for s in run["samples"]}
+    assert states == {"its own colour", "agent colour"}, states  # alone at 1 s, seeing Q0 at 4.2 s
+
+
 def test_self_contained_pages_opened_from_the_disk(tmp_path):
     """file://: the X3DOM page plays; the X_ITE page, whose components browsers refuse to load
     from the disk, says so and what to do instead."""
