@@ -245,7 +245,7 @@ def test_cli_export_from_a_saved_result(tmp_path):
     assert direct.returncode == saved.returncode == 0
     assert (tmp_path / "a" / "ssd_demo.x3d").read_bytes() == (tmp_path / "b" / "ssd_demo.x3d").read_bytes()
     wrong = run_cli("export", EXAMPLES / "spd_demo.toml", "--out", tmp_path / "c", "--result", tmp_path / "ssd_demo.npz")
-    assert wrong.returncode == 2 and "are not the scenario's" in wrong.stderr
+    assert wrong.returncode == 2 and "is a run of scenario 'ssd_demo', not of 'spd_demo'" in wrong.stderr
 
 
 @pytest.mark.parametrize("example", ["corridor", "doorway", "evacuation", "u_trap", "city_blocks"])
