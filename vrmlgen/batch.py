@@ -42,7 +42,6 @@ class Input:
     error: str | None = None  # the file could not even be read
 
 
-
 @dataclass(frozen=True)
 class Task:
     """What a worker needs: everything picklable, no open files."""
@@ -180,7 +179,7 @@ def run_batch(inputs: list[Input], out, options: ExportOptions, executor, *, for
         raise ExportError(f"--out {out}: expected a folder, this is a file")
     header = _header(options)
     previous = None if force else read_manifest(out)
-    done = {_identity(e): e for e in previous["scenarios"]} if previous and _same_settings(previous, header) else {}
+    done = {_identity(e.get("input"), e.get("set", {})): e for e in previous["scenarios"]} if previous and _same_settings(previous, header) else {}
     endings = [FORMATS[f] for f in options.formats] + [RESULT_ENDING]
     stems = unique_stems([i.name for i in inputs], endings)
     entries, statuses, lines, todo = [None] * len(inputs), [None] * len(inputs), [None] * len(inputs), []
@@ -189,7 +188,7 @@ def run_batch(inputs: list[Input], out, options: ExportOptions, executor, *, for
         entries[k], statuses[k], lines[k] = entry, status, json.dumps(entry)
 
     for k, (item, stem) in enumerate(zip(inputs, stems)):
-        old = done.get((manifest_path(item.source, out), json.dumps(dict(item.assignments), sort_keys=True)))
+        old = done.get(_identity(manifest_path(item.source, out), dict(item.assignments)))
         if item.error:
             record(k, _entry(item, stem, Outcome(error=item.error), out), "failed")
         elif old and _unchanged(old, item, stem, out):
@@ -269,8 +268,9 @@ def _header(options: ExportOptions) -> dict:
     return json.loads(json.dumps({"vrmlgen": __version__, "options": dataclasses.asdict(options)}))
 
 
-def _identity(entry: dict) -> tuple:
-    return entry.get("input"), json.dumps(entry.get("set", {}), sort_keys=True)
+def _identity(input: str, assignments: dict) -> tuple:
+    """What a manifest entry and an input are matched by: the file as the manifest names it, and the variant's settings."""
+    return input, json.dumps(assignments, sort_keys=True)
 
 
 def _same_settings(previous: dict, header: dict) -> bool:

@@ -6,7 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from .world import build_world
-from .writers import FORMATS, files
+from .writers import FORMATS, GZIPPED, files
 
 
 @dataclass(frozen=True)
@@ -33,6 +33,7 @@ class ExportOptions:
         """`{file name: text}` of every format, and `{path: bytes}` of what the pages need beside
         them (a self-contained X_ITE page's runtime, under `x_ite/`)."""
         page = {k: v for k, v in (("js_url", self.x3dom_js), ("css_url", self.x3dom_css)) if v} | {"self_contained": self.self_contained}
-        version = {"version": self.x3d_version}
-        options = {"x3d": version, "x3dv": version, "x3dz": version, "x3dvz": version, "html": page, "xite": {"self_contained": self.self_contained}}
-        return {name: data for f in self.formats for name, data in files(world, f, f"{stem}{FORMATS[f]}", **options.get(f, {})).items()}
+        options = {"x3d": {"version": self.x3d_version}, "x3dv": {"version": self.x3d_version}, "html": page,
+                   "xite": {"self_contained": self.self_contained}}  # a gzip format takes the options of the encoding it compresses
+        return {name: data for f in self.formats
+                for name, data in files(world, f, f"{stem}{FORMATS[f]}", **options.get(GZIPPED.get(f, f), {})).items()}

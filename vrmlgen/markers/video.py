@@ -63,8 +63,17 @@ def frame_rate(source, fps: float | None = None) -> float:
     import cv2
 
     capture = cv2.VideoCapture(str(source))
+    try:
+        return _own_rate(capture)
+    finally:
+        capture.release()
+
+
+def _own_rate(capture) -> float:
+    """An open video's frame rate, or FOLDER_RATE where the container names none."""
+    import cv2
+
     rate = capture.get(cv2.CAP_PROP_FPS)
-    capture.release()
     return rate if rate > 0 else FOLDER_RATE
 
 
@@ -78,13 +87,14 @@ def frames(source, fps: float | None = None):
         paths = image_paths([source])
         if not paths:
             raise MarkerError(f"{source}: no images in the folder")
+        rate = frame_rate(source, fps)
         for k, path in enumerate(paths):
-            yield k / frame_rate(source, fps), read_image(path)
+            yield k / rate, read_image(path)
         return
     if not source.is_file():
         raise MarkerError(f"{source}: no such video file or folder")
     capture = cv2.VideoCapture(str(source))
-    rate = fps or capture.get(cv2.CAP_PROP_FPS) or FOLDER_RATE
+    rate = fps or _own_rate(capture)
     count, last = 0, -1.0
     try:
         while True:
