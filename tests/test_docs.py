@@ -23,8 +23,7 @@ def test_help_does_not_load_numpy():
 def test_readme_python_tour_runs(tmp_path, monkeypatch):
     text = (ROOT / "README.md").read_text(encoding="utf-8")
     code = text.split("```python\n", 1)[1].split("```", 1)[0]
-    (tmp_path / "examples").symlink_to(ROOT / "examples")
-    monkeypatch.chdir(tmp_path)
+    monkeypatch.chdir(tmp_path)  # the tour names a bundled example, from any folder
     exec(compile(code, "README.md", "exec"), {"print": lambda *a: None})
     assert (tmp_path / "fig10.x3d").stat().st_size > 0 and (tmp_path / "fig10.npz").exists()
 

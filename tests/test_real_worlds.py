@@ -140,6 +140,8 @@ def test_an_enclosed_goal_is_reported(tmp_path):
     path.write_text('[[agents]]\nname = "Out"\nstart = [0, 0, -6]\ngoal = [0, 0, 0]\n' + walls)
     checked = run_cli("check", path)
     assert checked.returncode == 0 and "warning: no way leads agent 'Out' to its goal" in checked.stderr
+    quiet = run_cli("check", path, "--quiet")
+    assert quiet.returncode == 0 and quiet.stdout == "" and quiet.stderr == checked.stderr
 
 
 # --- 4. shared goals, 5. arrival as a state --------------------------------------------------------

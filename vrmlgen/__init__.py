@@ -10,7 +10,7 @@ from .errors import ExportError, MarkerError, ScenarioError, VrmlgenError
 
 __version__ = "0.1.0"
 
-_LAZY = {"load_scenario": "vrmlgen.scenario", "simulate": "vrmlgen.sim", "SimResult": "vrmlgen.sim", "Simulation": "vrmlgen.sim",
+_LAZY = {"load_scenario": "vrmlgen.scenario", "example": "vrmlgen.scenario", "simulate": "vrmlgen.sim", "SimResult": "vrmlgen.sim", "Simulation": "vrmlgen.sim",
          "build_world": "vrmlgen.world", "export": "vrmlgen.writers"}
 __all__ = [*_LAZY, "VrmlgenError", "ScenarioError", "ExportError", "MarkerError"]
 

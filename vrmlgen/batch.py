@@ -20,6 +20,7 @@ from pathlib import Path
 from . import __version__
 from .atomic import safe_stem, write_files
 from .errors import ExportError, ScenarioError, VrmlgenError, printable
+from .scenario import examples
 from .scenario.load import PARSERS, load_scenario, read_data
 from .scenario.model import MeshObstacle, Scenario
 from .sim import SimResult, simulate
@@ -110,14 +111,14 @@ def _mesh_hashes(scenario: Scenario) -> dict[str, str]:
 
 
 def find_scenarios(where: str, out: Path) -> list[Path]:
-    """Scenario files of a folder (not its subfolders), a glob (`**` recurses) or one file, sorted."""
+    """Scenario files of a folder (not its subfolders), a glob (`**` recurses), one file or a bundled example, sorted."""
     path = Path(where)
     if path.is_dir():
         found = [p for p in path.iterdir() if p.is_file()]
     elif glob.has_magic(where):
         found = [Path(p) for p in glob.glob(where, recursive=True) if Path(p).is_file()]
-    elif path.is_file():
-        found = [path]
+    elif path.is_file() or path.parent == Path("."):  # one file, or a bundled example's name
+        found = [examples.locate(where)]
     else:
         raise ExportError(f"{where}: no such folder or file")
     manifest = (Path(out) / MANIFEST).resolve()

@@ -1,6 +1,6 @@
 """The paper's reproduction report: its scenarios simulated, its numbers recomputed beside the ones it prints.
 
-Everything in the report is computed here from the scenarios in `examples/` and the paper's input
+Everything in the report is computed here from the bundled example scenarios and the paper's input
 data below; the paper's printed results appear only as quoted strings, each compared with the
 computed value at the precision the paper prints it.
 """
@@ -13,6 +13,7 @@ import numpy as np
 
 from . import __version__, plots, sweep
 from .errors import ExportError
+from .scenario import examples as bundled
 from .sim import simulate
 from .sim.analysis import displacement
 from .sim.detect import ssd_distance
@@ -20,7 +21,6 @@ from .sim.obstacles import center_of
 from .templating import render
 from .world import palette
 
-EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 FIG10, NO_FIELD, SPD_DEMO, SSD_DEMO = "paper_fig10.toml", "paper_fig10_no_field.toml", "spd_demo.toml", "ssd_demo.toml"
 
 # The paper's data. Table V: dynamic object and obstacle positions, and the distance d it prints.
@@ -136,13 +136,13 @@ def demo_scenes(run: plots.Run) -> dict:
             "bound": bound, "limit": f"{limit:g}", "crossing": crossing, "scenes": scenes}
 
 
-def reproduce(examples=EXAMPLES, progress=None) -> dict[str, bytes]:
+def reproduce(examples=bundled.FOLDER, progress=None) -> dict[str, bytes]:
     """`{file name: bytes}`: `report.md` and its figures (PNG). `progress(done, total)`, if given,
     hears of every run simulated and every figure drawn, one by one (`total` of them in all)."""
     examples = Path(examples)
     missing = [n for n in (FIG10, NO_FIELD, SPD_DEMO, SSD_DEMO) if not (examples / n).is_file()]
     if missing:
-        raise ExportError(f"{examples}: expected the paper's scenarios {', '.join(missing)} (the source tree's examples/; pass --examples DIR)")
+        raise ExportError(f"{examples}: expected the paper's scenarios {', '.join(missing)} (the bundled examples have them: leave out --examples)")
     done, total = 0, 4 + len(PAPER_K) + len(FIGURES)
 
     def finished(value):

@@ -13,14 +13,15 @@ from contextlib import contextmanager
 
 from .. import __version__
 from ..errors import VrmlgenError, printable
-from . import batch, check, export, marker, plot, reproduce, simulate
+from . import batch, check, examples, export, marker, plot, reproduce, simulate
+from .output import add_verbosity
 
-COMMANDS = (check, simulate, export, marker, batch, plot, reproduce)
+COMMANDS = (examples, check, simulate, export, marker, batch, plot, reproduce)
 
 
 def main(argv=None) -> int:
-    args = _parser().parse_args(argv)
     try:
+        args = _parser().parse_args(argv)  # a scenario argument is found while parsing: a VrmlgenError
         with _terminate_as_interrupt():
             return args.run(args)
     except VrmlgenError as error:
@@ -37,7 +38,18 @@ def _parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(required=True, metavar="COMMAND")
     for command in COMMANDS:
         command.add_command(commands)
+    _add_verbosity_to_commands(parser)
     return parser
+
+
+def _add_verbosity_to_commands(parser) -> None:
+    """`--quiet` and `--verbose` on every command (the parsers without subcommands of their own)."""
+    subcommands = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    if not subcommands:
+        add_verbosity(parser)
+    for action in subcommands:
+        for subparser in dict.fromkeys(action.choices.values()):  # aliases map to the same parser
+            _add_verbosity_to_commands(subparser)
 
 
 @contextmanager

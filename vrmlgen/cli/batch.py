@@ -13,17 +13,19 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from ..errors import ExportError, printable
+from ..scenario.examples import locate
 from .export import add_export_options, export_options
+from .output import say, stage
 
 
 def add_command(subparsers) -> None:
     batch = subparsers.add_parser("batch", help="simulate and export every scenario of a folder or glob, in parallel, resumable")
-    batch.add_argument("scenarios", metavar="SCENARIOS_DIR_OR_GLOB", help="a folder (its scenario files), a glob ('**' recurses) or one file")
+    batch.add_argument("scenarios", metavar="SCENARIOS_DIR_OR_GLOB", help="a folder (its scenario files), a glob ('**' recurses), one file or a bundled example's name")
     _run_options(batch)
     batch.set_defaults(run=_batch)
 
     sweep = subparsers.add_parser("sweep", help="run the grid of a scenario's variants (--set) as a batch, with a table of metrics")
-    sweep.add_argument("scenario", type=Path, help="the scenario file whose variants are run")
+    sweep.add_argument("scenario", type=locate, help="the scenario file (or bundled example's name) whose variants are run")
     sweep.add_argument("--set", dest="settings", action="append", required=True, metavar="PATH=V1,V2,...",
                        help="dotted path into the scenario (list index, item name or * for every item) and its values as TOML; repeat for a grid")
     _run_options(sweep)
@@ -59,7 +61,7 @@ def _sweep(args) -> int:
     rows = sweep.table(report.entries, settings)
     markdown = sweep.to_markdown(rows, settings, [e for e in report.entries if e["status"] == "failed"])
     write_files({args.out / "sweep.csv": sweep.to_csv(rows, settings), args.out / "sweep.md": markdown})
-    print(f"\n{markdown}\nwrote {args.out / 'sweep.csv'} and {args.out / 'sweep.md'}")
+    say(args, f"\n{markdown}\nwrote {args.out / 'sweep.csv'} and {args.out / 'sweep.md'}")
     return 1 if report.count("failed") else 0
 
 
@@ -67,7 +69,8 @@ def _run(args, inputs, options):
     """The batch on the chosen executor, with the progress bar and the summary table."""
     from ..batch import read_manifest, run_batch
 
-    with _executor(args) as executor, _Progress(len(inputs), args.progress) as progress:
+    shown = False if args.quiet else args.progress
+    with stage(args, "batch"), _executor(args) as executor, _Progress(len(inputs), shown) as progress:
         try:
             report = run_batch(inputs, args.out, options, executor, force=args.force, progress=progress)
         except KeyboardInterrupt:
@@ -76,7 +79,7 @@ def _run(args, inputs, options):
             print(f"vrmlgen: interrupted: {finished} of {len(inputs)} scenarios finished (see {args.out / 'manifest.json'}); "
                   "run the same command again to resume", file=sys.stderr)
             raise SystemExit(130) from None
-    print(summary(report, args.out))
+    say(args, summary(report, args.out))
     return report
 
 

@@ -8,15 +8,15 @@ from pathlib import Path
 
 from ..errors import ExportError
 from ..world.model import CROWD_AGENTS
-from .progress import QUIET_HELP, progress_bar
+from ..scenario.examples import locate
+from .output import progress_bar, say, stage
 
 
 def add_command(commands) -> None:
     export = commands.add_parser("export", help="simulate (or load a saved result) and write animated worlds")
-    export.add_argument("scenario", type=Path, help="a scenario file (.toml, .json, .yaml)")
+    export.add_argument("scenario", type=locate, help="a scenario file (.toml, .json, .yaml) or a bundled example's name")
     export.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
     export.add_argument("--result", type=Path, metavar="NPZ", help="use a result saved by `vrmlgen simulate` instead of simulating")
-    export.add_argument("--quiet", action="store_true", help=QUIET_HELP)
     add_export_options(export)
     export.set_defaults(run=run)
 
@@ -63,20 +63,25 @@ def run(args) -> int:
     from ..sim import SimResult, simulate
 
     options = export_options(args)
-    scenario = load_scenario(args.scenario)
+    with stage(args, "load"):
+        scenario = load_scenario(args.scenario)
     if args.result:
-        result = SimResult.load_npz(args.result, scenario)
+        with stage(args, "load result"):
+            result = SimResult.load_npz(args.result, scenario)
     else:
-        with progress_bar(args, "simulate") as progress:
+        with stage(args, "simulate"), progress_bar(args, "simulate") as progress:
             result = simulate(scenario, progress=progress)
-    world = options.world(scenario, result)
-    made = options.render(world, safe_stem(scenario.name))
-    write_files({args.out / name: data for name, data in made.items()})
+    with stage(args, "build world"):
+        world = options.world(scenario, result)
+    with stage(args, "render"):
+        made = options.render(world, safe_stem(scenario.name))
+    with stage(args, "write"):
+        write_files({args.out / name: data for name, data in made.items()})
     for name in made:
         if "/" not in name:  # the worlds; a page's runtime goes into a folder of its own
-            print(args.out / name)
+            say(args, str(args.out / name))
     for folder in sorted({name.split("/")[0] for name in made if "/" in name}):
-        print(f"{args.out / folder}/ (the X_ITE runtime the self-contained page loads)")
+        say(args, f"{args.out / folder}/ (the X_ITE runtime the self-contained page loads)")
     for what, (before, after) in world.stats.items():
-        print(f"{what.replace('_', ' ')}: {before} -> {after}")
+        say(args, f"{what.replace('_', ' ')}: {before} -> {after}")
     return 0

@@ -6,6 +6,8 @@ import json
 from pathlib import Path
 
 from ..errors import MarkerError
+from ..scenario.examples import locate
+from .output import say, stage
 
 
 def add_command(subparsers) -> None:
@@ -17,7 +19,7 @@ def add_command(subparsers) -> None:
     aruco = _printable(kinds.add_parser("aruco", help="ArUco markers by id"), 0.05)
     aruco.add_argument("ids", type=int, nargs="+", metavar="ID", help="marker ids in the dictionary")
     aruco.add_argument("--dictionary", default="DICT_4X4_50", help="ArUco dictionary (default DICT_4X4_50)")
-    aruco.add_argument("--quiet", type=float, metavar="M", help="white margin in metres (default two marker cells)")
+    aruco.add_argument("--margin", type=float, metavar="M", help="white margin (quiet zone) in metres (default two marker cells)")
     aruco.add_argument("--caption", help="text under the marker (default: dictionary, id and size)")
     aruco.set_defaults(run=_generate_aruco)
     preset = _printable(kinds.add_parser("preset", help="the paper's markers: spd, ssd, repulsive, ar-repulsive (or all)"), 0.05)
@@ -55,7 +57,7 @@ def add_command(subparsers) -> None:
     detect.set_defaults(run=_detect)
 
     bake = commands.add_parser("bake", help="a scenario's world anchored on the marker: .wrl, .x3d and an AR preview .html")
-    bake.add_argument("scenario", type=Path, metavar="SCENARIO", help="the scenario whose world is anchored")
+    bake.add_argument("scenario", type=locate, metavar="SCENARIO", help="the scenario whose world is anchored: a file or a bundled example's name")
     seen = bake.add_mutually_exclusive_group(required=True)
     seen.add_argument("--photo", type=Path, metavar="IMAGE", help="a photo with the marker: a still AR scene")
     seen.add_argument("--video", type=Path, metavar="VIDEO|FOLDER", help="a video (or folder of frames) with the marker: the anchor follows it")
@@ -102,12 +104,12 @@ def _board(args):
     return Board((sx, sy), args.square_size, args.marker_size, args.board_dictionary)
 
 
-def _write(out: Path, files: dict) -> int:
+def _write(args, files: dict) -> int:
     from ..atomic import write_files
 
-    write_files({out / name: content for name, content in files.items()})
+    write_files({args.out / name: content for name, content in files.items()})
     for name in files:
-        print(out / name)
+        say(args, str(args.out / name))
     return 0
 
 
@@ -116,8 +118,8 @@ def _generate_aruco(args) -> int:
 
     files = {}
     for marker_id in args.ids:
-        files |= aruco_marker(marker_id, args.dictionary, args.size, args.dpi, args.quiet, args.caption)
-    return _write(args.out, files)
+        files |= aruco_marker(marker_id, args.dictionary, args.size, args.dpi, args.margin, args.caption)
+    return _write(args, files)
 
 
 def _generate_preset(args) -> int:
@@ -130,13 +132,13 @@ def _generate_preset(args) -> int:
     for name in names:
         for kind in kinds:
             files |= preset_marker(name, kind, args.size, args.dpi)
-    return _write(args.out, files)
+    return _write(args, files)
 
 
 def _generate_board(args) -> int:
     from ..markers.generate import charuco_board
 
-    return _write(args.out, charuco_board(_board(args), args.dpi))
+    return _write(args, charuco_board(_board(args), args.dpi))
 
 
 def _generate_pattern(args) -> int:
@@ -145,7 +147,7 @@ def _generate_pattern(args) -> int:
     from ..markers.images import read_image
 
     interior = read_image(args.image) if args.image else None
-    return _write(args.out, pattern_marker(args.text, interior, args.size, args.dpi, stem=safe_stem(args.name)))
+    return _write(args, pattern_marker(args.text, interior, args.size, args.dpi, stem=safe_stem(args.name)))
 
 
 def _generate_barcode(args) -> int:
@@ -154,7 +156,7 @@ def _generate_barcode(args) -> int:
     files = {}
     for code in args.ids:
         files |= barcode_marker(code, int(args.matrix[0]), args.size, args.dpi)
-    return _write(args.out, files)
+    return _write(args, files)
 
 
 def _calibrate(args) -> int:
@@ -164,8 +166,8 @@ def _calibrate(args) -> int:
 
     result = calibrate(image_paths(args.images), _board(args))
     write_files({args.output: result.camera.to_json()})
-    print(result.report())
-    print(args.output)
+    say(args, result.report())
+    say(args, str(args.output))
     return 0
 
 
@@ -184,10 +186,10 @@ def _detect(args) -> int:
     for label, t, cam, found in results:
         when = "" if t is None else f" t={t:.3f}s"
         if not found:
-            print(f"{label}{when}: no marker")
+            say(args, f"{label}{when}: no marker")
         for d in found:
             x, y, z = d.translation
-            print(f"{label}{when}: id {d.marker_id} ({d.dictionary}) t=({x:.4f}, {y:.4f}, {z:.4f}) m, "
+            say(args, f"{label}{when}: id {d.marker_id} ({d.dictionary}) t=({x:.4f}, {y:.4f}, {z:.4f}) m, "
                   f"rvec=({', '.join(f'{v:.4f}' for v in d.rvec)}), error {d.error:.3f} px (other solution {d.other_error:.3f} px)")
     return 0
 
@@ -203,17 +205,21 @@ def _bake(args) -> int:
 
     camera = load_camera(args.camera)
     marker = _marker_id(args.marker, PRESETS)
-    scenario = load_scenario(args.scenario)
-    result = SimResult.load_npz(args.result, scenario) if args.result else simulate(scenario)
-    world = build_world(scenario, result)
+    with stage(args, "load"):
+        scenario = load_scenario(args.scenario)
+    with stage(args, "simulate"):
+        result = SimResult.load_npz(args.result, scenario) if args.result else simulate(scenario)
+    with stage(args, "build world"):
+        world = build_world(scenario, result)
     preferred = getattr(preset_for(args.scenario), "marker_id", None)
     options = dict(stem=safe_stem(scenario.name), marker=marker, preferred=preferred, scale=args.scale, form=args.form, dictionary=args.dictionary)
-    if args.photo:
-        files, report = bake_photo(world, args.photo, camera, args.size, **options)
-    else:
-        files, report = bake_video(world, args.video, camera, args.size, fps=args.fps, smooth=args.smooth, **options)
-    print("\n".join(report))
-    return _write(args.out, files)
+    with stage(args, "find the marker and bake"):
+        if args.photo:
+            files, report = bake_photo(world, args.photo, camera, args.size, **options)
+        else:
+            files, report = bake_video(world, args.video, camera, args.size, fps=args.fps, smooth=args.smooth, **options)
+    say(args, "\n".join(report))
+    return _write(args, files)
 
 
 def _marker_id(value, presets) -> int | None:

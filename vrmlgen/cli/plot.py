@@ -5,6 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..errors import ExportError
+from ..scenario.examples import locate
+from .output import say, stage
 
 PLOT_FORMATS = ("png", "svg")
 
@@ -12,9 +14,10 @@ PLOT_FORMATS = ("png", "svg")
 def add_command(commands) -> None:
     plot = commands.add_parser("plot", help="paths, coordinates and obstacle distances (PNG, SVG); overlays for several runs",
                                description="Figures of runs; needs matplotlib (pip install 'vrmlgen[plot]').")
-    plot.add_argument("inputs", nargs="+", metavar="RESULT_OR_SCENARIO", help="a scenario file, a saved .npz result, or a batch / sweep folder")
+    plot.add_argument("inputs", nargs="+", type=locate, metavar="RESULT_OR_SCENARIO",
+                      help="a scenario file or a bundled example's name, a saved .npz result, or a batch / sweep folder")
     plot.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
-    plot.add_argument("--scenario", type=Path, help="the scenario of .npz results (for the obstacles)")
+    plot.add_argument("--scenario", type=locate, help="the scenario of .npz results (for the obstacles): a file or a bundled example's name")
     plot.add_argument("--format", default=",".join(PLOT_FORMATS), help="comma-separated: png, svg (default both)")
     plot.add_argument("--without-field", action="store_true", help="also run each scenario file with every repulsion off and overlay both (Fig. 13)")
     plot.set_defaults(run=run)
@@ -27,14 +30,16 @@ def run(args) -> int:
     formats = _plot_formats(args.format)
     plots = plots_module()
     runs = []
-    for item in args.inputs:
-        runs += plots.load_runs(item, args.scenario)
-        if args.without_field and Path(item).suffix.lower() in PARSERS:
-            runs.append(plots.without_field_run(item))
-    files = {args.out / name: data for name, data in plots.figures(runs, formats).items()}
+    with stage(args, "runs"):
+        for item in args.inputs:
+            runs += plots.load_runs(item, args.scenario)
+            if args.without_field and Path(item).suffix.lower() in PARSERS:
+                runs.append(plots.without_field_run(item))
+    with stage(args, "figures"):
+        files = {args.out / name: data for name, data in plots.figures(runs, formats).items()}
     write_files(files)
     for path in files:
-        print(path)
+        say(args, str(path))
     return 0
 
 

@@ -5,14 +5,13 @@ from __future__ import annotations
 from pathlib import Path
 
 from .plot import plots_module
-from .progress import QUIET_HELP, progress_bar
+from .output import progress_bar, say
 
 
 def add_command(commands) -> None:
     reproduce = commands.add_parser("reproduce", help="run the paper's scenarios and write report.md with its figures")
     reproduce.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
-    reproduce.add_argument("--examples", type=Path, help="folder of the paper's scenarios (default: the source tree's examples/)")
-    reproduce.add_argument("--quiet", action="store_true", help=QUIET_HELP)
+    reproduce.add_argument("--examples", type=Path, help="folder of the paper's scenarios (default: the bundled examples)")
     reproduce.set_defaults(run=run)
 
 
@@ -23,8 +22,8 @@ def run(args) -> int:
     from .. import report
 
     with progress_bar(args, "reproduce", unit="part") as progress:  # the runs, then the figures
-        made = report.reproduce(args.examples or report.EXAMPLES, progress=progress)
+        made = report.reproduce(args.examples or report.bundled.FOLDER, progress=progress)
     files = {args.out / name: data for name, data in made.items()}
     write_files(files)
-    print(f"wrote {args.out / 'report.md'} and {len(files) - 1} figures")
+    say(args, f"wrote {args.out / 'report.md'} and {len(files) - 1} figures")
     return 0

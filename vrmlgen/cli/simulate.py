@@ -4,14 +4,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .progress import QUIET_HELP, progress_bar
+from ..scenario.examples import locate
+from .output import progress_bar, say, stage
 
 
 def add_command(commands) -> None:
     simulate = commands.add_parser("simulate", help="simulate a scenario: trajectories (CSV, NPZ) and metrics (JSON)")
-    simulate.add_argument("scenario", type=Path, help="a scenario file (.toml, .json, .yaml)")
+    simulate.add_argument("scenario", type=locate, help="a scenario file (.toml, .json, .yaml) or a bundled example's name")
     simulate.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
-    simulate.add_argument("--quiet", action="store_true", help=QUIET_HELP)
     simulate.set_defaults(run=run)
 
 
@@ -20,11 +20,13 @@ def run(args) -> int:
     from ..scenario import load_scenario
     from ..sim import simulate
 
-    scenario = load_scenario(args.scenario)
-    with progress_bar(args, "simulate") as progress:
+    with stage(args, "load"):
+        scenario = load_scenario(args.scenario)
+    with stage(args, "simulate"), progress_bar(args, "simulate") as progress:
         result = simulate(scenario, progress=progress)
-    write_files(result.files(args.out, safe_stem(scenario.name)))  # streamed: CSV and NPZ are not held whole
-    print(metrics_table(result))
+    with stage(args, "write"):
+        write_files(result.files(args.out, safe_stem(scenario.name)))  # streamed: CSV and NPZ are not held whole
+    say(args, metrics_table(result))
     return 0
 
 

@@ -1,6 +1,21 @@
-"""Scenario files: the model, its schema and the loader."""
+"""Scenario files: the model, its schema, the loader and the bundled examples.
 
-from .load import from_dict, load_scenario
-from .model import Agent, Field, Motion, Obstacle, Response, Scenario, World
+The names load on first use, so that the command line can find an example without numpy.
+"""
 
-__all__ = ["load_scenario", "from_dict", "Scenario", "World", "Field", "Response", "Agent", "Obstacle", "Motion"]
+from importlib import import_module
+
+_LAZY = {"load_scenario": ".load", "from_dict": ".load", "example": ".examples", "Scenario": ".model", "World": ".model",
+         "Field": ".model", "Response": ".model", "Agent": ".model", "Obstacle": ".model", "Motion": ".model"}
+_RENAMED = {"example": "find"}
+__all__ = list(_LAZY)
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        return getattr(import_module(_LAZY[name], __name__), _RENAMED.get(name, name))
+    raise AttributeError(f"module 'vrmlgen.scenario' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))

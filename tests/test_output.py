@@ -1,10 +1,13 @@
-"""Progress on long work: `simulate` reports every step, `reproduce` every run and figure; the CLI draws a bar only on a terminal."""
+"""What commands tell: progress on long work (`simulate` reports every step, `reproduce` every run
+and figure; a bar only on a terminal), nothing but errors with `--quiet`, stage times with `--verbose`."""
 
 from __future__ import annotations
 
+import argparse
 import fcntl
 import os
 import pty
+import re
 import struct
 import subprocess
 import sys
@@ -62,3 +65,42 @@ def test_reproduce_draws_a_bar_of_its_runs_and_figures_on_a_terminal_none_with_q
     assert (tmp_path / "a" / "report.md").is_file()
     assert stderr_on_a_terminal("reproduce", "--out", tmp_path / "b", "--quiet") == (0, "")
     assert (tmp_path / "b" / "report.md").read_bytes() == (tmp_path / "a" / "report.md").read_bytes()
+
+
+def leaf_parsers(parser, name="vrmlgen"):
+    """(name, parser) of every command that runs: those without subcommands of their own."""
+    subcommands = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    if not subcommands:
+        yield name, parser
+    for action in subcommands:
+        for command, sub in action.choices.items():
+            yield from leaf_parsers(sub, f"{name} {command}")
+
+
+def test_every_command_takes_quiet_and_verbose_but_not_both(tmp_path):
+    from vrmlgen.cli import _parser
+
+    leaves = dict(leaf_parsers(_parser()))
+    assert len(leaves) == 16 and "vrmlgen marker generate aruco" in leaves
+    for name, parser in leaves.items():
+        flags = {s for a in parser._actions for s in a.option_strings}
+        assert {"-q", "--quiet", "-v", "--verbose"} <= flags, name
+    both = run_cli("check", "ssd_demo", "-q", "-v")
+    assert both.returncode == 2 and "not allowed with argument" in both.stderr and both.stderr.startswith("usage: vrmlgen check ")
+
+
+def test_quiet_prints_nothing_but_still_writes(tmp_path):  # and warns: test_an_enclosed_goal_is_reported
+    done = run_cli("export", "ssd_demo", "--out", tmp_path / "a", "--format", "x3d", "-q")
+    assert done.returncode == 0 and done.stdout == done.stderr == "" and (tmp_path / "a" / "ssd_demo.x3d").is_file()
+    loud = run_cli("export", "ssd_demo", "--out", tmp_path / "b", "--format", "x3d")
+    assert loud.stdout.splitlines()[0] == str(tmp_path / "b" / "ssd_demo.x3d")
+    assert (tmp_path / "a" / "ssd_demo.x3d").read_bytes() == (tmp_path / "b" / "ssd_demo.x3d").read_bytes()
+    assert run_cli("marker", "generate", "preset", "spd", "--out", tmp_path / "m", "--quiet").stdout == ""
+
+
+def test_verbose_times_each_stage_on_stderr(tmp_path):
+    done = run_cli("export", "ssd_demo", "--out", tmp_path, "--format", "wrl", "--verbose")
+    stages = [re.fullmatch(r"vrmlgen: ([a-z ]+): (\d+\.\d\d) s", line) for line in done.stderr.splitlines()]
+    assert done.returncode == 0 and all(stages), done.stderr
+    assert [m[1] for m in stages] == ["load", "simulate", "build world", "render", "write"]
+    assert done.stdout.splitlines()[0] == str(tmp_path / "ssd_demo.wrl")  # the report as without --verbose
