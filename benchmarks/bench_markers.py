@@ -3,7 +3,8 @@
 Pose: a 0.1 m marker at 0.3-2.2 m, tilted 0-60 degrees about varied axes, rolled (upside down
 included), clean and with blur + noise; calibration: 18 ChArUco views. Prints the figures against
 the targets (median translation <= 1 mm, worst <= 5 mm; median rotation <= 0.1 deg, worst <= 1 deg;
-fx, fy, cx, cy within 0.5 px) and the time per frame. Run: python benchmarks/bench_markers.py
+fx, fy, cx, cy within 0.5 px) and the time per frame, with the dictionary named and, side by side in
+the same frames, without one (the common families tried). Run: python benchmarks/bench_markers.py
 """
 
 from __future__ import annotations
@@ -37,19 +38,22 @@ def poses():
 
 
 def pose_accuracy(K, camera, noisy: bool):
-    trans, rot, times, missed = [], [], [], 0
+    trans, rot, times, auto_times, missed = [], [], [], [], 0
     for k, (d, tilt, axis, roll, offset) in enumerate(poses()):
         R, t = S.pose(d, tilt, axis, roll, offset=offset)
         image = S.render([S.marker(k % 50, SIZE, R, t)], K, blur=0.7 if noisy else 0.0, noise=2.5 if noisy else 0.0, seed=k)
         start = time.perf_counter()
-        found = detect(image, camera, SIZE)
+        found = detect(image, camera, SIZE, "DICT_4X4_50")
         times.append(time.perf_counter() - start)
+        start = time.perf_counter()
+        assert [d.marker_id for d in detect(image, camera, SIZE)] == [d.marker_id for d in found]
+        auto_times.append(time.perf_counter() - start)
         if not found:
             missed += 1
             continue
         trans.append(np.linalg.norm(found[0].translation - t) * 1000)
         rot.append(S.rotation_error_deg(found[0].rotation, R))
-    return np.array(trans), np.array(rot), np.array(times), missed
+    return np.array(trans), np.array(rot), np.array(times), np.array(auto_times), missed
 
 
 def calibration_accuracy():
@@ -75,9 +79,10 @@ def main():
     camera = Camera((1280, 720), K, np.zeros(5))
     print("pose of a 0.1 m marker at 0.3-2.2 m, tilt 0-60 deg, 1280x720 (targets: median <= 1 mm / 0.1 deg, worst <= 5 mm / 1 deg)")
     for label, noisy in (("clean", False), ("blur 0.7 px + noise 2.5", True)):
-        trans, rot, times, missed = pose_accuracy(K, camera, noisy)
+        trans, rot, times, auto_times, missed = pose_accuracy(K, camera, noisy)
         print(f"  {label:24s} n={len(trans):3d} missed={missed}  translation median {np.median(trans):.3f} mm, worst {trans.max():.3f} mm;"
-              f"  rotation median {np.median(rot):.4f} deg, worst {rot.max():.3f} deg;  {np.median(times) * 1000:.1f} ms per frame (median)")
+              f"  rotation median {np.median(rot):.4f} deg, worst {rot.max():.3f} deg;  ms per frame (median): "
+              f"{np.median(times) * 1000:.1f} with the dictionary, {np.median(auto_times) * 1000:.1f} trying the common ones")
     errors, rms, elapsed, views = calibration_accuracy()
     print(f"calibration from {views} ChArUco views (target: within 0.5 px): fx {errors[0]:+.3f}, fy {errors[1]:+.3f}, "
           f"cx {errors[2]:+.3f}, cy {errors[3]:+.3f} px; RMS {rms:.4f} px; {elapsed:.2f} s")

@@ -13,10 +13,11 @@ from lxml import etree
 
 from vrmlgen.errors import MarkerError
 from vrmlgen.markers import anchor as anchor_math
+from vrmlgen.markers import dictionaries
 from vrmlgen.markers.board import Board
 from vrmlgen.markers.calibration import MIN_VIEWS, calibrate
 from vrmlgen.markers.camera import Camera
-from vrmlgen.markers.detection import detect, object_points, solve_pose
+from vrmlgen.markers.detection import detect, find_markers, object_points, solve_pose
 from vrmlgen.markers.pipeline import bake_photo
 from vrmlgen.world.model import Node, World
 
@@ -58,6 +59,23 @@ def test_two_markers_grayscale_blur_and_noise():
     for marker_id, R, t in ((3, R1, t1), (11, R2, t2)):
         dt, dr = pose_errors(found[marker_id], R, t)
         assert dt <= 5.0 and dr <= 1.0, (marker_id, dt, dr)
+
+
+@pytest.mark.parametrize("family", dictionaries.COMMON)
+def test_without_a_dictionary_each_common_family_is_found_and_named_never_another(family):
+    """Markers of every common family, a few ids each, two to a photo at several poses, blurred and
+    noisy: each is found under its own family with its id and pose, and no square is read twice."""
+    d = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, family))
+    ids = np.linspace(0, d.bytesList.shape[0] - 1, 8).astype(int)
+    for k, (a, b) in enumerate(zip(ids[::2], ids[1::2])):
+        (R1, t1), (R2, t2) = S.pose(0.7, 20 + 8 * k, 30 * k, 90 * k, offset=(-0.15, 0)), S.pose(0.9, 35, 200, 45 * k, offset=(0.18, 0.04))
+        image = S.render([S.marker(int(a), SIZE, R1, t1, dictionary=getattr(cv2.aruco, family)),
+                          S.marker(int(b), SIZE, R2, t2, dictionary=getattr(cv2.aruco, family))], K, blur=0.6, noise=2.0, seed=k)
+        found = detect(image, CAMERA, SIZE)
+        assert sorted((f.dictionary, f.marker_id) for f in found) == [(family, int(a)), (family, int(b))]
+        assert pose_errors(next(f for f in found if f.marker_id == a), R1, t1)[0] <= 5.0
+        assert [f.marker_id for f in detect(image, CAMERA, SIZE, dictionary=family)] == sorted([int(a), int(b)])
+        assert all(find_markers(image, other) == [] for other in dictionaries.COMMON if other != family)  # pinned: none
 
 
 def test_lens_distortion_is_removed_before_the_pose():

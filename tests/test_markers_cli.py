@@ -58,6 +58,21 @@ def test_detect_prints_poses_and_json(setup):
     assert text.returncode == 0 and text.stdout.count("id ") == 2
 
 
+def test_detect_names_the_family_it_found_and_the_ones_it_tried(setup, tmp_path):
+    root, camera, _, _ = setup
+    R, t = S.pose(0.7, 25, 40, 0)
+    photo = tmp_path / "six.png"
+    cv2.imwrite(str(photo), S.render([S.marker(117, 0.1, R, t, dictionary=cv2.aruco.DICT_6X6_250)], K))
+    done = run_cli("marker", "detect", photo, "--camera", camera, "--size", 0.1)
+    assert done.returncode == 0 and done.stdout.startswith(f"{photo}: id 117 (DICT_6X6_250) t=({t[0]:.4f}, "), done.stdout
+    pinned = run_cli("marker", "detect", photo, "--camera", camera, "--size", 0.1, "--dictionary", "4x4_50")
+    assert_refused(pinned, "no marker of DICT_4X4_50 found")
+    empty = tmp_path / "empty.png"
+    cv2.imwrite(str(empty), S.background((1280, 720)))
+    assert_refused(run_cli("marker", "detect", empty, "--camera", camera, "--size", 0.1),
+                   "no marker of DICT_7X7_1000, DICT_APRILTAG_36H11, DICT_6X6_250, DICT_ARUCO_ORIGINAL, DICT_5X5_100, DICT_4X4_50")
+
+
 def test_bake_writes_the_anchored_world(setup, tmp_path):
     root, camera, photo, (R, t) = setup
     out = tmp_path / "out"
@@ -76,7 +91,7 @@ def test_generated_markers_read_back(tmp_path):
     assert done.returncode == 0, done.stderr
     for name, p in PRESETS.items():
         image = cv2.imread(str(tmp_path / f"{name}.png"))
-        assert [i for i, _ in find_markers(image)] == [p.marker_id]
+        assert [(d, i) for d, i, _ in find_markers(image)] == [(p.dictionary, p.marker_id)]
         svg = etree.parse(str(tmp_path / f"{name}.svg")).getroot()
         assert svg.get("width") == f"{50 + 2 * 2 * 50 / 6 :.4f}mm"  # 50 mm marker, quiet zone of two of its six cells
         assert any(e in (svg.findtext("{*}text") or "") for e in p.examples)

@@ -78,6 +78,6 @@ def test_scene_origin_is_drawn_on_the_marker_centre(tmp_path, form):
     ys, xs = np.nonzero(magenta)
     origin = np.array([xs.mean(), ys.mean()])
     found = find_markers(backdrop)
-    assert [i for i, _ in found] == [2], "the backdrop shows the photo's marker"
-    centre = diagonal_centre(found[0][1])
+    assert [(d, i) for d, i, _ in found] == [("DICT_4X4_50", 2)], "the backdrop shows the photo's marker"
+    centre = diagonal_centre(found[0][2])
     assert np.linalg.norm(origin - centre) < 2.0, f"origin drawn at {origin.round(2)}, marker centre at {centre.round(2)}"

@@ -88,7 +88,8 @@ def _board_options(parser):
 def _camera_options(parser):
     parser.add_argument("--camera", type=Path, required=True, metavar="CAMERA_JSON", help="the camera file of `vrmlgen marker calibrate`")
     parser.add_argument("--size", type=float, required=True, metavar="METRES", help="the marker's printed side (black square)")
-    parser.add_argument("--dictionary", default="DICT_4X4_50", help="ArUco dictionary of the marker (default DICT_4X4_50)")
+    parser.add_argument("--dictionary", help="the marker's ArUco dictionary (default: try the common ones, "
+                                             "7X7_1000, APRILTAG_36H11, 6X6_250, ARUCO_ORIGINAL, 5X5_100, 4X4_50, and say which matched)")
     parser.add_argument("--fps", type=float, default=None, help="frame rate: a video's own by default, a folder of frames' 30; given, it overrides either")
 
 
@@ -173,12 +174,13 @@ def _calibrate(args) -> int:
 
 def _detect(args) -> int:
     from ..markers.camera import load_camera
+    from ..markers.dictionaries import COMMON, canonical
     from ..markers.pipeline import detect_source
 
     camera = load_camera(args.camera)
     results = detect_source(args.source, camera, args.size, args.dictionary, args.fps)
     if not any(found for *_, found in results):
-        raise MarkerError(f"{args.source}: no marker of {args.dictionary} found")
+        raise MarkerError(f"{args.source}: no marker of {canonical(args.dictionary) if args.dictionary else ', '.join(COMMON) + ' (the common dictionaries)'} found")
     if args.json:
         frames = [{"source": label, "time": t, "markers": [d.to_json(cam, args.scale) for d in found]} for label, t, cam, found in results]
         print(json.dumps({"camera": str(args.camera), "size": args.size, "frames": frames}, indent=2))

@@ -1,8 +1,9 @@
 """Markers in a photo: ids, sub-pixel corners and poses (IPPE, ambiguity resolved).
 
-OpenCV 5: `ArucoDetector` (ids come back as a flat array, empty when nothing is found), corner
-refinement switched on explicitly (its default is none), `solvePnPGeneric` with IPPE_SQUARE for
-both planar solutions, then Levenberg-Marquardt on the chosen one.
+OpenCV 5: `ArucoDetector` over several dictionaries at once (ids come back as a flat array, empty
+when nothing is found), corner refinement switched on explicitly (its default is none),
+`solvePnPGeneric` with IPPE_SQUARE for both planar solutions, then Levenberg-Marquardt on the
+chosen one.
 """
 
 from __future__ import annotations
@@ -62,7 +63,8 @@ def _rounded(values) -> list:
 
 
 @cache
-def _detector(dictionary: str):
+def _detector(names: tuple[str, ...]):
+    """One detector for the dictionaries: their candidate squares found once (OpenCV 4.12's multi-dictionary detection)."""
     import cv2
 
     params = cv2.aruco.DetectorParameters()
@@ -71,17 +73,32 @@ def _detector(dictionary: str):
     params.relativeCornerRefinmentWinSize = 0.3
     params.cornerRefinementMaxIterations = 100
     params.cornerRefinementMinAccuracy = 0.001
-    return cv2.aruco.ArucoDetector(dictionaries.dictionary(dictionary), params)
+    detector = cv2.aruco.ArucoDetector(dictionaries.dictionary(names[0]), params)
+    detector.setDictionaries([dictionaries.dictionary(name) for name in names])
+    return detector
 
 
-def find_markers(image: np.ndarray, dictionary: str = dictionaries.DEFAULT) -> list[tuple[int, np.ndarray]]:
-    """(id, corners (4, 2)) of every marker found, sorted by id."""
+def find_markers(image: np.ndarray, dictionary: str | None = None) -> list[tuple[str, int, np.ndarray]]:
+    """(dictionary, id, corners (4, 2)) of every marker found, sorted. Without a dictionary, those of
+    `dictionaries.COMMON`, each square read by one family only: the first of them that reads it."""
     import cv2
 
     gray = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
-    corners, ids, _ = _detector(dictionaries.canonical(dictionary)).detectMarkers(gray)
-    ids = np.asarray(ids, int).ravel()  # flat in OpenCV 5, empty when nothing is found
-    return sorted((int(i), np.asarray(c, float).reshape(4, 2)) for i, c in zip(ids, corners))
+    names = (dictionaries.canonical(dictionary),) if dictionary else dictionaries.COMMON
+    corners, ids, _, which = _detector(names).detectMarkersMultiDict(gray)
+    candidates = sorted((int(k), int(i), np.asarray(c, float).reshape(4, 2))  # ids flat in OpenCV 5, empty when nothing is found
+                        for k, i, c in zip(np.ravel(which), np.ravel(ids), corners))
+    found = []
+    for k, marker_id, c in candidates:
+        if not any(_same_square(c, other) for *_, other in found):
+            found.append((names[k], marker_id, c))
+    return found
+
+
+def _same_square(a: np.ndarray, b: np.ndarray) -> bool:
+    """Two quads of one marker: centres closer than a quarter of the side."""
+    side = np.linalg.norm(a - np.roll(a, 1, axis=0), axis=1).mean()
+    return bool(np.linalg.norm(a.mean(0) - b.mean(0)) < 0.25 * side)
 
 
 def object_points(size: float) -> np.ndarray:
@@ -114,21 +131,20 @@ def _angle_between(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.arccos(np.clip((np.trace(a.T @ b) - 1) / 2, -1, 1)))
 
 
-def detect(image, camera, size: float, dictionary: str = dictionaries.DEFAULT, previous: dict | None = None) -> list[Detection]:
-    """Every marker of `dictionary` in the photo with its pose. `image`: an array (BGR or grey) or
-    a path; `camera`: a Camera or a camera.json path; `previous` maps ids to last frame's R."""
+def detect(image, camera, size: float, dictionary: str | None = None, previous: dict | None = None) -> list[Detection]:
+    """Every marker of `dictionary` (default: of the common families) in the photo with its pose.
+    `image`: an array (BGR or grey) or a path; `camera`: a Camera or a camera.json path; `previous`
+    maps ids to last frame's R."""
     if not size > 0:
         raise MarkerError(f"--size: expected the marker's side in metres (> 0), got {size}")
     import cv2
 
     image, camera = as_image(image), as_camera(camera)
 
-    name = dictionaries.canonical(dictionary)
     gray = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
-    cells = dictionaries.dictionary(name).markerSize + 2
     found = []
-    for marker_id, corners in find_markers(gray, name):
-        ideal = refine_corners(gray, corners, camera, cells)
+    for name, marker_id, corners in find_markers(gray, dictionary):
+        ideal = refine_corners(gray, corners, camera, dictionaries.dictionary(name).markerSize + 2)
         if ideal is None:
             continue
         R, t, error, other = solve_pose(ideal, camera, size, (previous or {}).get(marker_id))

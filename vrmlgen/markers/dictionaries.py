@@ -6,7 +6,10 @@ from functools import cache
 
 from ..errors import MarkerError
 
-DEFAULT = "DICT_4X4_50"
+DEFAULT = "DICT_4X4_50"  # what `generate` prints
+# What `detect` tries when no dictionary is named: the families people print, those with more bits
+# first (where two read the same square, the one with more bits is the far less likely to be wrong).
+COMMON = ("DICT_7X7_1000", "DICT_APRILTAG_36H11", "DICT_6X6_250", "DICT_ARUCO_ORIGINAL", "DICT_5X5_100", DEFAULT)
 NAMES = tuple(f"DICT_{n}X{n}_{k}" for n in (4, 5, 6, 7) for k in (50, 100, 250, 1000)) + (
     "DICT_ARUCO_ORIGINAL", "DICT_APRILTAG_16H5", "DICT_APRILTAG_25H9", "DICT_APRILTAG_36H10", "DICT_APRILTAG_36H11",
     "DICT_ARUCO_MIP_36H12")

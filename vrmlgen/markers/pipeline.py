@@ -9,7 +9,6 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import MarkerError
-from . import dictionaries
 from .baking import bake, fit_scale
 from .detection import choose, detect
 from .images import image_paths, png_bytes, read_image
@@ -18,7 +17,7 @@ from .video import frame_rate, frames, is_video, track
 BAKED = ("wrl", "x3d", "html")
 
 
-def detect_source(source, camera, size: float, dictionary: str = dictionaries.DEFAULT, fps: float | None = None):
+def detect_source(source, camera, size: float, dictionary: str | None = None, fps: float | None = None):
     """[(label, time or None, camera for the frame, detections)] for a photo, a folder of photos or a video."""
     source = Path(source)
     if is_video(source):
@@ -27,6 +26,7 @@ def detect_source(source, camera, size: float, dictionary: str = dictionaries.DE
             cam = camera.for_image(image.shape[1::-1], source)
             found = detect(image, cam, size, dictionary, previous)
             previous = {d.marker_id: d.rotation for d in found} or previous
+            dictionary = dictionary or next((d.dictionary for d in found), None)  # the family seen first, from then on
             out.append((f"{source}#{k}", t, cam, found))
         return out
     out = []
@@ -52,7 +52,7 @@ def _worlds(world, stem: str, camera) -> dict:
 
 
 def bake_photo(world, photo, camera, size: float, *, stem: str, marker: int | None = None, preferred: int | None = None,
-               scale: float | None = None, form: str = "camera", dictionary: str = dictionaries.DEFAULT):
+               scale: float | None = None, form: str = "camera", dictionary: str | None = None):
     """({file name: content}, report lines): the world anchored on the marker in `photo`."""
     image = read_image(photo)
     camera = camera.for_image(image.shape[1::-1], photo)
@@ -70,7 +70,7 @@ def bake_photo(world, photo, camera, size: float, *, stem: str, marker: int | No
 
 
 def bake_video(world, source, camera, size: float, *, stem: str, marker: int | None = None, preferred: int | None = None,
-               scale: float | None = None, form: str = "camera", dictionary: str = dictionaries.DEFAULT, fps: float | None = None,
+               scale: float | None = None, form: str = "camera", dictionary: str | None = None, fps: float | None = None,
                smooth: int = 5):
     """({file name: content}, report lines): the world anchored on the marker through a video (at
     its own frame rate unless `fps` is given; a folder of frames at FOLDER_RATE)."""
@@ -85,6 +85,7 @@ def bake_video(world, source, camera, size: float, *, stem: str, marker: int | N
             cam = camera.for_image(image.shape[1::-1], source)
             found = detect(image, cam, size, dictionary, previous)
             previous = {d.marker_id: d.rotation for d in found} or previous
+            dictionary = dictionary or next((d.dictionary for d in found), None)  # the family seen first, from then on
             times.append(t)
             per_frame.append({d.marker_id: d for d in found})
             if writer is None:
