@@ -147,6 +147,21 @@ def test_rerun_skips_what_is_unchanged_and_redoes_what_changed(folder, tmp_path)
     assert run_cli("batch", folder, "--out", out, "--format", "x3d", "--force").stdout.splitlines()[-1] == "2 scenarios: 2 ok, 0 skipped, 0 failed"
 
 
+def test_a_rerun_removes_the_files_it_no_longer_writes_unless_changed_since(folder, tmp_path):
+    out = tmp_path / "out"
+    (folder / "bad.toml").unlink()
+    (folder / "broken.toml").unlink()
+    assert run_cli("batch", folder, "--out", out, "--format", "wrl,x3d,xite", "--self-contained").returncode == 0
+    assert (out / "x_ite").is_dir() and visible(out) == sorted(["good.npz", "good.wrl", "good.x3d", "good.xite.html", "other.npz", "other.wrl",
+                                                                "other.x3d", "other.xite.html", "manifest.json", "x_ite"])
+    (out / "other.wrl").write_text("#VRML V2.0 utf8\n# edited by hand\n")
+    (out / "notes.txt").write_text("mine")
+    (folder / "good.toml").unlink()
+    assert run_cli("batch", folder, "--out", out, "--format", "x3d").returncode == 0
+    assert visible(out) == ["manifest.json", "notes.txt", "other.npz", "other.wrl", "other.x3d"]  # good's, the page and its runtime gone
+    assert (out / "other.wrl").read_text().endswith("# edited by hand\n")
+
+
 def test_a_changed_mesh_redoes_its_scenario(tmp_path):
     scenarios, out = tmp_path / "scenarios", tmp_path / "out"
     (scenarios / "meshes").mkdir(parents=True)

@@ -206,7 +206,7 @@ def test_video_anchor_is_keyed_per_frame_and_fills_lost_frames(setup, tmp_path):
     out = tmp_path / "out"
     done = run_cli("marker", "bake", EXAMPLES / "ssd_demo.toml", "--video", video, "--camera", camera, "--size", 0.1,
                    "--smooth", 1, "--scale", 0.01, "--out", out)
-    assert done.returncode == 0, done.stderr
+    assert done.returncode == 0 and done.stderr == "", done.stderr  # not even OpenCV's warning on the WebM codec tag
     assert "lost in frames 4-5: interpolated" in done.stdout
     report = json.loads((out / "ssd_demo.anchor.json").read_text())
     assert report["times"] == pytest.approx([k / 10 for k in range(10)], abs=1e-6), "frame times from the video"

@@ -221,7 +221,27 @@ def run_batch(inputs: list[Input], out, options: ExportOptions, executor, *, for
         if isinstance(error, BrokenExecutor):  # the pool broke before it took every task
             raise ExportError(f"the workers cannot run: {describe(error)}") from None
         raise
+    _remove_stale(out, previous, entries)
     return Report(entries, statuses)
+
+
+def _remove_stale(out: Path, previous: dict | None, entries: list[dict]) -> None:
+    """The files of the previous run that this one no longer writes (a format dropped, a scenario
+    gone), where they are still as that run wrote them; and the folders that leaves empty."""
+    kept = {name for entry in entries for name in entry.get("outputs", {})}
+    stale = {name: digest for entry in (previous or {}).get("scenarios", []) for name, digest in entry.get("outputs", {}).items()
+             if name not in kept}
+    for name, digest in sorted(stale.items()):
+        path = out / name
+        try:
+            if out.resolve() in path.resolve().parents and path.is_file() and sha256_file(path) == digest:
+                path.unlink()
+                for folder in path.parents:
+                    if folder == out or any(folder.iterdir()):
+                        break
+                    folder.rmdir()
+        except OSError:  # left as it is: it was the previous run's, and nothing depends on it
+            continue
 
 
 def _outcome(future) -> Outcome:

@@ -12,7 +12,7 @@ from ..errors import MarkerError
 from .baking import bake, fit_scale
 from .detection import choose, detect
 from .images import image_paths, png_bytes, read_image
-from .video import frame_rate, frames, is_video, track
+from .video import frame_rate, frames, is_video, track, webm_writer
 
 BAKED = ("wrl", "x3d", "html")
 
@@ -74,8 +74,6 @@ def bake_video(world, source, camera, size: float, *, stem: str, marker: int | N
                smooth: int = 5):
     """({file name: content}, report lines): the world anchored on the marker through a video (at
     its own frame rate unless `fps` is given; a folder of frames at FOLDER_RATE)."""
-    import cv2
-
     times, per_frame, cam = [], [], None
     with tempfile.TemporaryDirectory() as tmp:
         movie = Path(tmp) / "backdrop.webm"
@@ -89,7 +87,7 @@ def bake_video(world, source, camera, size: float, *, stem: str, marker: int | N
             times.append(t)
             per_frame.append({d.marker_id: d for d in found})
             if writer is None:
-                writer = cv2.VideoWriter(str(movie), cv2.VideoWriter_fourcc(*"VP90"), frame_rate(source, fps), cam.image_size)
+                writer = webm_writer(movie, frame_rate(source, fps), cam.image_size)
             writer.write(_undistorted(image, cam))
         writer.release()
         movie_bytes = movie.read_bytes()

@@ -3,6 +3,8 @@ held or interpolated, and the track smoothed for the anchor's interpolators."""
 
 from __future__ import annotations
 
+import os
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -110,6 +112,26 @@ def frames(source, fps: float | None = None):
         capture.release()
     if count == 0:
         raise MarkerError(f"{source}: not a readable video (expected {', '.join(VIDEO_ENDINGS)} or a folder of frames)")
+
+
+def webm_writer(path, fps: float, size):
+    """An OpenCV writer of VP9 WebM (what browsers play). OpenCV's FFMPEG backend prints a warning
+    on stderr for any codec tag in a WebM file (the format lists none, and VP9 is used anyway), so
+    stderr is closed while it opens; a writer that cannot open is a MarkerError."""
+    import cv2
+
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "wb") as null:
+            os.dup2(null.fileno(), 2)
+            writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"VP90"), fps, tuple(size))
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+    if not writer.isOpened():
+        raise MarkerError(f"{path}: cannot write a VP9 WebM video (this OpenCV has no FFMPEG VP9 encoder)")
+    return writer
 
 
 def track(detections: list, times, marker_id: int, scale: float, smooth: int = 5) -> Track:
