@@ -65,7 +65,7 @@ def test_reprs_are_short_and_say_what_it_is():
     assert repr(world.nodes[0]) == "Node(WorldInfo WORLD_INFO: title, info)"
 
 
-def test_every_argument_says_what_it_is_for():
+def test_every_argument_says_what_it_is_for_and_its_default():
     import argparse
 
     from vrmlgen.cli import _parser
@@ -77,8 +77,10 @@ def test_every_argument_says_what_it_is_for():
             if isinstance(action, argparse._SubParsersAction):
                 for command, sub in action.choices.items():
                     walk(sub, f"{name} {command}")
-            elif not isinstance(action, (argparse._HelpAction, argparse._VersionAction)) and not action.help:
-                missing.append(f"{name} {'/'.join(action.option_strings) or action.dest}")
+            elif not isinstance(action, (argparse._HelpAction, argparse._VersionAction)):
+                flag = action.nargs == 0  # a switch: its default is its absence
+                if not action.help or (action.default not in (None, argparse.SUPPRESS) and not flag and "default" not in action.help):
+                    missing.append(f"{name} {'/'.join(action.option_strings) or action.dest}")
 
     walk(_parser(), "vrmlgen")
     assert not missing

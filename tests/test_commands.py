@@ -2,8 +2,9 @@
 the clone, against a plain (non-editable) install of the package.
 
 A ```sh block runs line by line in a fresh folder per page, in the page's order (later commands use
-what earlier ones wrote). A block that cannot run here says why in an HTML comment just above it:
-`<!-- not run by the tests: REASON -->`. `pip install` lines are what the fixture does.
+what earlier ones wrote), then the page's ```python blocks run there too. A block that cannot run
+here says why in an HTML comment just above it: `<!-- not run by the tests: REASON -->`. `pip
+install` lines are what the fixture does.
 """
 
 from __future__ import annotations
@@ -23,15 +24,19 @@ from . import markers_synth as S
 from .support import ROOT
 
 PAGES = ["README.md", *sorted(p.relative_to(ROOT).as_posix() for p in (ROOT / "docs").glob("*.md"))]
-BLOCK = re.compile(r"(?:<!-- not run by the tests: (?P<why>[^>]+?) -->\n)?```sh\n(?P<body>.*?)```", re.S)
+BLOCK = re.compile(r"(?:<!-- not run by the tests: (?P<why>[^>]+?) -->\n)?```(?P<kind>sh|python)\n(?P<body>.*?)```", re.S)
 DONE_HERE = ("pip install .", "pip install .[plot]", "sh tests/setup.sh", "python -m pytest")  # by the fixture, or this run
 
 
 def commands(page: str) -> list[list[str]]:
-    """The page's commands to run, as argument lists: `&&` and lines split, comments cut."""
+    """The page's commands to run, as argument lists (`&&` and lines split, comments cut), its
+    Python blocks after them as `python -c BLOCK`."""
     found = []
     for block in BLOCK.finditer((ROOT / page).read_text(encoding="utf-8")):
         if block["why"]:
+            continue
+        if block["kind"] == "python":
+            found.append(["python", "-c", block["body"]])
             continue
         for line in block["body"].splitlines():
             words = shlex.split(line, comments=True)
@@ -41,7 +46,7 @@ def commands(page: str) -> list[list[str]]:
                     continue
                 assert command[0] == "vrmlgen", f"{page}: a command the test does not know how to run: {command}"
                 found.append(command)
-    return found
+    return sorted(found, key=lambda command: command[0] == "python")  # stable: the shell's first, each in page order
 
 
 @pytest.fixture(scope="module")
@@ -80,6 +85,7 @@ def test_every_command_of_the_page_runs_outside_the_clone(page, installed, tmp_p
     if page == "docs/markers.md":
         marker_photos(tmp_path)
     for command in commands(page):
+        command = [sys.executable, *command[1:]] if command[0] == "python" else command
         done = subprocess.run(command, cwd=tmp_path, env=installed, capture_output=True, text=True)
         assert done.returncode == 0 and "Traceback" not in done.stderr, f"{page}: {shlex.join(command)}\n{done.stdout[-2000:]}\n{done.stderr[-2000:]}"
     if page == "docs/markers.md":

@@ -36,7 +36,7 @@ def _run_options(parser) -> None:
     parser.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder: worlds, .npz results and manifest.json")
     add_export_options(parser)
     parser.add_argument("--jobs", type=_positive, default=_cores(), metavar="N", help=f"worker processes (default: the {_cores()} available cores)")
-    parser.add_argument("--executor", choices=("process", "dask"), default="process", help="local worker processes, or a Dask cluster (vrmlgen[dask])")
+    parser.add_argument("--executor", choices=("process", "dask"), default="process", help="local worker processes, or a Dask cluster (the dask extra) (default process)")
     parser.add_argument("--scheduler", metavar="ADDRESS", help="the Dask scheduler, e.g. tcp://127.0.0.1:8786 (with --executor dask)")
     parser.add_argument("--force", action="store_true", help="redo every scenario, even those the manifest has done")
     parser.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,

@@ -36,7 +36,7 @@ def add_export_options(parser) -> None:
     parser.add_argument("--heading-tolerance", type=float, default=0.5, metavar="DEG", help="keyframe tolerance for headings (default 0.5 degrees)")
     parser.add_argument("--x3d-version", choices=("4.0", "3.3"), default="4.0", help="X3D version of .x3d/.x3dv files (default 4.0)")
     parser.add_argument("--x3dom-js", default=None, metavar="URL", help="X3DOM script for the .html page (default x3dom.org; a local file with --self-contained)")
-    parser.add_argument("--x3dom-css", default=None, metavar="URL", help="X3DOM style sheet for the .html page")
+    parser.add_argument("--x3dom-css", default=None, metavar="URL", help="X3DOM style sheet for the .html page (default x3dom.org's; the packaged one with --self-contained)")
     parser.add_argument("--self-contained", action="store_true",
                         help="pages that work offline: X3DOM (packaged, or --x3dom-js/--x3dom-css) inlined into the .html page, "
                              "the packaged X_ITE written beside the .xite.html page (in x_ite/)")
