@@ -17,7 +17,7 @@ from vrmlgen import batch
 from vrmlgen.export_options import ExportOptions
 from vrmlgen.cli import main
 
-from .support import EXAMPLES, run_cli
+from .support import EXAMPLES, default_interrupt, run_cli
 
 WALK = """[world]
 name = "{name}"
@@ -182,7 +182,7 @@ def test_a_stopped_run_leaves_whole_files_and_resumes(tmp_path, how):
     for k in range(10):
         (scenarios / f"s{k}.toml").write_text(CROSSING.format(k=k + 1))
     process = subprocess.Popen([sys.executable, "-m", "vrmlgen", "batch", str(scenarios), "--out", str(out), "--jobs", "1"],
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True, preexec_fn=default_interrupt)
     deadline = time.monotonic() + 60
     while not ((out / "manifest.json").exists() and len(manifest(out)["scenarios"]) >= 2) and time.monotonic() < deadline:
         time.sleep(0.01)

@@ -19,7 +19,7 @@ from lxml import etree
 from vrmlgen.cli import main
 from vrmlgen.world.names import KEYWORDS  # noqa: F401 (the reserved words)
 
-from .support import run_cli
+from .support import default_interrupt, run_cli
 from .validators import castle_messages, xsd_errors
 
 BASE = {
@@ -243,7 +243,7 @@ def _slow_export(tmp_path):
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT, signal.SIGKILL])
 def test_a_signal_leaves_no_temporary_file(tmp_path, sig):
-    process = subprocess.Popen(_slow_export(tmp_path), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    process = subprocess.Popen(_slow_export(tmp_path), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=default_interrupt)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and process.poll() is None:  # wait until the files are being written
         if (tmp_path / "out").exists():

@@ -105,7 +105,8 @@ def sha256_file(path: Path) -> str:
 
 
 def _mesh_hashes(scenario: Scenario) -> dict[str, str]:
-    files = [a.mesh for a in scenario.agents if a.mesh] + [o.file for o in scenario.obstacles if isinstance(o, MeshObstacle)]
+    files = [a.mesh for a in scenario.agents if a.mesh] + [o.file for o in scenario.obstacles if isinstance(o, MeshObstacle) and not o.from_environment]
+    files += [scenario.world.environment] if scenario.world.environment else []
     base = scenario.source.parent if scenario.source else Path.cwd()
     return {name: sha256_file(base / name) for name in sorted(set(files))}
 

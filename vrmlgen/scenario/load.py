@@ -89,11 +89,31 @@ def from_dict(data: dict, source: Path | None = None) -> Scenario:
         world = dataclasses.replace(world, name=source.stem if source else "scenario")
     agents = tuple(_load_agent_mesh(a, k, base) for k, a in enumerate(scenario.agents))
     obstacles = tuple(_finish_obstacle(o, k, base) for k, o in enumerate(scenario.obstacles))
+    if world.environment:
+        obstacles += tuple(_environment_obstacles(world, base, agents, {o.name for o in obstacles}))
     scenario = dataclasses.replace(scenario, world=world, agents=agents, obstacles=obstacles, source=source)
     from .checks import check
 
     check(scenario)
     return scenario
+
+
+def _environment_obstacles(world, base: Path, agents, names: set[str]) -> list:
+    """The obstacles of `world.environment`, placed."""
+    from .. import environment
+
+    path = base / world.environment
+    if not path.is_file():
+        raise ScenarioError(f"environment file not found: {path}", field="world.environment")
+    place = world.environment_placement
+    c, s = math.cos(place.yaw), math.sin(place.yaw)
+    matrix = np.eye(4)
+    matrix[:3, :3] = np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]) * place.scale
+    matrix[:3, 3] = place.translation
+    try:
+        return environment.obstacles(environment.parts(path, matrix), agents, names)
+    except ScenarioError as error:  # about the environment's file (or one it inlines): named so
+        raise ScenarioError(error.reason, file=error.file or str(path), field=error.field) from None
 
 
 def _load_agent_mesh(agent: Agent, k: int, base: Path) -> Agent:

@@ -31,6 +31,13 @@ def spec(default=_MISSING, *, doc: str, unit: str = "", gt=None, ge=None, le=Non
 
 
 @dataclass(frozen=True, kw_only=True)
+class Placement:
+    translation: Vec3 = spec((0.0, 0.0, 0.0), doc="Where the environment's origin goes.", unit="m")
+    yaw: float = spec(0.0, doc="Rotation of the environment about +Y.", unit="deg")
+    scale: float = spec(1.0, doc="Uniform scale of the environment (e.g. 0.01 for a world modelled in centimetres).", gt=0)
+
+
+@dataclass(frozen=True, kw_only=True)
 class World:
     name: str = spec("", doc="Scenario name; names the output files. Default: the file's stem.")
     duration: float = spec(60.0, doc="Simulated time.", unit="s", gt=0)
@@ -42,6 +49,8 @@ class World:
     bounds: tuple[float, float, float, float] | None = spec(
         None, doc="Hard limits `[xmin, xmax, zmin, zmax]` for agent centres; none when absent.", unit="m")
     motion: Literal["ground", "free"] = spec("ground", doc="Default motion of the agents: `ground` keeps each at its start height (it walks the x-z plane), `free` lets it fly in 3D.")
+    environment: str | None = spec(None, doc="An existing world the agents move through: a VRML97 (.wrl), X3D (.x3d, .x3dv), glTF (.glb, .gltf), OBJ, STL or PLY file (gzipped too), relative to the scenario. Its shapes are obstacles, named after their DEF names, except those wholly below or above the agents' bodies (ground, roofs).")
+    environment_placement: Placement = spec(Placement(), doc="Where the environment goes in the scenario's coordinates.")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -75,7 +84,8 @@ class Motion:
 
 @dataclass(frozen=True, eq=False)
 class Mesh:
-    """A triangle mesh centred on its minimum bounding sphere (radius `radius` before scaling)."""
+    """A triangle mesh centred on a bounding sphere of radius `radius` before scaling (a mesh file's
+    least one; an environment's shape's round its bounding box)."""
 
     vertices: np.ndarray
     faces: np.ndarray
@@ -113,6 +123,7 @@ class Obstacle:
     repulsion: float | None = spec(None, doc="Repulsive value k (the paper's 5, 10, 15); default `field.obstacle_repulsion`.", unit="m/s", ge=0)
     repulsive: bool = spec(True, doc="Whether agents are repelled by it (`false`: detected, never avoided by the field).")
     motion: Motion | None = spec(None, doc="Makes the obstacle dynamic: its centre moves along waypoints.")
+    from_environment: bool = dataclasses.field(default=False, compare=False, repr=False)  # a shape of `world.environment`: drawn by it
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -10,12 +10,12 @@ import types
 import typing
 from pathlib import Path
 
-from .model import OBSTACLE_KINDS, Agent, Color, Field, Motion, Obstacle, Response, World
+from .model import OBSTACLE_KINDS, Agent, Color, Field, Motion, Obstacle, Placement, Response, World
 from .schema import schema_fields
 
 BEGIN, END = "<!-- fields:begin -->", "<!-- fields:end -->"
 
-SECTIONS = [("[world]", World), ("[field]", Field), ("[response]", Response), ("[[agents]]", Agent),
+SECTIONS = [("[world]", World), ("[world.environment_placement]", Placement), ("[field]", Field), ("[response]", Response), ("[[agents]]", Agent),
             ("[[obstacles]] (every type)", Obstacle)] + [
     (f'[[obstacles]] type = "{kind}"', cls) for kind, cls in OBSTACLE_KINDS.items()] + [("motion (of an obstacle)", Motion)]
 
@@ -40,6 +40,8 @@ def _default(cls, name) -> str:
     value = field.default
     if value is None:
         return "none"
+    if isinstance(value, Placement):
+        return "below"
     if field.metadata.get("unit") == "deg":
         return f"`{value:g}`"
     if isinstance(value, bool):
@@ -65,7 +67,7 @@ def _type(hint) -> str:
         return "vector" if args == (float, float, float) else f"{len(args)} numbers"
     if isinstance(hint, type) and issubclass(hint, Obstacle):
         return "obstacle"
-    if hint is Motion:
+    if hint in (Motion, Placement):
         return "table"
     return {float: "number", int: "integer", bool: "boolean", str: "string"}.get(hint, getattr(hint, "__name__", str(hint)))
 

@@ -1,0 +1,227 @@
+"""Existing worlds as environments: VRML97, ClassicVRML, X3D XML and glTF scenes read into
+obstacles by their real shapes, with transforms, DEF/USE, Switch, LOD, Collision, Inline and PROTOs;
+bad files refused with the file, the line and the node."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import vrmlgen
+from vrmlgen import environment
+from vrmlgen.scenario.model import Agent, BoxObstacle, CylinderObstacle, MeshObstacle, SphereObstacle
+
+from .support import run_cli
+from .validators import castle_messages, xsd_errors
+
+AGENT = Agent(name="A", start=(0, 0, 0), goal=(1, 0, 0), radius=0.5)  # a body from y = -0.5 to 0.5
+
+TOWN_WRL = """#VRML V2.0 utf8
+# a small test town
+PROTO House [ field SFVec3f pos 0 0 0  field SFRotation turn 0 1 0 0 ] {
+  Transform { translation IS pos  rotation IS turn
+    children [ Shape { geometry Box { size 4 3 4 } } ] }
+}
+DEF Ground Transform { translation 0 -0.55 0 children Shape { geometry Box { size 60 0.1 60 } } }
+DEF House1 House { pos 5 1 0  turn 0 1 0 0.5 }
+DEF Tower Transform { translation -5 2 3 scale 1 2 1
+  children [ DEF TowerShape Shape { appearance Appearance { material Material { diffuseColor 1 0 0 } } geometry Cylinder { radius 1 height 2 } } ] }
+Transform { translation 0 0 8 rotation 1 0 0 0.3 children USE TowerShape }  # tilted: no longer an upright cylinder
+DEF Roof Transform { translation 0 6 -6 children Shape { geometry Box { size 8 0.2 8 } } }
+DEF Fence Shape { geometry IndexedFaceSet { solid FALSE coord Coordinate { point [ -8 -0.5 -3, -8 1 -3, 8 1 -3, 8 -0.5 -3 ] } coordIndex [ 0 1 2 3 -1 ] } }
+Switch { whichChoice 1 choice [ DEF Hidden Shape { geometry Sphere {} } DEF Shown Transform { translation 10 0 10 children Shape { geometry Sphere { radius 0.7 } } } ] }
+Collision { collide FALSE children Shape { geometry Box {} } }
+LOD { range [ 20 ] level [ DEF Near Transform { translation -10 0 -10 children Shape { geometry Box { size 1 1 1 } } } DEF Far Shape { geometry Box {} } ] }
+DEF Clock TimeSensor { loop TRUE }
+ROUTE Clock.fraction_changed TO Tower.set_scale
+"""
+
+TOWN_X3D = """<?xml version="1.0" encoding="UTF-8"?>
+<X3D profile="Immersive" version="4.0"><head><meta name="title" content="town"/></head><Scene>
+  <ProtoDeclare name="House">
+    <ProtoInterface><field accessType="initializeOnly" name="pos" type="SFVec3f" value="0 0 0"/>
+                    <field accessType="initializeOnly" name="turn" type="SFRotation" value="0 1 0 0"/></ProtoInterface>
+    <ProtoBody><Transform><IS><connect nodeField="translation" protoField="pos"/><connect nodeField="rotation" protoField="turn"/></IS>
+      <Shape><Box size="4 3 4"/></Shape></Transform></ProtoBody>
+  </ProtoDeclare>
+  <Transform DEF="Ground" translation="0 -0.55 0"><Shape><Box size="60 0.1 60"/></Shape></Transform>
+  <ProtoInstance name="House" DEF="House1"><fieldValue name="pos" value="5 1 0"/><fieldValue name="turn" value="0 1 0 0.5"/></ProtoInstance>
+  <Transform DEF="Tower" translation="-5 2 3" scale="1 2 1">
+    <Shape DEF="TowerShape"><Appearance><Material diffuseColor="1 0 0"/></Appearance><Cylinder radius="1" height="2"/></Shape>
+  </Transform>
+  <Transform translation="0 0 8" rotation="1 0 0 0.3"><Shape USE="TowerShape"/></Transform>
+  <Transform DEF="Roof" translation="0 6 -6"><Shape><Box size="8 0.2 8"/></Shape></Transform>
+  <Shape DEF="Fence"><IndexedFaceSet solid="false" coordIndex="0 1 2 3 -1"><Coordinate point="-8 -0.5 -3, -8 1 -3, 8 1 -3, 8 -0.5 -3"/></IndexedFaceSet></Shape>
+  <Switch whichChoice="1"><Shape DEF="Hidden"><Sphere/></Shape>
+    <Transform DEF="Shown" translation="10 0 10"><Shape><Sphere radius="0.7"/></Shape></Transform></Switch>
+  <Collision enabled="false"><Shape><Box/></Shape></Collision>
+  <LOD range="20"><Transform DEF="Near" translation="-10 0 -10"><Shape><Box size="1 1 1"/></Shape></Transform><Shape DEF="Far"><Box/></Shape></LOD>
+  <TimeSensor DEF="Clock" loop="true"/>
+  <ROUTE fromNode="Clock" fromField="fraction_changed" toNode="Tower" toField="set_scale"/>
+</Scene></X3D>
+"""
+
+
+def town_obstacles(path):
+    return {o.name: o for o in environment.obstacles(environment.parts(path), [AGENT], set())}
+
+
+@pytest.mark.parametrize("encoding", ["wrl", "x3dv", "x3d", "wrz", "x3d.gz"])
+def test_a_town_in_every_encoding_gives_the_same_obstacles(tmp_path, encoding):
+    import gzip
+
+    text = (TOWN_X3D if encoding.startswith("x3d") and "v" not in encoding else TOWN_WRL)
+    if encoding == "x3dv":
+        text = text.replace("#VRML V2.0 utf8", "#X3D V4.0 utf8\nPROFILE Immersive\nMETA \"title\" \"town\"")
+    data = text.encode()
+    path = tmp_path / f"town.{encoding}"
+    path.write_bytes(gzip.compress(data) if encoding in ("wrz", "x3d.gz") else data)
+    found = town_obstacles(path)
+    assert sorted(found) == ["Fence", "House1", "Near", "Shown", "Tower", "TowerShape"]  # ground, roof, hidden, non-colliding, far: none
+    house = found["House1"]
+    assert isinstance(house, BoxObstacle) and house.center == pytest.approx((5, 1, 0)) and house.size == pytest.approx((4, 3, 4))
+    assert house.yaw == pytest.approx(0.5) and house.from_environment
+    tower = found["Tower"]
+    assert isinstance(tower, CylinderObstacle) and tower.center == pytest.approx((-5, 2, 3)) and (tower.radius, tower.height) == pytest.approx((1, 4))
+    assert tower.color == (1, 0, 0) and found["Fence"].color == (0.6, 0.6, 0.6)  # its Material's diffuseColor, else the obstacles' grey
+    tilted = found["TowerShape"]  # the USE under a turn about x: a mesh at its place
+    assert isinstance(tilted, MeshObstacle) and math.sqrt(2) - 1e-9 <= tilted.loaded_mesh.radius < 1.2 * math.sqrt(2)  # bounds it
+    assert tilted.center == pytest.approx((0, 0, 8), abs=1e-6)
+    fence = found["Fence"]
+    assert isinstance(fence, MeshObstacle) and len(fence.loaded_mesh.faces) == 2
+    corners = fence.loaded_mesh.vertices + fence.center
+    assert corners.min(0) == pytest.approx((-8, -0.5, -3)) and corners.max(0) == pytest.approx((8, 1, -3))
+    assert isinstance(found["Shown"], SphereObstacle) and found["Shown"].radius == pytest.approx(0.7)
+    assert isinstance(found["Near"], BoxObstacle) and found["Near"].center == pytest.approx((-10, 0, -10))
+
+
+def test_transforms_compose_as_the_spec_says(tmp_path):
+    """A box under center, rotation, scaleOrientation and scale, inside a turned parent: its corners
+    where T·C·R·SR·S·-SR·-C puts them, worked out here by hand."""
+    (tmp_path / "t.wrl").write_text("""#VRML V2.0 utf8
+DEF Outer Transform { rotation 0 1 0 1.5707963267948966 translation 1 0 0
+  children DEF Inner Transform { translation 0 0 2 center 1 0 0 rotation 0 0 1 1.5707963267948966
+    scale 2 1 1 scaleOrientation 0 0 1 0 children Shape { geometry Box { size 1 1 1 } } } }
+""")
+    (piece,) = environment.parts(tmp_path / "t.wrl")
+    # inner: p -> T + C + Rz(90)·S·(p - C) with S = diag(2, 1, 1), C = (1, 0, 0), T = (0, 0, 2)
+    # the box corner (0.5, 0.5, 0.5): p - C = (-0.5, 0.5, 0.5), S· = (-1, 0.5, 0.5), Rz(90)· = (-0.5, -1, 0.5), + C + T = (0.5, -1, 2.5)
+    # outer: Ry(90)·(x, y, z) = (z, y, -x), then + (1, 0, 0): (3.5, -1, -0.5)
+    kind, fields = piece.primitive  # its long x turned onto y: still a box, standing
+    assert kind is BoxObstacle and fields["size"] == pytest.approx((1, 2, 1)) and fields["center"] == pytest.approx((3, -2, -1))
+    corners = box_corners(fields)
+    assert np.linalg.norm(corners - (3.5, -1, -0.5), axis=1).min() < 1e-9 and (piece.low, piece.high) == pytest.approx((-3, -1))
+
+
+def box_corners(box) -> np.ndarray:
+    """The corners of a box obstacle: centre + R_y(yaw)·(±size/2), as the engine and the worlds place it."""
+    c, s = math.cos(box["yaw"]), math.sin(box["yaw"])
+    signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+    return box["center"] + (signs * np.array(box["size"]) / 2) @ np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]).T
+
+
+def test_non_uniform_scale_after_a_turn_makes_a_mesh_and_a_sphere_an_ellipsoid(tmp_path):
+    (tmp_path / "s.wrl").write_text("""#VRML V2.0 utf8
+DEF Sheared Transform { scale 3 1 1 children Transform { rotation 0 1 0 0.7 children Shape { geometry Box { size 1 1 1 } } } }
+DEF Egg Transform { translation 5 0 0 scale 1 2 1 children Shape { geometry Sphere { radius 1 } } }
+""")
+    found = town_obstacles(tmp_path / "s.wrl")
+    assert isinstance(found["Sheared"], MeshObstacle) and isinstance(found["Egg"], MeshObstacle)
+    egg = found["Egg"].loaded_mesh.vertices + found["Egg"].center
+    assert egg[:, 1].max() == pytest.approx(2) and egg[:, 0].max() == pytest.approx(6, abs=0.01)
+
+
+def test_an_inline_is_followed_and_a_cycle_refused(tmp_path):
+    (tmp_path / "parts").mkdir()
+    (tmp_path / "parts" / "house.x3d").write_text('<X3D><Scene><Transform DEF="Shed"><Shape><Box size="2 2 2"/></Shape></Transform></Scene></X3D>')
+    (tmp_path / "town.wrl").write_text('#VRML V2.0 utf8\nDEF Lot Transform { translation 4 0 0 children Inline { url [ "http://example.org/h.x3d" "parts/house.x3d" ] } }\n')
+    (shed,) = environment.parts(tmp_path / "town.wrl")
+    assert shed.name == "Shed" and shed.primitive[1]["center"] == pytest.approx((4, 0, 0))
+    (tmp_path / "parts" / "house.x3d").write_text('<X3D><Scene><Inline url=\'"../town.wrl"\'/></Scene></X3D>')
+    with pytest.raises(vrmlgen.ScenarioError, match=r"includes itself \(through town.wrl -> house.x3d\)"):
+        environment.parts(tmp_path / "town.wrl")
+    (tmp_path / "town.wrl").write_text('#VRML V2.0 utf8\nInline { url "missing.wrl" }\n')
+    with pytest.raises(vrmlgen.ScenarioError, match="expected a local file beside it, got url 'missing.wrl'"):
+        environment.parts(tmp_path / "town.wrl")
+
+
+def test_a_gltf_scene_gives_its_meshes_by_node_name(tmp_path):
+    import trimesh
+
+    scene = trimesh.Scene()
+    scene.add_geometry(trimesh.creation.box(extents=(2, 2, 2)), node_name="Kiosk", transform=trimesh.transformations.translation_matrix((3, 0.5, 0)))
+    scene.add_geometry(trimesh.creation.box(extents=(10, 0.1, 10)), node_name="Pavement", transform=trimesh.transformations.translation_matrix((0, -0.6, 0)))
+    scene.export(tmp_path / "square.glb")
+    found = town_obstacles(tmp_path / "square.glb")
+    assert sorted(found) == ["Kiosk"]
+    kiosk = found["Kiosk"].loaded_mesh.vertices + found["Kiosk"].center
+    assert kiosk.min(0) == pytest.approx((2, -0.5, -1)) and kiosk.max(0) == pytest.approx((4, 1.5, 1))
+
+
+@pytest.mark.parametrize("text, words", [
+    ('#VRML V2.0 utf8\nEXTERNPROTO Lamp [ ] "lamps.wrl#Lamp"\nTransform { children Lamp { } }\n',
+     ("PROTO Lamp is an EXTERNPROTO (defined in lamps.wrl#Lamp)", "line 3")),
+    ('#VRML V2.0 utf8\nTransform { children USE Nowhere }\n', ("USE Nowhere: no node of that DEF name before it", "line 2")),
+    ('#VRML V2.0 utf8\nTransform {\n  children [ Shape { geometry Box { size 1 1 1 } }\n', ("expected ']' before the end of the file",)),
+    ('#VRML V2.0 utf8\nPROTO P [ field SFFloat r 1 ] { Sphere { radius IS r } }\nShape { geometry P { radus 2 } }\n',
+     ("PROTO P: no field 'radus' (it has r)", "line 3")),
+    ('<X3D><Scene><ProtoInstance name="Tree"/></Scene></X3D>', ("ProtoInstance Tree: no ProtoDeclare of that name before it", "line 1")),
+    ('<X3D><Scene><Shape><Box size="1 x 1"/></Shape></Scene></X3D>', ("Box.size", "expected numbers")),
+])
+def test_bad_environments_name_the_file_the_line_and_the_node(tmp_path, text, words):
+    path = tmp_path / ("bad.x3d" if text.startswith("<") else "bad.wrl")
+    path.write_text(text)
+    with pytest.raises(vrmlgen.ScenarioError) as error:
+        environment.parts(path)
+    assert str(error.value).startswith(str(path))
+    for word in words:
+        assert word in str(error.value)
+
+
+SCENARIO = """[world]
+duration = 30
+time_step = 0.05
+environment = "town.wrl"
+[world.environment_placement]
+translation = [0, 0, 2]
+yaw = 90
+scale = 1
+[[agents]]
+name = "Walker"
+start = [-2, 0, -12]
+goal = [-2, 0, 12]
+radius = 0.4
+sensor_radius = 1.5
+max_speed = 1.5
+"""
+
+
+def test_agents_walk_through_the_environment_placed_and_never_into_it(tmp_path):
+    (tmp_path / "town.wrl").write_text(TOWN_WRL)
+    (tmp_path / "walk.toml").write_text(SCENARIO)
+    scenario = vrmlgen.load_scenario(tmp_path / "walk.toml")
+    house = next(o for o in scenario.obstacles if o.name == "House1")  # (5, 1, 0) turned 90 degrees about y, then moved by (0, 0, 2)
+    assert house.center == pytest.approx((0, 1, -3)) and house.yaw == pytest.approx(0.5 + math.pi / 2)
+    result = vrmlgen.simulate(scenario)
+    (walker,) = result.metrics
+    assert walker.reached and min(walker.min_clearance["obstacles"].values()) >= 0 and "Fence" in walker.min_clearance["obstacles"]
+    beside = np.abs(result.positions[:, 0, 2] - 2) < 7.5  # along the fence, now at x = -3 from z = -6 to 10
+    assert result.positions[beside, 0, 0].max() < -3.4, "the house leaves no way east of the fence: it walks round its west side"
+    bad = SCENARIO.replace("start = [-2, 0, -12]", "start = [0, 0, -3]")
+    (tmp_path / "bad.toml").write_text(bad)
+    done = run_cli("check", tmp_path / "bad.toml")
+    assert done.returncode == 2 and "agents[0].start: the agent overlaps obstacle 'House1'" in done.stderr
+
+
+def test_a_scenario_in_an_environment_exports_valid_worlds_and_names_a_missing_file(tmp_path):
+    (tmp_path / "town.wrl").write_text(TOWN_WRL)
+    (tmp_path / "walk.toml").write_text(SCENARIO)
+    done = run_cli("export", tmp_path / "walk.toml", "--out", tmp_path / "out", "--format", "wrl,x3d")
+    assert done.returncode == 0, done.stderr
+    assert xsd_errors(tmp_path / "out" / "walk.x3d") == [] and castle_messages(tmp_path / "out" / "walk.wrl") == (0, "")
+    (tmp_path / "town.wrl").unlink()
+    missing = run_cli("check", tmp_path / "walk.toml")
+    assert missing.returncode == 2 and missing.stderr == (f"vrmlgen: error: {tmp_path / 'walk.toml'}: world.environment: "
+                                                          f"environment file not found: {tmp_path / 'town.wrl'}\n")
