@@ -28,11 +28,12 @@ def test_copied_out_examples_are_the_bundled_files_and_run_where_they_land(tmp_p
     done = run_cli("examples", "--out", tmp_path / "ex")
     assert done.returncode == 0, done.stderr
     copied = sorted(p.relative_to(tmp_path / "ex").as_posix() for p in (tmp_path / "ex").rglob("*") if p.is_file())
-    assert copied == sorted([f"{n}.toml" for n in SCENARIOS] + ["meshes/car.obj"])
+    assert copied == sorted([f"{n}.toml" for n in SCENARIOS] + ["meshes/car.obj", "environments/town.x3d"])
     assert all((tmp_path / "ex" / name).read_bytes() == (EXAMPLES / name).read_bytes() for name in copied)
     some = run_cli("examples", "doorway", "u_trap.toml", "--out", tmp_path / "two")
     assert some.returncode == 0 and sorted(p.name for p in (tmp_path / "two").glob("*.toml")) == ["doorway.toml", "u_trap.toml"]
     assert len(vrmlgen.load_scenario(tmp_path / "ex" / "avoidance_road.toml").obstacles) > 0  # its mesh found beside it
+    assert len(vrmlgen.load_scenario(tmp_path / "ex" / "town.toml").obstacles) == 42  # and the town its environment
 
 
 @pytest.mark.parametrize("command", [["check"], ["simulate", "--out", "o"], ["export", "--out", "o", "--format", "x3d"],

@@ -225,3 +225,14 @@ def test_a_scenario_in_an_environment_exports_valid_worlds_and_names_a_missing_f
     missing = run_cli("check", tmp_path / "walk.toml")
     assert missing.returncode == 2 and missing.stderr == (f"vrmlgen: error: {tmp_path / 'walk.toml'}: world.environment: "
                                                           f"environment file not found: {tmp_path / 'town.wrl'}\n")
+
+
+def test_the_bundled_town_names_each_instance_and_everyone_gets_across():
+    scenario = vrmlgen.load_scenario(vrmlgen.example("town"))
+    names = sorted(o.name for o in scenario.obstacles)
+    assert names == sorted(["Fence", "Fountain", *(f"House{k}" for k in range(1, 33)), *(f"Pillar{k}" for k in range(1, 5)),
+                            *(f"Tree{k}" for k in range(1, 5))])  # the USEd tree by its instance's name; no ground, streets or roof
+    assert all(o.from_environment for o in scenario.obstacles)
+    result = vrmlgen.simulate(scenario)
+    assert all(m.reached for m in result.metrics)
+    assert min(min(m.min_clearance["obstacles"].values()) for m in result.metrics) >= 0

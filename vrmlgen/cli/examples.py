@@ -12,7 +12,7 @@ def add_command(commands) -> None:
                                    description="Every command that takes a scenario file also takes a bundled example's name "
                                                "(a file of that name in the current folder wins).")
     examples.add_argument("names", nargs="*", metavar="NAME", help="the examples to copy (default: all)")
-    examples.add_argument("--out", type=Path, metavar="DIR", help="copy the examples and the meshes they load into DIR (default: only list them)")
+    examples.add_argument("--out", type=Path, metavar="DIR", help="copy the examples and the meshes and environments they load into DIR (default: only list them)")
     examples.set_defaults(run=run)
 
 
@@ -27,5 +27,5 @@ def run(args) -> int:
         return 0
     files = {name: data for name, data in examples.files().items() if "/" in name or Path(name).stem in chosen}
     write_files({args.out / name: data for name, data in files.items()})
-    say(args, f"wrote {len(chosen)} scenarios and the meshes they load ({sum('/' in n for n in files)} files) to {args.out}")
+    say(args, f"wrote {len(chosen)} scenarios and the files they load (meshes, environments: {sum('/' in n for n in files)}) to {args.out}")
     return 0

@@ -23,52 +23,84 @@ GEOMETRY = {"Box", "Sphere", "Cylinder", "Cone", "IndexedFaceSet", "IndexedTrian
 class Placed:
     geometry: SceneNode
     matrix: np.ndarray  # (4, 4): the geometry's own coordinates to the environment's
-    name: str  # the innermost DEF'd group's name above it, else its Shape's or geometry's DEF name, else the geometry's type
+    name: str  # see `placed`
     source: str  # the file it is in
     color: tuple[float, float, float] | None = None  # its Material's diffuseColor
 
 
 def placed(nodes: list[SceneNode], source: Path, read) -> list[Placed]:
-    """Every geometry below `nodes` (of the file `source`); `read(path)` gives an Inline'd file's nodes."""
+    """Every geometry below `nodes` (of the file `source`); `read(path)` gives an Inline'd file's nodes.
+
+    A geometry is named after the innermost DEF'd node above it that is used once (an instance's
+    own name: `Tree1` round a USE of `Tree`), else the innermost DEF'd one, else its Shape's or
+    geometry's DEF name, else its geometry's type."""
     found: list[Placed] = []
-    _walk(nodes, np.eye(4), None, Path(source), read, (Path(source).resolve(),), found)
+    walk = _Walk(read, found)
+    walk.file(nodes, np.eye(4), (None, None), Path(source), ())
     return found
 
 
-def _walk(nodes, matrix, name, source, read, files, found) -> None:
+class _Walk:
+    def __init__(self, read, found):
+        self.read, self.found, self.uses, self.counted = read, found, {}, set()
+
+    def file(self, nodes, matrix, names, source: Path, files) -> None:
+        """A file's top-level nodes (its uses counted the first time)."""
+        if source.resolve() not in self.counted:
+            self.counted.add(source.resolve())
+            _count_uses(nodes, self.uses, set())
+        self.nodes(nodes, matrix, names, source, (*files, source.resolve()))
+
+    def nodes(self, nodes, matrix, names, source, files) -> None:
+        for node in nodes:
+            try:
+                self.visit(node, matrix, names, source, files)
+            except ScenarioError as error:
+                raise in_file(error, source) from None
+
+    def visit(self, node, matrix, names, source, files) -> None:
+        own, nearest = names
+        if node.name:
+            own, nearest = (node.name if self.uses[id(node)] == 1 else own), node.name
+        _visit(self, node, matrix, (own, nearest), source, files)
+
+
+def _count_uses(nodes, uses: dict, seen: set) -> None:
+    """How often each node is a child (a DEF'd node once, and once more for every USE)."""
     for node in nodes:
-        try:
-            _visit(node, matrix, name, source, read, files, found)
-        except ScenarioError as error:
-            raise in_file(error, source) from None
+        uses[id(node)] = uses.get(id(node), 0) + 1
+        if id(node) not in seen:
+            seen.add(id(node))
+            for value in node.fields.values():
+                _count_uses([v for v in value if isinstance(v, SceneNode)], uses, seen)
 
 
-def _visit(node, matrix, name, source, read, files, found) -> None:
-    here = node.name or name
+def _visit(walk, node, matrix, names, source, files) -> None:
     kind = node.type
     if kind == "Shape":
         geometry = node.node("geometry")
         if geometry is not None and geometry.type in GEOMETRY:
-            found.append(Placed(geometry, matrix, name or node.name or geometry.name or geometry.type, str(source), _diffuse(node)))
+            name = names[0] or names[1] or geometry.name or geometry.type
+            walk.found.append(Placed(geometry, matrix, name, str(source), _diffuse(node)))
     elif kind == "Transform":
-        _walk(node.nodes("children"), matrix @ transform_matrix(node), here, source, read, files, found)
+        walk.nodes(node.nodes("children"), matrix @ transform_matrix(node), names, source, files)
     elif kind == "Switch":
         choice = node.nodes("choice", "children")
         k = int(node.floats("whichChoice", [-1])[0])
         if 0 <= k < len(choice):
-            _walk([choice[k]], matrix, here, source, read, files, found)
+            walk.nodes([choice[k]], matrix, names, source, files)
     elif kind == "LOD":
-        _walk(node.nodes("level", "children")[:1], matrix, here, source, read, files, found)
+        walk.nodes(node.nodes("level", "children")[:1], matrix, names, source, files)
     elif kind == "Collision":
         if node.flag("collide", True) and node.flag("enabled", True):
-            _walk(node.nodes("children"), matrix, here, source, read, files, found)
+            walk.nodes(node.nodes("children"), matrix, names, source, files)
     elif kind == "Inline":
         path = _inline_file(node, source)
         if path.resolve() in files:
             raise ScenarioError(f"Inline {path.name}: includes itself (through {' -> '.join(f.name for f in files)})", file=str(source))
-        _walk(read(path), matrix, here, path, read, (*files, path.resolve()), found)
+        walk.file(walk.read(path), matrix, names, path, files)
     else:
-        _walk(node.nodes("children"), matrix, here, source, read, files, found)
+        walk.nodes(node.nodes("children"), matrix, names, source, files)
 
 
 def _diffuse(shape: SceneNode) -> tuple[float, float, float] | None:

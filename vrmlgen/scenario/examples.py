@@ -1,7 +1,7 @@
 """The bundled example scenarios: listed, found by name and copied out.
 
 They travel in the package (`vrmlgen/examples/` once installed, `examples/` in a checkout), with the
-meshes they load, so that `vrmlgen export paper_fig10 --out out` works from any folder.
+meshes and environments they load, so that `vrmlgen export paper_fig10 --out out` works from any folder.
 """
 
 from __future__ import annotations
@@ -58,6 +58,6 @@ def summary(name: str, width: int = 90) -> str:
 
 
 def files() -> dict[str, bytes]:
-    """Every bundled file (scenarios and their meshes) by its path inside the examples folder."""
+    """Every bundled file (scenarios, their meshes and environments) by its path inside the examples folder."""
     return {p.relative_to(FOLDER).as_posix(): p.read_bytes() for p in sorted(FOLDER.rglob("*"))
             if p.is_file() and not p.name.startswith((".", "__"))}
