@@ -65,7 +65,7 @@ TOWN_X3D = """<?xml version="1.0" encoding="UTF-8"?>
 
 
 def town_obstacles(path):
-    return {o.name: o for o in environment.obstacles(environment.parts(path), [AGENT], set())}
+    return {o.name: o for o in environment.load(path, np.eye(4), [AGENT], set()).obstacles if o is not None}
 
 
 @pytest.mark.parametrize("encoding", ["wrl", "x3dv", "x3d", "wrz", "x3d.gz"])
@@ -105,7 +105,7 @@ DEF Outer Transform { rotation 0 1 0 1.5707963267948966 translation 1 0 0
   children DEF Inner Transform { translation 0 0 2 center 1 0 0 rotation 0 0 1 1.5707963267948966
     scale 2 1 1 scaleOrientation 0 0 1 0 children Shape { geometry Box { size 1 1 1 } } } }
 """)
-    (piece,) = environment.parts(tmp_path / "t.wrl")
+    (piece,), _ = environment.parts(tmp_path / "t.wrl")
     # inner: p -> T + C + Rz(90)·S·(p - C) with S = diag(2, 1, 1), C = (1, 0, 0), T = (0, 0, 2)
     # the box corner (0.5, 0.5, 0.5): p - C = (-0.5, 0.5, 0.5), S· = (-1, 0.5, 0.5), Rz(90)· = (-0.5, -1, 0.5), + C + T = (0.5, -1, 2.5)
     # outer: Ry(90)·(x, y, z) = (z, y, -x), then + (1, 0, 0): (3.5, -1, -0.5)
@@ -137,8 +137,9 @@ def test_an_inline_is_followed_and_a_cycle_refused(tmp_path):
     (tmp_path / "parts").mkdir()
     (tmp_path / "parts" / "house.x3d").write_text('<X3D><Scene><Transform DEF="Shed"><Shape><Box size="2 2 2"/></Shape></Transform></Scene></X3D>')
     (tmp_path / "town.wrl").write_text('#VRML V2.0 utf8\nDEF Lot Transform { translation 4 0 0 children Inline { url [ "http://example.org/h.x3d" "parts/house.x3d" ] } }\n')
-    (shed,) = environment.parts(tmp_path / "town.wrl")
+    (shed,), files = environment.parts(tmp_path / "town.wrl")
     assert shed.name == "Shed" and shed.primitive[1]["center"] == pytest.approx((4, 0, 0))
+    assert files == [tmp_path / "town.wrl", (tmp_path / "parts" / "house.x3d").resolve()]
     (tmp_path / "parts" / "house.x3d").write_text('<X3D><Scene><Inline url=\'"../town.wrl"\'/></Scene></X3D>')
     with pytest.raises(vrmlgen.ScenarioError, match=r"includes itself \(through town.wrl -> house.x3d\)"):
         environment.parts(tmp_path / "town.wrl")
@@ -218,9 +219,12 @@ def test_agents_walk_through_the_environment_placed_and_never_into_it(tmp_path):
 def test_a_scenario_in_an_environment_exports_valid_worlds_and_names_a_missing_file(tmp_path):
     (tmp_path / "town.wrl").write_text(TOWN_WRL)
     (tmp_path / "walk.toml").write_text(SCENARIO)
-    done = run_cli("export", tmp_path / "walk.toml", "--out", tmp_path / "out", "--format", "wrl,x3d")
+    # embedded: Castle would read the Inlined town.wrl too, and it takes VRML97's LOD `level` for an error
+    done = run_cli("export", tmp_path / "walk.toml", "--out", tmp_path / "out", "--format", "wrl,x3d", "--embed-environment")
     assert done.returncode == 0, done.stderr
     assert xsd_errors(tmp_path / "out" / "walk.x3d") == [] and castle_messages(tmp_path / "out" / "walk.wrl") == (0, "")
+    inlined = run_cli("export", tmp_path / "walk.toml", "--out", tmp_path / "inlined", "--format", "wrl")
+    assert "Inline" in (tmp_path / "inlined" / "walk.wrl").read_text() and inlined.returncode == 0
     (tmp_path / "town.wrl").unlink()
     missing = run_cli("check", tmp_path / "walk.toml")
     assert missing.returncode == 2 and missing.stderr == (f"vrmlgen: error: {tmp_path / 'walk.toml'}: world.environment: "
@@ -236,3 +240,45 @@ def test_the_bundled_town_names_each_instance_and_everyone_gets_across():
     result = vrmlgen.simulate(scenario)
     assert all(m.reached for m in result.metrics)
     assert min(min(m.min_clearance["obstacles"].values()) for m in result.metrics) >= 0
+
+
+def test_worlds_inline_the_environment_file_where_their_encoding_reads_it_and_embed_it_elsewhere(tmp_path):
+    from lxml import etree, html
+
+    town = vrmlgen.example("town")
+    done = run_cli("export", town, "--out", tmp_path / "out", "--format", "wrl,x3d,x3dz,html")
+    assert done.returncode == 0, done.stderr
+    out = tmp_path / "out"
+    (folder,) = [p for p in out.iterdir() if p.is_dir()]
+    assert folder.name.startswith("environment-") and (folder / "town.x3d").read_bytes() == (town.parent / "environments" / "town.x3d").read_bytes()
+    x3d = etree.parse(str(out / "town.x3d"))
+    (inline,) = x3d.iterfind(".//Transform[@DEF='ENVIRONMENT']/Inline")
+    assert inline.get("url") == f'"{folder.name}/town.x3d"' and x3d.find(".//Transform[@DEF='House1']") is None
+    assert x3d.find(".//Transform[@DEF='GROUND']") is None, "the town's own ground stands in for vrmlgen's"
+    assert xsd_errors(out / "town.x3d") == [] and castle_messages(out / "town.x3d") == (0, "")
+    wrl = (out / "town.wrl").read_text()  # VRML97 cannot read the X3D file: the shapes are embedded
+    assert "Inline" not in wrl and "DEF House1 Transform" in wrl and "DEF Streets" in wrl and castle_messages(out / "town.wrl") == (0, "")
+    page = html.parse(str(out / "town.html"))
+    assert not page.xpath("//inline") and page.xpath("//transform[@def='ENVIRONMENT']//transform[@def='Tree1']")
+    embedded = run_cli("export", town, "--out", tmp_path / "embedded", "--format", "x3d", "--embed-environment")
+    assert embedded.returncode == 0 and sorted(p.name for p in (tmp_path / "embedded").iterdir()) == ["town.x3d"]
+    assert etree.parse(str(tmp_path / "embedded" / "town.x3d")).find(".//Inline") is None
+
+
+def test_an_inlined_environment_is_copied_with_the_files_it_reads(tmp_path):
+    from lxml import etree
+
+    (tmp_path / "world" / "parts").mkdir(parents=True)
+    (tmp_path / "world" / "parts" / "shed.x3d").write_text('<X3D><Scene><Transform DEF="Shed" translation="4 0 0"><Shape>'
+                                                        '<Appearance><ImageTexture url=\'"../tex/wood.png"\'/></Appearance><Box/></Shape></Transform></Scene></X3D>')
+    (tmp_path / "world" / "tex").mkdir()
+    (tmp_path / "world" / "tex" / "wood.png").write_bytes(b"\x89PNG not really")
+    (tmp_path / "world" / "yard.x3d").write_text('<X3D><Scene><Inline url=\'"parts/shed.x3d"\'/></Scene></X3D>')
+    (tmp_path / "yard.toml").write_text(SCENARIO.replace('"town.wrl"', '"world/yard.x3d"'))
+    done = run_cli("export", tmp_path / "yard.toml", "--out", tmp_path / "out", "--format", "x3d")
+    assert done.returncode == 0, done.stderr
+    (folder,) = [p for p in (tmp_path / "out").iterdir() if p.is_dir()]
+    copied = sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*") if p.is_file())
+    assert copied == ["parts/shed.x3d", "tex/wood.png", "yard.x3d"]
+    placement = etree.parse(str(tmp_path / "out" / "yard.x3d")).find(".//Transform[@DEF='ENVIRONMENT']")
+    assert placement.get("translation") == "0 0 2" and placement.get("rotation") == "0 1 0 1.5708"  # as the scenario places it

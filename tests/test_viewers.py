@@ -32,7 +32,7 @@ from vrmlgen.world import palette
 from vrmlgen.world.build import GLOBAL_NAMES, build_world
 from vrmlgen.world.names import Namer
 
-from .support import EXAMPLES, ROOT
+from .support import EXAMPLES, ROOT, run_cli
 
 VIEWERS = ROOT / "tests" / "viewers"
 PROBE = VIEWERS / "probe.mjs"
@@ -530,3 +530,23 @@ def test_a_page_whose_viewer_does_not_load_says_so(tmp_path, ending):
     path = export(world, tmp_path / f"w{ending}", js_url="https://viewer.invalid/nowhere.js")
     run = run_probe("page", path, "--timeout", "15")
     assert not run["loaded"] and "could not be loaded from https://viewer.invalid/nowhere.js" in run.get("errorNote", ""), run
+
+
+def street_grey_share(png) -> float:
+    """The share of a screenshot's pixels of the town's streets (dark neutral grey): they are no
+    obstacle, so only the environment itself draws them."""
+    import cv2
+
+    image = cv2.imread(str(png))[:, :, ::-1].astype(int)
+    r, g, b = image[..., 0], image[..., 1], image[..., 2]
+    return float(((abs(r - g) < 8) & (abs(g - b) < 10) & (r > 50) & (r < 110)).mean())
+
+
+def test_the_town_environment_is_shown_by_x_ite_through_its_inline_and_by_x3dom_embedded(tmp_path):
+    assert run_cli("export", EXAMPLES / "town.toml", "--out", tmp_path, "--format", "x3d,html").returncode == 0
+    xite = run_probe("xite", tmp_path / "town.x3d", "--at", "30", "--size", "640x400", "--screenshot", tmp_path / "xite.png")
+    assert_loaded(xite, f"X_ITE {PACKAGES['x_ite']}")
+    assert_clean_console(xite)
+    page = run_probe("page", tmp_path / "town.html", "--at", "30", "--screenshot", tmp_path / "x3dom.png")
+    assert_clean_console(page)
+    assert street_grey_share(tmp_path / "xite.png") > 0.01 and street_grey_share(tmp_path / "x3dom.png") > 0.01

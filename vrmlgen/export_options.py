@@ -24,6 +24,7 @@ class ExportOptions:
     x3dom_js: str | None = None
     x3dom_css: str | None = None
     self_contained: bool = False
+    embed_environment: bool = False  # draw an environment's shapes in the files too, instead of Inlining its file
 
     def world(self, scenario: Scenario, result: SimResult):
         return build_world(scenario, result, colors=self.colors, loop=self.loop, sensors=self.sensors, paths=self.paths,
@@ -36,4 +37,5 @@ class ExportOptions:
         options = {"x3d": {"version": self.x3d_version}, "x3dv": {"version": self.x3d_version}, "html": page,
                    "xite": {"self_contained": self.self_contained}}  # a gzip format takes the options of the encoding it compresses
         return {name: data for f in self.formats
-                for name, data in files(world, f, f"{stem}{FORMATS[f]}", **options.get(GZIPPED.get(f, f), {})).items()}
+                for name, data in files(world, f, f"{stem}{FORMATS[f]}", embed_environment=self.embed_environment,
+                                        **options.get(GZIPPED.get(f, f), {})).items()}

@@ -37,6 +37,9 @@ def add_export_options(parser) -> None:
     parser.add_argument("--x3d-version", choices=("4.0", "3.3"), default="4.0", help="X3D version of .x3d/.x3dv files (default 4.0)")
     parser.add_argument("--x3dom-js", default=None, metavar="URL", help="X3DOM script for the .html page (default x3dom.org; a local file with --self-contained)")
     parser.add_argument("--x3dom-css", default=None, metavar="URL", help="X3DOM style sheet for the .html page (default x3dom.org's; the packaged one with --self-contained)")
+    parser.add_argument("--embed-environment", action="store_true",
+                        help="draw a scenario's environment (world.environment) as the shapes vrmlgen read from it, in every format; "
+                             "by default .wrl/.x3dv/.x3d worlds Inline its file, copied beside them (the pages always embed it)")
     parser.add_argument("--self-contained", action="store_true",
                         help="pages that work offline: X3DOM (packaged, or --x3dom-js/--x3dom-css) inlined into the .html page, "
                              "the packaged X_ITE written beside the .xite.html page (in x_ite/)")
@@ -54,7 +57,8 @@ def export_options(args):
         raise ExportError("--tolerance and --heading-tolerance: expected finite numbers of at least 0")
     return ExportOptions(formats=formats, colors=args.colors, loop=args.loop, sensors=args.sensors, paths=args.paths,
                          position_tolerance=args.tolerance, heading_tolerance=args.heading_tolerance, x3d_version=args.x3d_version,
-                         x3dom_js=args.x3dom_js, x3dom_css=args.x3dom_css, self_contained=args.self_contained)
+                         x3dom_js=args.x3dom_js, x3dom_css=args.x3dom_css, self_contained=args.self_contained,
+                         embed_environment=args.embed_environment)
 
 
 def run(args) -> int:
@@ -81,7 +85,8 @@ def run(args) -> int:
         if "/" not in name:  # the worlds; a page's runtime goes into a folder of its own
             say(args, str(args.out / name))
     for folder in sorted({name.split("/")[0] for name in made if "/" in name}):
-        say(args, f"{args.out / folder}/ (the X_ITE runtime the self-contained page loads)")
+        what = "the environment the worlds Inline" if folder.startswith("environment-") else "the X_ITE runtime the self-contained page loads"
+        say(args, f"{args.out / folder}/ ({what})")
     for what, (before, after) in world.stats.items():
         say(args, f"{what.replace('_', ' ')}: {before} -> {after}")
     return 0

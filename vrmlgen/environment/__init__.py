@@ -1,19 +1,21 @@
 """Existing worlds as environments: a VRML97, X3D, glTF, OBJ, STL or PLY scene read into obstacles.
 
-`parts(path, placement)` reads the file (gzipped or not) and walks it into placed pieces;
-`obstacles(parts, agents, names)` keeps those the agents can meet, each as its own obstacle.
+`load(path, placement, agents, names)` reads the file (gzipped or not), walks it into placed
+pieces and makes those the agents can meet obstacles; the Environment it returns keeps every
+piece (to draw them) and the files it read (to copy them beside a world that Inlines it).
 """
 
 from __future__ import annotations
 
 import gzip
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import ScenarioError
 from . import classic, xml
-from .obstacles import Part, mesh_part, obstacles as _obstacles, parts as _placed_parts
+from .obstacles import CLEARANCE, Part, as_obstacle, mesh_part, obstacles as _obstacles, parts as _placed_parts
 from .walk import placed
 
 CLASSIC = (".wrl", ".x3dv")
@@ -24,13 +26,40 @@ ENDINGS = (*CLASSIC, *XML, *MESHES, *GZIPPED)
 MAX_BYTES = 256 * 2**20
 
 
-def parts(path, placement: np.ndarray | None = None) -> list[Part]:
-    """The environment's pieces in scenario coordinates (`placement`, 4 x 4, applied last)."""
+@dataclass(frozen=True, eq=False)
+class Environment:
+    """An environment as loaded for a scenario."""
+
+    path: Path
+    encoding: str  # ".wrl", ".x3dv", ".x3d" or a mesh file's ending
+    pieces: tuple[Part, ...]  # every shape, placed
+    obstacles: tuple  # the obstacle each piece is, or None (below or above the agents)
+    files: tuple[Path, ...]  # the file and those it reads (Inlines, textures)
+    has_ground: bool  # a piece lies wholly below the agents: the world needs no ground of its own
+
+    def drawn(self) -> list:
+        """Every piece as an obstacle object to draw (those that are no obstacle too)."""
+        return [o if o is not None else as_obstacle(p, p.name) for p, o in zip(self.pieces, self.obstacles)]
+
+
+def load(path, placement: np.ndarray, agents, names: set[str]) -> Environment:
+    """The environment at `path` placed by `placement` (4 x 4), its obstacles named uniquely against `names`."""
+    path = Path(path)
+    pieces, files = parts(path, placement)
+    ys = [(a.start[1] - a.radius, max(a.start[1], a.goal[1]) + a.radius) for a in agents]
+    low, high = min(y[0] for y in ys), max(y[1] for y in ys)
+    made = _obstacles(pieces, low, high, names)
+    ground = any(o is None and p.high <= low + CLEARANCE for p, o in zip(pieces, made))
+    return Environment(path, encoding(path), tuple(pieces), tuple(made), tuple(files), ground)
+
+
+def parts(path, placement: np.ndarray | None = None) -> tuple[list[Part], list[Path]]:
+    """The environment's pieces in scenario coordinates (`placement`, 4 x 4, applied last), and the
+    files read for them."""
     path = Path(path)
     placement = np.eye(4) if placement is None else placement
-    ending = encoding(path)
-    if ending in MESHES:
-        return _mesh_parts(path, placement)
+    if encoding(path) in MESHES:
+        return _mesh_parts(path, placement), [path]
     files: dict[Path, list] = {}  # each file read once, however many Inlines name it
 
     def read(file: Path) -> list:
@@ -38,13 +67,8 @@ def parts(path, placement: np.ndarray | None = None) -> list[Part]:
             files[file.resolve()] = scene_nodes(file)
         return files[file.resolve()]
 
-    return _placed_parts(placed(read(path), path, read), placement)
-
-
-def obstacles(pieces: list[Part], agents, names: set[str]) -> list:
-    """The pieces the agents' bodies can meet, as obstacles named after their DEF names."""
-    ys = [(a.start[1] - a.radius, max(a.start[1], a.goal[1]) + a.radius) for a in agents]
-    return _obstacles(pieces, min(y[0] for y in ys), max(y[1] for y in ys), names)
+    found, assets = placed(read(path), path, read)
+    return _placed_parts(found, placement), [path.resolve(), *(f for f in files if f != path.resolve()), *assets]
 
 
 def encoding(path: Path) -> str:

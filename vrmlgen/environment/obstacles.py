@@ -58,20 +58,19 @@ def mesh_part(name: str, vertices: np.ndarray, faces: np.ndarray, color=None) ->
 
 
 def obstacles(pieces: list[Part], low: float, high: float, names: set[str]) -> list:
-    """The obstacles of the pieces between heights `low` and `high` (the agents' bodies), named after
-    their DEF names made unique against `names` (which it extends)."""
-    made = []
-    for piece in pieces:
-        if piece.high <= low + CLEARANCE or piece.low >= high - CLEARANCE:
-            continue
-        name = _unique(piece.name, names)
-        color = {"color": piece.color} if piece.color else {}
-        if piece.primitive is not None:
-            kind, fields = piece.primitive
-            made.append(kind(name=name, **fields, **color, from_environment=True))
-        else:
-            made.append(_mesh(name, piece, color))
-    return made
+    """The obstacle of each piece (None for those wholly below `low` or above `high`, the agents'
+    bodies), named after its DEF name made unique against `names` (which it extends)."""
+    return [None if piece.high <= low + CLEARANCE or piece.low >= high - CLEARANCE else as_obstacle(piece, _unique(piece.name, names))
+            for piece in pieces]
+
+
+def as_obstacle(piece: Part, name: str):
+    """The piece as the obstacle it is (a primitive, else a mesh), in its colour."""
+    color = {"color": piece.color} if piece.color else {}
+    if piece.primitive is not None:
+        kind, fields = piece.primitive
+        return kind(name=name, **fields, **color, from_environment=True)
+    return _mesh(name, piece, color)
 
 
 def _heights(kind, fields) -> tuple[float, float]:

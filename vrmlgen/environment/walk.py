@@ -28,8 +28,9 @@ class Placed:
     color: tuple[float, float, float] | None = None  # its Material's diffuseColor
 
 
-def placed(nodes: list[SceneNode], source: Path, read) -> list[Placed]:
-    """Every geometry below `nodes` (of the file `source`); `read(path)` gives an Inline'd file's nodes.
+def placed(nodes: list[SceneNode], source: Path, read) -> tuple[list[Placed], list[Path]]:
+    """Every geometry below `nodes` (of the file `source`), and the local files its textures and
+    sounds name; `read(path)` gives an Inline'd file's nodes.
 
     A geometry is named after the innermost DEF'd node above it that is used once (an instance's
     own name: `Tree1` round a USE of `Tree`), else the innermost DEF'd one, else its Shape's or
@@ -37,18 +38,18 @@ def placed(nodes: list[SceneNode], source: Path, read) -> list[Placed]:
     found: list[Placed] = []
     walk = _Walk(read, found)
     walk.file(nodes, np.eye(4), (None, None), Path(source), ())
-    return found
+    return found, list(dict.fromkeys(walk.assets))
 
 
 class _Walk:
     def __init__(self, read, found):
-        self.read, self.found, self.uses, self.counted = read, found, {}, set()
+        self.read, self.found, self.uses, self.counted, self.assets = read, found, {}, set(), []
 
     def file(self, nodes, matrix, names, source: Path, files) -> None:
-        """A file's top-level nodes (its uses counted the first time)."""
+        """A file's top-level nodes (its uses counted and its assets found the first time)."""
         if source.resolve() not in self.counted:
             self.counted.add(source.resolve())
-            _count_uses(nodes, self.uses, set())
+            _count_uses(nodes, self.uses, set(), self.assets, source)
         self.nodes(nodes, matrix, names, source, (*files, source.resolve()))
 
     def nodes(self, nodes, matrix, names, source, files) -> None:
@@ -65,14 +66,17 @@ class _Walk:
         _visit(self, node, matrix, (own, nearest), source, files)
 
 
-def _count_uses(nodes, uses: dict, seen: set) -> None:
-    """How often each node is a child (a DEF'd node once, and once more for every USE)."""
+def _count_uses(nodes, uses: dict, seen: set, assets: list, source: Path) -> None:
+    """How often each node is a child (a DEF'd node once, and once more for every USE), and the
+    local files the nodes' urls name (textures, sounds; not Inlines, links or scripts)."""
     for node in nodes:
         uses[id(node)] = uses.get(id(node), 0) + 1
         if id(node) not in seen:
             seen.add(id(node))
+            if node.type not in ("Inline", "Anchor", "Script") and "url" in node.fields:
+                assets += [p for p in (_local(u, source) for u in node.strings("url")) if p is not None and p.is_file()][:1]
             for value in node.fields.values():
-                _count_uses([v for v in value if isinstance(v, SceneNode)], uses, seen)
+                _count_uses([v for v in value if isinstance(v, SceneNode)], uses, seen, assets, source)
 
 
 def _visit(walk, node, matrix, names, source, files) -> None:
@@ -110,12 +114,17 @@ def _diffuse(shape: SceneNode) -> tuple[float, float, float] | None:
     return tuple(float(c) for c in np.clip(color, 0, 1)) if color is not None and len(color) == 3 else None
 
 
+def _local(url: str, source: Path) -> Path | None:
+    """The file a relative (or file:) url names beside `source`; None for another scheme."""
+    if "://" in url and not url.startswith("file:"):
+        return None
+    return (source.parent / url.removeprefix("file://").split("#")[0]).resolve()
+
+
 def _inline_file(node: SceneNode, source: Path) -> Path:
     urls = node.strings("url")
-    local = [u for u in urls if "://" not in u or u.startswith("file:")]
-    for url in local:
-        path = (source.parent / url.removeprefix("file://").split("#")[0]).resolve()
-        if path.is_file():
+    for path in (_local(u, source) for u in urls):
+        if path is not None and path.is_file():
             return path
     raise ScenarioError(f"Inline {node.name or ''}: expected a local file beside it, got url {' '.join(map(repr, urls)) or 'none'}".replace("  ", " "),
                         file=str(source))

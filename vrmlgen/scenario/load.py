@@ -89,17 +89,19 @@ def from_dict(data: dict, source: Path | None = None) -> Scenario:
         world = dataclasses.replace(world, name=source.stem if source else "scenario")
     agents = tuple(_load_agent_mesh(a, k, base) for k, a in enumerate(scenario.agents))
     obstacles = tuple(_finish_obstacle(o, k, base) for k, o in enumerate(scenario.obstacles))
+    loaded = None
     if world.environment:
-        obstacles += tuple(_environment_obstacles(world, base, agents, {o.name for o in obstacles}))
-    scenario = dataclasses.replace(scenario, world=world, agents=agents, obstacles=obstacles, source=source)
+        loaded = _environment(world, base, agents, {o.name for o in obstacles})
+        obstacles += tuple(o for o in loaded.obstacles if o is not None)
+    scenario = dataclasses.replace(scenario, world=world, agents=agents, obstacles=obstacles, source=source, loaded_environment=loaded)
     from .checks import check
 
     check(scenario)
     return scenario
 
 
-def _environment_obstacles(world, base: Path, agents, names: set[str]) -> list:
-    """The obstacles of `world.environment`, placed."""
+def _environment(world, base: Path, agents, names: set[str]):
+    """`world.environment` loaded and placed."""
     from .. import environment
 
     path = base / world.environment
@@ -111,7 +113,7 @@ def _environment_obstacles(world, base: Path, agents, names: set[str]) -> list:
     matrix[:3, :3] = np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]) * place.scale
     matrix[:3, 3] = place.translation
     try:
-        return environment.obstacles(environment.parts(path, matrix), agents, names)
+        return environment.load(path, matrix, agents, names)
     except ScenarioError as error:  # about the environment's file (or one it inlines): named so
         raise ScenarioError(error.reason, file=error.file or str(path), field=error.field) from None
 

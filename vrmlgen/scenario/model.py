@@ -200,6 +200,7 @@ class Scenario:
     agents: tuple[Agent, ...] = spec(doc="The moving agents (at least one).")
     obstacles: tuple[Obstacle, ...] = spec((), doc="Static and dynamic obstacles.")
     source: Path | None = dataclasses.field(default=None, compare=False, repr=False)
+    loaded_environment: object | None = dataclasses.field(default=None, compare=False, repr=False)  # environment.Environment
 
     @property
     def name(self) -> str:

@@ -6,6 +6,7 @@ format it.
 
 from __future__ import annotations
 
+import hashlib
 import math
 
 import numpy as np
@@ -16,10 +17,11 @@ from ..scenario.model import (Agent, BoxObstacle, CylinderObstacle, MeshObstacle
 from ..sim.obstacles import bound_of, center_of
 from ..sim.result import SimResult
 from . import animate, framing, palette, scripts
-from .model import CROWD_AGENTS, Node, Route, Shared, World
+from .model import CROWD_AGENTS, EnvironmentView, Node, Route, Shared, World
 from .names import Namer
 
-GLOBAL_NAMES = ("CLOCK", "CLOCK_START", "TICK", "VP_OVERVIEW", "VP_TOP", "VP_FOLLOW", "GROUND", "WORLD_INFO", "NAV", "SCENE", "SUN", "SKY_LIGHT")
+GLOBAL_NAMES = ("CLOCK", "CLOCK_START", "TICK", "VP_OVERVIEW", "VP_TOP", "VP_FOLLOW", "GROUND", "WORLD_INFO", "NAV", "SCENE", "SUN", "SKY_LIGHT",
+                "ENVIRONMENT")
 # a sun from above one side and a weaker light of the sky from the other, with soft ambient light:
 # every face gets some light whichever way it turns (no headlight, so faces seen edge-on are not black)
 SUN = {"direction": (-0.35, -1.0, -0.5), "intensity": 0.8, "ambientIntensity": 0.25, "color": (1.0, 0.97, 0.9)}
@@ -32,6 +34,7 @@ CREASE_ANGLE = 0.5  # rad (29 degrees)
 POSITION_TOLERANCE, CROWD_POSITION_TOLERANCE = 1e-3, 1e-2  # m: keyframe tolerance of small worlds and of crowds
 CROWD_BODY = {"subdivisions": 1, "sections": 12}  # a crowd's spheres: icospheres of 80 faces; cylinders: 12-sided prisms
 PATH_LIFT = 0.02  # m: trajectories drawn at least this far above the ground's top face
+INLINE_FORMATS = {".wrl": ("wrl", "x3dv"), ".x3dv": ("x3dv",), ".x3d": ("x3d",)}  # the encodings that Inline an environment's file
 
 
 def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = None, loop: bool = True,
@@ -77,6 +80,8 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
     dynamic = {name: k for k, name in enumerate(result.dynamic_names)}
     tracks = animate.position_keys(times, result.obstacle_positions, position_tolerance)
     for obstacle, def_ in zip(scenario.obstacles, obstacle_defs):
+        if obstacle.from_environment:  # drawn by the environment
+            continue
         scene.append(_obstacle_node(obstacle, def_))
         if obstacle.name in dynamic:
             keys = tracks[dynamic[obstacle.name]]
@@ -125,6 +130,11 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
     routes.append(Route(f"{first}_POS", "value_changed", f"{first}_FOLLOW", "set_translation"))
     routes.append(Route(f"{first}_ROT", "value_changed", f"{first}_FOLLOW", "set_rotation"))
 
+    view = None
+    if scenario.loaded_environment is not None:
+        defs = dict(zip((o.name for o in scenario.obstacles), obstacle_defs))
+        inline, view = environment_view(scenario, scenario.loaded_environment, lambda name: defs.get(name) or namer.base(name))
+        nodes.append(inline)
     nodes.append(Node("Transform", "SCENE", children=scene))
     nodes.append(Node("TimeSensor", "CLOCK", cycleInterval=duration, loop=loop))
     clock_start, clock_routes = scripts.clock_start()
@@ -132,7 +142,29 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
     routes += clock_routes
     meta = {"title": scenario.name, "generator": f"vrmlgen {__version__}", "description": f"{len(scenario.agents)} agents, {len(scenario.obstacles)} obstacles, {duration:g} s"}
     return World(title=scenario.name, nodes=nodes, routes=routes, meta=meta, stats=stats, duration=duration,
-                 stand_ins=(stand_in_nodes, stand_in_routes), agents=len(scenario.agents))
+                 stand_ins=(stand_in_nodes, stand_in_routes), agents=len(scenario.agents), environment=view)
+
+
+def environment_view(scenario: Scenario, environment, def_of) -> tuple[Node, EnvironmentView]:
+    """The ENVIRONMENT node that Inlines the environment's file under its placement, and the view
+    with that file (and those it reads) to copy beside the world, under a folder named by their
+    contents, and the shapes to embed instead. A file outside the environment's folder cannot keep
+    its place beside the world: then no encoding Inlines it."""
+    root = environment.path.resolve().parent
+    try:
+        relative = [f.resolve().relative_to(root).as_posix() for f in environment.files]
+    except ValueError:
+        relative = None
+    data = [f.read_bytes() for f in environment.files]
+    digest = hashlib.sha256(b"".join(hashlib.sha256(d).digest() for d in data)).hexdigest()[:12]
+    folder = f"environment-{digest}"
+    formats = INLINE_FORMATS.get(environment.encoding, ()) if relative is not None else ()
+    place = scenario.world.environment_placement
+    inline = Node("Transform", "ENVIRONMENT", translation=place.translation, rotation=(0.0, 1.0, 0.0, place.yaw), scale=(place.scale,) * 3,
+                  children=[Node("Inline", url=[f"{folder}/{relative[0]}"] if relative else [])])
+    embedded = Node("Transform", "ENVIRONMENT", children=[_obstacle_node(o, def_of(o.name)) for o in environment.drawn()])
+    files = {f"{folder}/{name}": d for name, d in zip(relative, data)} if formats else {}
+    return inline, EnvironmentView(formats, files, embedded)
 
 
 def _scene_box(scenario: Scenario, result: SimResult) -> tuple[np.ndarray, np.ndarray]:
@@ -174,6 +206,7 @@ def _environment(scenario: Scenario, result: SimResult) -> list:
     low, high = _scene_box(scenario, result)
     over_position, over_orientation = framing.overview(low, high, result.positions, _occluders(scenario))
     top_position, top_orientation = framing.top(low, high)
+    grounded = scenario.loaded_environment is not None and scenario.loaded_environment.has_ground
     return [
         Node("WorldInfo", "WORLD_INFO", title=scenario.name, info=[f"generator: vrmlgen {__version__}", "simulated with SPD/SSD detection and repulsive fields"]),
         Node("NavigationInfo", "NAV", type=["EXAMINE", "ANY"], speed=max(1.0, float(np.linalg.norm(high - low)) / 20), headlight=False),
@@ -182,9 +215,9 @@ def _environment(scenario: Scenario, result: SimResult) -> list:
         Node("DirectionalLight", "SKY_LIGHT", **_light(SKY_LIGHT)),
         Node("Viewpoint", "VP_OVERVIEW", description="Overview", position=over_position, orientation=over_orientation, fieldOfView=framing.FIELD_OF_VIEW),
         Node("Viewpoint", "VP_TOP", description="Top", position=top_position, orientation=top_orientation, fieldOfView=framing.FIELD_OF_VIEW),
+    ] + ([] if grounded else [  # an environment's own ground stands in for it
         Node("Transform", "GROUND", translation=(0.0, world.ground_level - 0.005, 0.0), children=[
-            Node("Shape", appearance=_appearance(None, world.ground_color), geometry=Node("Box", size=(w, 0.01, d)))]),
-    ]
+            Node("Shape", appearance=_appearance(None, world.ground_color), geometry=Node("Box", size=(w, 0.01, d)))])])
 
 
 def _light(light: dict) -> dict:

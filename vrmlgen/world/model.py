@@ -6,6 +6,7 @@ nodes, DEF names and ROUTEs and differ only in syntax.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 from .types import FIELD_TYPES
@@ -92,6 +93,17 @@ class Route:
     to_field: str
 
 
+@dataclass(frozen=True, eq=False)
+class EnvironmentView:
+    """An environment in a world: its own file through an Inline (the node in `World.nodes`, the
+    file and those it reads copied beside the world) in the encodings that read it, else
+    `embedded`, the shapes as vrmlgen read them, in its place."""
+
+    inline_formats: tuple[str, ...]  # the encodings whose viewers read the file (wrl, x3dv, x3d)
+    files: dict  # {path beside the world: bytes}
+    embedded: Node  # the ENVIRONMENT node with the shapes, in scenario coordinates
+
+
 @dataclass(eq=False)
 class World:
     """A whole scene: root nodes (Script nodes among them, never deeper), routes and metadata."""
@@ -104,6 +116,7 @@ class World:
     duration: float = 0.0
     stand_ins: tuple = ((), ())  # (nodes, routes) that do the Scripts' work where scripts do not run
     agents: int = 0  # how many agents the world shows
+    environment: EnvironmentView | None = None
 
     def __repr__(self) -> str:
         return f"World({self.title!r}: {self.agents} agents, {self.duration:g} s, {_count(self.nodes)} nodes, {len(self.routes)} routes)"
@@ -121,7 +134,19 @@ class World:
         nodes, routes = self.stand_ins
         return World(self.title, [n for n in self.nodes if not isinstance(n, Script)] + list(nodes),
                      [r for r in self.routes if r.from_node not in scripts and r.to_node not in scripts] + list(routes),
-                     self.meta, self.stats, self.duration, agents=self.agents)
+                     self.meta, self.stats, self.duration, agents=self.agents, environment=self.environment)
+
+    def with_environment_embedded(self) -> World:
+        """The world with its environment's shapes in place of the Inline of its file (for pages,
+        which cannot read local files, and encodings that cannot read the file)."""
+        if self.environment is None:
+            return self
+        embedded = self.environment.embedded
+        return dataclasses.replace(self, nodes=[embedded if getattr(n, "DEF", None) == embedded.DEF else n for n in self.nodes], environment=None)
+
+    def inlines_environment(self, fmt: str) -> bool:
+        """Whether the world in encoding `fmt` shows its environment through an Inline of the file."""
+        return self.environment is not None and fmt in self.environment.inline_formats
 
     def _repr_html_(self) -> str:
         from ..writers import html

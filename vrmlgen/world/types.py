@@ -50,6 +50,7 @@ FIELD_TYPES = {
     ("ImageTexture", "repeatS"): "SFBool",
     ("ImageTexture", "repeatT"): "SFBool",
     ("MovieTexture", "url"): "MFString",
+    ("Inline", "url"): "MFString",
     ("MovieTexture", "loop"): "SFBool",
     ("MovieTexture", "repeatS"): "SFBool",
     ("MovieTexture", "repeatT"): "SFBool",

@@ -26,10 +26,14 @@ def format_of(path) -> str:
     raise ExportError(f"{path}: unknown file ending; known: {', '.join(FORMATS.values())}")
 
 
-def render_as(world, fmt: str, path=None, **options) -> str:
+def render_as(world, fmt: str, path=None, *, inline_environment: bool = False, **options) -> str:
     """The text of `world` in format `fmt` (of a gzip format: the text it compresses; a page's
-    relative links are taken from `path`)."""
-    return WRITERS[GZIPPED.get(fmt, fmt)](world, None if path is None else Path(path), **options)
+    relative links are taken from `path`). An environment is embedded, unless `inline_environment`
+    and the encoding Inlines its file (which the caller then writes beside it: `files` does)."""
+    encoding = GZIPPED.get(fmt, fmt)
+    if not (inline_environment and world.inlines_environment(encoding)):
+        world = world.with_environment_embedded()
+    return WRITERS[encoding](world, None if path is None else Path(path), **options)
 
 
 def render(world, path, **options) -> str:
@@ -37,16 +41,17 @@ def render(world, path, **options) -> str:
     return render_as(world, format_of(path), path, **options)
 
 
-def files(world, fmt: str, name: str, **options) -> dict[str, str | bytes]:
+def files(world, fmt: str, name: str, *, embed_environment: bool = False, **options) -> dict[str, str | bytes]:
     """`{name: text}` of `world` in format `fmt` (bytes for a gzip format: the same input, the same
-    bytes), and `{path beside it: bytes}` of the files the page needs there (a self-contained
-    X_ITE page's runtime)."""
+    bytes), and `{path beside it: bytes}` of the files it needs there: a self-contained X_ITE
+    page's runtime, an Inlined environment's files (unless `embed_environment`)."""
     beside = Path(name).parent
-    document = render_as(world, fmt, name, **options)
+    inline = not embed_environment and world.inlines_environment(GZIPPED.get(fmt, fmt))
+    document = render_as(world, fmt, name, inline_environment=inline, **options)
     if fmt in GZIPPED:
         document = gzip.compress(document.encode("utf-8"), compresslevel=6, mtime=0)
-    return {name: document} | {
-        (beside / relative).as_posix(): data for relative, data in html.companions(fmt, **options).items()}
+    needed = html.companions(fmt, **options) | (world.environment.files if inline else {})
+    return {name: document} | {(beside / relative).as_posix(): data for relative, data in needed.items()}
 
 
 def export(world, path, **options) -> Path:
