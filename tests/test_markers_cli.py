@@ -86,6 +86,24 @@ def test_bake_writes_the_anchored_world(setup, tmp_path):
     assert doc.find(".//Transform[@DEF='ANCHOR']/Transform[@DEF='SCENE']") is not None
 
 
+def test_bake_wraps_any_world_file_as_it_is(setup, tmp_path):
+    root, camera, photo, (R, t) = setup
+    town = EXAMPLES / "environments" / "town.x3d"
+    done = run_cli("marker", "bake", town, "--photo", photo, "--camera", camera, "--size", 0.1, "--marker", 1, "--out", tmp_path / "ar")
+    assert done.returncode == 0, done.stderr
+    out = tmp_path / "ar"
+    (folder,) = [p.name for p in out.iterdir() if p.is_dir()]
+    assert files_in(out) == sorted([folder, *(f"town{e}" for e in (".anchor.json", ".backdrop.png", ".html", ".wrl", ".x3d"))])
+    assert (out / folder / "town.x3d").read_bytes() == town.read_bytes()
+    doc = etree.parse(str(out / "town.x3d"))
+    assert doc.find(".//Transform[@DEF='ANCHOR']/Transform[@DEF='ENVIRONMENT']/Inline").get("url") == f'"{folder}/town.x3d"'
+    assert "scale 0.00111111" in done.stdout, "the town's 90 m ground spans the 0.1 m marker"
+    assert xsd_errors(out / "town.x3d") == [] and castle_messages(out / "town.x3d") == (0, "") and castle_messages(out / "town.wrl") == (0, "")
+    assert "DEF House1 Transform" in (out / "town.wrl").read_text() and "<inline" not in (out / "town.html").read_text().lower()
+    again = run_cli("marker", "bake", town, "--photo", photo, "--camera", camera, "--size", 0.1, "--result", root / "x.npz", "--out", tmp_path / "no")
+    assert_refused(again, "--result: a world file (town.x3d) is not simulated")
+
+
 def test_generated_markers_read_back(tmp_path):
     done = run_cli("marker", "generate", "preset", "all", "--kind", "all", "--out", tmp_path)
     assert done.returncode == 0, done.stderr

@@ -104,3 +104,12 @@ def test_verbose_times_each_stage_on_stderr(tmp_path):
     assert done.returncode == 0 and all(stages), done.stderr
     assert [m[1] for m in stages] == ["load", "simulate", "build world", "render", "write"]
     assert done.stdout.splitlines()[0] == str(tmp_path / "ssd_demo.wrl")  # the report as without --verbose
+
+
+def test_a_reader_that_goes_away_gets_no_traceback(tmp_path):
+    """`vrmlgen ... | head -1`: the report's reader has closed the pipe; the files are still written."""
+    process = subprocess.Popen([sys.executable, "-m", "vrmlgen", "examples", "--out", str(tmp_path / "ex")],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    process.stdout.close()  # before it writes its report
+    stderr = process.stderr.read()
+    assert process.wait() == 1 and stderr == "" and (tmp_path / "ex" / "town.toml").is_file()

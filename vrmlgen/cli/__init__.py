@@ -7,6 +7,7 @@ exit 2, Ctrl-C or SIGTERM exit 130, and nothing is written by a command that fai
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 from contextlib import contextmanager
@@ -30,6 +31,9 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("vrmlgen: interrupted; nothing was written by the unfinished step", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader of the report went away (`vrmlgen ... | head`): the files are written
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
 
 
 def _parser() -> argparse.ArgumentParser:

@@ -56,8 +56,10 @@ def add_command(subparsers) -> None:
     detect.add_argument("--scale", type=float, default=1.0, help="anchor scale: world metres per marker metre (default 1)")
     detect.set_defaults(run=_detect)
 
-    bake = commands.add_parser("bake", help="a scenario's world anchored on the marker: .wrl, .x3d and an AR preview .html")
-    bake.add_argument("scenario", type=locate, metavar="SCENARIO", help="the scenario whose world is anchored: a file or a bundled example's name")
+    bake = commands.add_parser("bake", help="a scenario's world, or any world file, anchored on the marker: .wrl, .x3d and an AR preview .html")
+    bake.add_argument("scenario", type=locate, metavar="SCENARIO|WORLD",
+                      help="the scenario whose world is anchored (a file or a bundled example's name), or a world file as it is "
+                           "(.wrl, .x3d, .x3dv, gzipped too; .glb, .gltf, .obj, .stl, .ply)")
     seen = bake.add_mutually_exclusive_group(required=True)
     seen.add_argument("--photo", type=Path, metavar="IMAGE", help="a photo with the marker: a still AR scene")
     seen.add_argument("--video", type=Path, metavar="VIDEO|FOLDER", help="a video (or folder of frames) with the marker: the anchor follows it")
@@ -199,22 +201,30 @@ def _detect(args) -> int:
 def _bake(args) -> int:
     from ..atomic import safe_stem
     from ..scenario import load_scenario
+    from ..scenario.load import PARSERS
     from ..sim import SimResult, simulate
     from ..world import build_world
+    from ..world.build import file_world
     from ..markers.camera import load_camera
     from ..markers.pipeline import bake_photo, bake_video
     from ..markers.presets import PRESETS, preset_for
 
     camera = load_camera(args.camera)
     marker = _marker_id(args.marker, PRESETS)
-    with stage(args, "load"):
-        scenario = load_scenario(args.scenario)
-    with stage(args, "simulate"):
-        result = SimResult.load_npz(args.result, scenario) if args.result else simulate(scenario)
-    with stage(args, "build world"):
-        world = build_world(scenario, result)
+    if args.scenario.suffix.lower() in PARSERS:
+        with stage(args, "load"):
+            scenario = load_scenario(args.scenario)
+        with stage(args, "simulate"):
+            result = SimResult.load_npz(args.result, scenario) if args.result else simulate(scenario)
+        with stage(args, "build world"):
+            world = build_world(scenario, result)
+    else:  # an existing world, wrapped as it is
+        if args.result:
+            raise MarkerError(f"--result: a world file ({args.scenario.name}) is not simulated; leave --result out")
+        with stage(args, "load"):
+            world = file_world(args.scenario)
     preferred = getattr(preset_for(args.scenario), "marker_id", None)
-    options = dict(stem=safe_stem(scenario.name), marker=marker, preferred=preferred, scale=args.scale, form=args.form, dictionary=args.dictionary)
+    options = dict(stem=safe_stem(world.title), marker=marker, preferred=preferred, scale=args.scale, form=args.form, dictionary=args.dictionary)
     with stage(args, "find the marker and bake"):
         if args.photo:
             files, report = bake_photo(world, args.photo, camera, args.size, **options)

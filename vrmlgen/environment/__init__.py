@@ -37,9 +37,40 @@ class Environment:
     files: tuple[Path, ...]  # the file and those it reads (Inlines, textures)
     has_ground: bool  # a piece lies wholly below the agents: the world needs no ground of its own
 
+    def extent(self) -> float:
+        """The largest horizontal side of all its pieces' bounding box (m)."""
+        boxes = [_footprint(p) for p in self.pieces]
+        if not boxes:
+            return 1.0
+        low, high = np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0)
+        return float(max(high - low))
+
     def drawn(self) -> list:
         """Every piece as an obstacle object to draw (those that are no obstacle too)."""
         return [o if o is not None else as_obstacle(p, p.name) for p, o in zip(self.pieces, self.obstacles)]
+
+
+def _footprint(piece: Part) -> tuple[np.ndarray, np.ndarray]:
+    """A piece's (x, z) bounds."""
+    if piece.vertices is not None:
+        xz = piece.vertices[np.unique(piece.faces)][:, [0, 2]]
+        return xz.min(0), xz.max(0)
+    kind, fields = piece.primitive
+    centre = np.asarray(fields["center"])[[0, 2]]
+    if "radius" in fields:
+        reach = np.array([fields["radius"]] * 2)
+    else:  # a box turned by its yaw
+        c, s = abs(np.cos(fields["yaw"])), abs(np.sin(fields["yaw"]))
+        sx, sz = fields["size"][0] / 2, fields["size"][2] / 2
+        reach = np.array([c * sx + s * sz, s * sx + c * sz])
+    return centre - reach, centre + reach
+
+
+def world_file(path) -> Environment:
+    """A whole world file read as an environment (none of it an obstacle): to wrap it, as `marker bake WORLD` does."""
+    path = Path(path)
+    pieces, files = parts(path)
+    return Environment(path, encoding(path), tuple(pieces), (None,) * len(pieces), tuple(files), False)
 
 
 def load(path, placement: np.ndarray, agents, names: set[str]) -> Environment:

@@ -1,7 +1,7 @@
 """Baking: a World wrapped in its marker anchor, seen from the photo's camera over the photo.
 
 Camera-fixed form (default): the camera Viewpoint `VP_CAMERA` at the origin looking down -Z, the
-scene (GROUND, SCENE and the world's own Viewpoints) inside the Transform `ANCHOR`, and the
+scene (GROUND, SCENE, ENVIRONMENT and the world's own Viewpoints) inside the Transform `ANCHOR`, and the
 undistorted photo on the quad `BACKDROP`. Marker-fixed form: the scene stays put, `VP_CAMERA`
 takes the camera's pose and the backdrop rides in `CAMERA_RIG` with it. A video track animates
 the anchor with a Position- and OrientationInterpolator driven by `ANCHOR_CLOCK`.
@@ -15,7 +15,7 @@ from ..world.model import Node, Route, Script, World
 from .anchor import Anchor, backdrop
 from .camera import as_camera
 
-MOVED = ("SCENE", "GROUND")  # root Transforms that go inside the anchor
+MOVED = ("SCENE", "GROUND", "ENVIRONMENT")  # root Transforms that go inside the anchor
 BACKDROP_DEPTH = 10.0  # the backdrop sits this many times farther than the farthest scene point
 
 
@@ -73,7 +73,7 @@ def bake(world: World, anchor, camera, texture: str, *, form: str = "camera") ->
     scripts = [n for n in nodes if isinstance(n, Script)]
     nodes = [n for n in nodes if not isinstance(n, Script)] + extra + scripts  # Script nodes stay last at the root
     meta = dict(world.meta) | {"anchor": f"{'video' if track else 'photo'} anchor, {form}-fixed, scale {first.scale:g}"}
-    return World(world.title, nodes, routes, meta, world.stats, world.duration, world.stand_ins, world.agents)
+    return World(world.title, nodes, routes, meta, world.stats, world.duration, world.stand_ins, world.agents, world.environment)
 
 
 def _moves(node) -> bool:
@@ -126,10 +126,10 @@ def _reach(anchor) -> float:
 
 
 def _extent(world: World) -> float:
-    """The ground's largest side (scene metres), 1 without a ground."""
+    """The ground's largest side (scene metres); without a ground, the environment's; else 1."""
     ground = next((n for n in world.nodes if isinstance(n, Node) and n.DEF == "GROUND"), None)
     if ground is None:
-        return 1.0
+        return world.environment.extent if world.environment is not None else 1.0
     box = ground.fields["children"][0].fields["geometry"]
     return float(max(box.fields["size"].data[0], box.fields["size"].data[2]))
 

@@ -45,10 +45,11 @@ def _undistorted(image: np.ndarray, camera) -> np.ndarray:
 
 
 def _worlds(world, stem: str, camera) -> dict:
-    from ..writers import FORMATS, render_as
+    from ..writers import FORMATS, files as world_files
 
     w, h = camera.image_size
-    return {f"{stem}{FORMATS[fmt]}": render_as(world, fmt, **({"width": w, "height": h, "max_width": w, "self_contained": True} if fmt == "html" else {})) for fmt in BAKED}
+    return {name: data for fmt in BAKED
+            for name, data in world_files(world, fmt, f"{stem}{FORMATS[fmt]}", **({"width": w, "height": h, "max_width": w, "self_contained": True} if fmt == "html" else {})).items()}
 
 
 def bake_photo(world, photo, camera, size: float, *, stem: str, marker: int | None = None, preferred: int | None = None,

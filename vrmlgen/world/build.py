@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+from pathlib import Path
 
 import numpy as np
 
@@ -133,7 +134,8 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
     view = None
     if scenario.loaded_environment is not None:
         defs = dict(zip((o.name for o in scenario.obstacles), obstacle_defs))
-        inline, view = environment_view(scenario, scenario.loaded_environment, lambda name: defs.get(name) or namer.base(name))
+        inline, view = environment_view(scenario.loaded_environment, scenario.world.environment_placement,
+                                        lambda name: defs.get(name) or namer.base(name))
         nodes.append(inline)
     nodes.append(Node("Transform", "SCENE", children=scene))
     nodes.append(Node("TimeSensor", "CLOCK", cycleInterval=duration, loop=loop))
@@ -145,11 +147,26 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
                  stand_ins=(stand_in_nodes, stand_in_routes), agents=len(scenario.agents), environment=view)
 
 
-def environment_view(scenario: Scenario, environment, def_of) -> tuple[Node, EnvironmentView]:
-    """The ENVIRONMENT node that Inlines the environment's file under its placement, and the view
-    with that file (and those it reads) to copy beside the world, under a folder named by their
-    contents, and the shapes to embed instead. A file outside the environment's folder cannot keep
-    its place beside the world: then no encoding Inlines it."""
+def file_world(path) -> World:
+    """A World that shows an existing world file as it is (an Inline of it, or its shapes where the
+    encoding cannot read it): what `vrmlgen marker bake WORLD` anchors."""
+    from ..environment import world_file
+    from ..scenario.model import Placement
+
+    environment, namer = world_file(path), Namer(GLOBAL_NAMES)
+    inline, view = environment_view(environment, Placement(), namer.base)
+    title = Path(path).name.split(".")[0]
+    nodes = [Node("WorldInfo", "WORLD_INFO", title=title, info=[f"generator: vrmlgen {__version__}", f"{Path(path).name}, anchored"]), inline,
+             Node("TimeSensor", "CLOCK", cycleInterval=1.0, loop=True)]  # the pages' player keeps time by it
+    return World(title=title, nodes=nodes, routes=[], meta={"title": title, "generator": f"vrmlgen {__version__}"}, duration=1.0, environment=view)
+
+
+def environment_view(environment, place, def_of) -> tuple[Node, EnvironmentView]:
+    """The ENVIRONMENT node that Inlines the environment's file under its placement `place`
+    (translation, yaw, scale), and the view with that file (and those it reads) to copy beside the
+    world, under a folder named by their contents, and the shapes to embed instead (`def_of(name)`:
+    their DEF names). A file outside the environment's folder cannot keep its place beside the
+    world: then no encoding Inlines it."""
     root = environment.path.resolve().parent
     try:
         relative = [f.resolve().relative_to(root).as_posix() for f in environment.files]
@@ -159,12 +176,11 @@ def environment_view(scenario: Scenario, environment, def_of) -> tuple[Node, Env
     digest = hashlib.sha256(b"".join(hashlib.sha256(d).digest() for d in data)).hexdigest()[:12]
     folder = f"environment-{digest}"
     formats = INLINE_FORMATS.get(environment.encoding, ()) if relative is not None else ()
-    place = scenario.world.environment_placement
     inline = Node("Transform", "ENVIRONMENT", translation=place.translation, rotation=(0.0, 1.0, 0.0, place.yaw), scale=(place.scale,) * 3,
                   children=[Node("Inline", url=[f"{folder}/{relative[0]}"] if relative else [])])
     embedded = Node("Transform", "ENVIRONMENT", children=[_obstacle_node(o, def_of(o.name)) for o in environment.drawn()])
     files = {f"{folder}/{name}": d for name, d in zip(relative, data)} if formats else {}
-    return inline, EnvironmentView(formats, files, embedded)
+    return inline, EnvironmentView(formats, files, embedded, environment.extent())
 
 
 def _scene_box(scenario: Scenario, result: SimResult) -> tuple[np.ndarray, np.ndarray]:

@@ -102,6 +102,7 @@ class EnvironmentView:
     inline_formats: tuple[str, ...]  # the encodings whose viewers read the file (wrl, x3dv, x3d)
     files: dict  # {path beside the world: bytes}
     embedded: Node  # the ENVIRONMENT node with the shapes, in scenario coordinates
+    extent: float  # its largest horizontal side (m)
 
 
 @dataclass(eq=False)
@@ -141,8 +142,7 @@ class World:
         which cannot read local files, and encodings that cannot read the file)."""
         if self.environment is None:
             return self
-        embedded = self.environment.embedded
-        return dataclasses.replace(self, nodes=[embedded if getattr(n, "DEF", None) == embedded.DEF else n for n in self.nodes], environment=None)
+        return dataclasses.replace(self, nodes=_replaced(self.nodes, self.environment.embedded), environment=None)
 
     def inlines_environment(self, fmt: str) -> bool:
         """Whether the world in encoding `fmt` shows its environment through an Inline of the file."""
@@ -152,6 +152,20 @@ class World:
         from ..writers import html
 
         return html.notebook_frame(self)
+
+
+def _replaced(nodes: list, by: Node) -> list:
+    """`nodes` with the node of `by`'s DEF name, wherever it is below them, replaced by `by`."""
+    out = []
+    for node in nodes:
+        if isinstance(node, Node) and node.DEF == by.DEF:
+            node = by
+        elif isinstance(node, Node) and isinstance(node.fields.get("children"), list):
+            copy = Node(node.type, node.DEF)
+            copy.fields = {**node.fields, "children": _replaced(node.fields["children"], by)}
+            node = copy
+        out.append(node)
+    return out
 
 
 def _count(nodes) -> int:
