@@ -5,9 +5,12 @@ bad files refused with the file, the line and the node."""
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import vrmlgen
 from vrmlgen import environment
@@ -282,3 +285,49 @@ def test_an_inlined_environment_is_copied_with_the_files_it_reads(tmp_path):
     assert copied == ["parts/shed.x3d", "tex/wood.png", "yard.x3d"]
     placement = etree.parse(str(tmp_path / "out" / "yard.x3d")).find(".//Transform[@DEF='ENVIRONMENT']")
     assert placement.get("translation") == "0 0 2" and placement.get("rotation") == "0 1 0 1.5708"  # as the scenario places it
+
+
+SOUP = st.sampled_from(["{", "}", "[", "]", "DEF", "USE", "PROTO", "EXTERNPROTO", "IS", "ROUTE", "TO", "NULL", "TRUE", "FALSE", "Transform",
+                        "Shape", "Box", "Sphere", "Cylinder", "Cone", "IndexedFaceSet", "Coordinate", "Inline", "Switch", "LOD",
+                        "children", "geometry", "coord", "point", "coordIndex", "size", "translation", "rotation", "scale", "url",
+                        "whichChoice", "field", "SFFloat", "r", "1", "-1", "0.5", "1e308", "nan", "-0x1F", '"a"', '"', "#", "\n", "A", "B"])
+
+
+@settings(max_examples=int(os.environ.get("VRMLGEN_FUZZ_EXAMPLES", 200)), deadline=None, derandomize=True)
+@given(st.data())
+def test_any_text_is_read_or_refused_with_a_scenario_error(tmp_path_factory, data):
+    """Mutations of the test town (tokens dropped, repeated or replaced) and token soup: each file is
+    either read into obstacles or refused with a ScenarioError naming it, never another exception."""
+    tokens = TOWN_WRL.split(" ")
+    for _ in range(data.draw(st.integers(0, 6))):
+        k = data.draw(st.integers(0, len(tokens) - 1))
+        how = data.draw(st.sampled_from(["drop", "repeat", "replace"]))
+        tokens[k:k + 1] = [] if how == "drop" else [tokens[k]] * 2 if how == "repeat" else [data.draw(SOUP)]
+    texts = {"town.wrl": " ".join(tokens), "soup.wrl": "#VRML V2.0 utf8\n" + " ".join(data.draw(st.lists(SOUP, max_size=40))),
+             "town.x3d": TOWN_X3D.replace(*data.draw(st.sampled_from([('"4 3 4"', '"4 3"'), ('"0.7"', '"x"'), ("</Transform>", ""),
+                                                                          ('USE="TowerShape"', 'USE="Nope"'), ('whichChoice="1"', 'whichChoice="9"'),
+                                                                          ('"0 1 2 3 -1"', '"0 1 9 -1"'), ("<Scene>", "")])))}
+    folder = tmp_path_factory.mktemp("soup")
+    for name, text in texts.items():
+        (folder / name).write_text(text)
+        try:
+            environment.load(folder / name, np.eye(4), [AGENT], set())
+        except vrmlgen.ScenarioError as error:
+            assert str(error).startswith(str(folder / name)), str(error)
+
+
+def test_elevation_grids_and_extrusions_become_meshes_of_their_shape(tmp_path):
+    (tmp_path / "g.wrl").write_text("""#VRML V2.0 utf8
+DEF Mound Transform { translation 10 0 0 children Shape { geometry ElevationGrid { xDimension 3 zDimension 2 xSpacing 2 zSpacing 4
+  height [ 0 1.5 0, 0 2 0 ] } } }
+DEF Plinth Shape { geometry Extrusion { spine [ 0 -0.5 0, 0 1 0 ] scale [ 1 1, 0.5 0.5 ] } }
+DEF Arch Shape { geometry Extrusion { crossSection [ 1 1, 1 -1, -1 -1, -1 1, 1 1 ] spine [ 0 0 0, 2 0 2, 4 0 0 ] } }
+""")
+    found = town_obstacles(tmp_path / "g.wrl")
+    mound = found["Mound"].loaded_mesh.vertices + found["Mound"].center
+    assert len(found["Mound"].loaded_mesh.faces) == 4 and mound.min(0) == pytest.approx((10, 0, 0)) and mound.max(0) == pytest.approx((14, 2, 4))
+    plinth = found["Plinth"].loaded_mesh.vertices + found["Plinth"].center  # the default square, 2 x 2 at the bottom, 1 x 1 at the top
+    assert plinth.min(0) == pytest.approx((-1, -0.5, -1)) and plinth.max(0) == pytest.approx((1, 1, 1))
+    assert len(found["Plinth"].loaded_mesh.faces) == 2 * 4 + 2 * 3  # four sides of two triangles, two capped squares
+    arch = found["Arch"].loaded_mesh.vertices + found["Arch"].center  # a square section along a bent spine in the y = 0 plane
+    assert arch[:, 1].min() == pytest.approx(-1) and arch[:, 1].max() == pytest.approx(1) and arch[:, 0].max() == pytest.approx(4 + 1 / math.sqrt(2))

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ScenarioError
+from ..scenario.model import NUMBER_LIMIT
 from . import classic, xml
 from .obstacles import CLEARANCE, Part, as_obstacle, mesh_part, obstacles as _obstacles, parts as _placed_parts
 from .walk import placed
@@ -98,8 +99,10 @@ def parts(path, placement: np.ndarray | None = None) -> tuple[list[Part], list[P
             files[file.resolve()] = scene_nodes(file)
         return files[file.resolve()]
 
-    found, assets = placed(read(path), path, read)
-    return _placed_parts(found, placement), [path.resolve(), *(f for f in files if f != path.resolve()), *assets]
+    with np.errstate(over="ignore", invalid="ignore"):  # a file's huge numbers overflow to inf, which the pieces refuse
+        found, assets = placed(read(path), path, read)
+        pieces = _placed_parts(found, placement)
+    return pieces, [path.resolve(), *(f for f in files if f != path.resolve()), *assets]
 
 
 def encoding(path: Path) -> str:
@@ -157,5 +160,7 @@ def _mesh_parts(path: Path, placement: np.ndarray) -> list[Part]:
             continue
         world = placement @ matrix
         vertices = np.asarray(mesh.vertices, float) @ world[:3, :3].T + world[:3, 3]
+        if not np.all(np.abs(vertices) <= NUMBER_LIMIT):
+            raise ScenarioError(f"{node}: expected its points within {NUMBER_LIMIT:g} m of the origin once placed", file=str(path))
         pieces.append(mesh_part(str(node), vertices, np.asarray(mesh.faces, np.int64)))
     return pieces

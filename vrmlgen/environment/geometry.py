@@ -17,17 +17,17 @@ def triangles(node: SceneNode) -> tuple[np.ndarray, np.ndarray]:
 
     kind = node.type
     if kind == "Box":
-        mesh = trimesh.creation.box(extents=node.floats("size", [2, 2, 2]))
+        mesh = trimesh.creation.box(extents=node.size("size", [2, 2, 2]))
         return np.asarray(mesh.vertices), np.asarray(mesh.faces)
     if kind == "Sphere":
-        mesh = trimesh.creation.icosphere(subdivisions=2, radius=float(node.floats("radius", [1])[0]))
+        mesh = trimesh.creation.icosphere(subdivisions=2, radius=float(node.size("radius", [1])[0]))
         return np.asarray(mesh.vertices), np.asarray(mesh.faces)
     if kind in ("Cylinder", "Cone"):
-        height = float(node.floats("height", [2])[0])
+        height = float(node.size("height", [2])[0])
         if kind == "Cylinder":
-            mesh = trimesh.creation.cylinder(radius=float(node.floats("radius", [1])[0]), height=height, sections=ROUND_SECTIONS)
+            mesh = trimesh.creation.cylinder(radius=float(node.size("radius", [1])[0]), height=height, sections=ROUND_SECTIONS)
         else:  # trimesh's cone stands on z = 0 with its apex at z = height
-            mesh = trimesh.creation.cone(radius=float(node.floats("bottomRadius", [1])[0]), height=height, sections=ROUND_SECTIONS)
+            mesh = trimesh.creation.cone(radius=float(node.size("bottomRadius", [1])[0]), height=height, sections=ROUND_SECTIONS)
             mesh.apply_translation((0, 0, -height / 2))
         vertices = np.asarray(mesh.vertices)[:, [0, 2, 1]] * (1, 1, -1)  # trimesh's +z axis to VRML's +y
         return vertices, np.asarray(mesh.faces)[:, ::-1]
@@ -78,11 +78,11 @@ def _checked(faces: np.ndarray, node: SceneNode) -> np.ndarray:
 
 
 def _elevation_grid(node: SceneNode) -> tuple[np.ndarray, np.ndarray]:
-    nx, nz = int(node.floats("xDimension", [0])[0]), int(node.floats("zDimension", [0])[0])
+    nx, nz = (int(node.vector(n, [0])[0]) for n in ("xDimension", "zDimension"))
     heights = node.floats("height", [])
     if nx < 2 or nz < 2 or len(heights) != nx * nz:
         raise ScenarioError(f"expected xDimension x zDimension ({nx} x {nz}) heights, got {len(heights)}", field=node.label())
-    dx, dz = float(node.floats("xSpacing", [1])[0]), float(node.floats("zSpacing", [1])[0])
+    dx, dz = (float(node.size(n, [1])[0]) for n in ("xSpacing", "zSpacing"))
     x, z = np.meshgrid(np.arange(nx) * dx, np.arange(nz) * dz)
     vertices = np.column_stack([x.ravel(), heights, z.ravel()])
     k = (np.arange(nz - 1)[:, None] * nx + np.arange(nx - 1)).ravel()

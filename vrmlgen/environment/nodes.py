@@ -42,12 +42,26 @@ class SceneNode:
         except (TypeError, ValueError):
             self.fail(name, f"expected numbers, got {' '.join(map(str, values[:6]))[:60]!r}")
 
+    def vector(self, name: str, default) -> np.ndarray:
+        """A field of as many numbers as `default` has (a vector, a rotation, a size), finite."""
+        values = self.floats(name, default)
+        if len(values) != len(default) or not np.all(np.isfinite(values)):
+            self.fail(name, f"expected {len(default)} finite number{'s' if len(default) > 1 else ''}, got {' '.join(f'{v:g}' for v in values[:6])!r}")
+        return values
+
+    def size(self, name: str, default) -> np.ndarray:
+        """A vector of lengths, each above zero."""
+        values = self.vector(name, default)
+        if np.any(values <= 0):
+            self.fail(name, f"expected lengths above 0, got {' '.join(f'{v:g}' for v in values)}")
+        return values
+
     def ints(self, name: str) -> np.ndarray:
         values = self.fields.get(name) or []
         try:
             return np.array([int(v, 0) if isinstance(v, str) and v.lower().startswith(("0x", "-0x")) else int(float(v)) for v in values], np.int64)
-        except (TypeError, ValueError):
-            self.fail(name, "expected integers")
+        except (TypeError, ValueError, OverflowError):
+            self.fail(name, "expected integers (of 64 bits at most)")
 
     def flag(self, name: str, default: bool) -> bool:
         values = self.fields.get(name)

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..scenario.model import BoxObstacle, CylinderObstacle, Mesh, MeshObstacle, SphereObstacle
+from ..scenario.model import NUMBER_LIMIT, BoxObstacle, CylinderObstacle, Mesh, MeshObstacle, SphereObstacle
 from ..errors import ScenarioError
 from .geometry import triangles
 from .nodes import in_file
@@ -40,7 +40,7 @@ def parts(found: list[Placed], placement: np.ndarray) -> list[Part]:
         matrix = placement @ item.matrix
         try:
             primitive = _primitive(item.geometry, matrix)
-            if primitive is not None:
+            if primitive is not None and np.all(np.abs(np.hstack([np.ravel(v) for v in primitive[1].values()])) <= NUMBER_LIMIT):
                 out.append(Part(item.name, *_heights(*primitive), primitive=primitive, color=item.color))
                 continue
             local, faces = triangles(item.geometry)
@@ -48,6 +48,8 @@ def parts(found: list[Placed], placement: np.ndarray) -> list[Part]:
             raise in_file(error, item.source) from None
         if len(faces):
             vertices = local @ matrix[:3, :3].T + matrix[:3, 3]
+            if not np.all(np.abs(vertices) <= NUMBER_LIMIT):
+                raise ScenarioError(f"{item.name}: expected its points within {NUMBER_LIMIT:g} m of the origin once placed", file=item.source)
             out.append(mesh_part(item.name, vertices, faces, item.color))
     return out
 
@@ -106,20 +108,20 @@ def _primitive(node, matrix: np.ndarray):
     if node.type == "Box":
         across = 0 if up else 1  # its x stays its x unless x is what stands up
         along = 3 - up - across
-        size = node.floats("size", [2, 2, 2]) * columns
+        size = node.size("size", [2, 2, 2]) * columns
         x = turn[:, across]  # the box's new x axis, flat: (cos yaw, 0, -sin yaw)
         return BoxObstacle, {"center": centre, "size": (float(size[across]), float(size[up]), float(size[along])),
                              "yaw": float(np.arctan2(-x[2], x[0]))}
     if node.type == "Cylinder" and up == 1 and abs(columns[0] - columns[2]) < SHAPE_TOLERANCE * columns.max() and node.flag("side", True):
-        return CylinderObstacle, {"center": centre, "radius": float(node.floats("radius", [1])[0] * columns[0]),
-                                  "height": float(node.floats("height", [2])[0] * columns[1])}
+        return CylinderObstacle, {"center": centre, "radius": float(node.size("radius", [1])[0] * columns[0]),
+                                  "height": float(node.size("height", [2])[0] * columns[1])}
     return _sphere(node, centre, columns) if node.type == "Sphere" else None
 
 
 def _sphere(node, centre, columns):
     if np.ptp(columns) > SHAPE_TOLERANCE * columns.max():
         return None
-    return SphereObstacle, {"center": centre, "radius": float(node.floats("radius", [1])[0] * columns[0])}
+    return SphereObstacle, {"center": centre, "radius": float(node.size("radius", [1])[0] * columns[0])}
 
 
 def _unique(name: str, names: set[str]) -> str:

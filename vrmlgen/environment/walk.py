@@ -90,7 +90,7 @@ def _visit(walk, node, matrix, names, source, files) -> None:
         walk.nodes(node.nodes("children"), matrix @ transform_matrix(node), names, source, files)
     elif kind == "Switch":
         choice = node.nodes("choice", "children")
-        k = int(node.floats("whichChoice", [-1])[0])
+        k = int(node.vector("whichChoice", [-1])[0])
         if 0 <= k < len(choice):
             walk.nodes([choice[k]], matrix, names, source, files)
     elif kind == "LOD":
@@ -132,11 +132,11 @@ def _inline_file(node: SceneNode, source: Path) -> Path:
 
 def transform_matrix(node: SceneNode) -> np.ndarray:
     """VRML's T·C·R·SR·S·-SR·-C as a 4 x 4 matrix."""
-    t = node.floats("translation", [0, 0, 0])
-    c = node.floats("center", [0, 0, 0])
-    r = rotation_matrix(node.floats("rotation", [0, 0, 1, 0]))
-    s = node.floats("scale", [1, 1, 1])
-    sr = rotation_matrix(node.floats("scaleOrientation", [0, 0, 1, 0]))
+    t = node.vector("translation", [0, 0, 0])
+    c = node.vector("center", [0, 0, 0])
+    r = rotation_matrix(node.vector("rotation", [0, 0, 1, 0]))
+    s = node.vector("scale", [1, 1, 1])
+    sr = rotation_matrix(node.vector("scaleOrientation", [0, 0, 1, 0]))
     m = np.eye(4)
     m[:3, :3] = r @ sr @ np.diag(s) @ sr.T
     m[:3, 3] = t + c - m[:3, :3] @ c

@@ -72,17 +72,23 @@ class _Reader:
                     node.fields[key] = [value.strip()] if key == "url" and '"' not in value else scalars(value)  # url='town.x3d' is common
             node.fields.update(self.children(element)[1])
             connects = element.find("IS")
-            if connects is not None:
-                node.fields.update({c.get("nodeField"): [Bound(c.get("protoField"))] for c in connects.iter("connect")})
+            for connect in connects.iter("connect") if connects is not None else ():
+                if not connect.get("nodeField") or not connect.get("protoField"):
+                    self.fail(connect, "expected a connect with a nodeField and a protoField")
+                node.fields[connect.get("nodeField")] = [Bound(connect.get("protoField"))]
         if node.name:
             self.defs[node.name] = node
         return node
 
     def declare(self, element) -> None:
         name = element.get("name")
+        if not name:
+            self.fail(element, "expected a ProtoDeclare with a name")
         interface = element.find("ProtoInterface")
         defaults = {}
         for field in (interface.iter("field") if interface is not None else ()):
+            if not field.get("name"):
+                self.fail(field, f"ProtoDeclare {name}: expected a field with a name")
             defaults[field.get("name")] = scalars(field.get("value")) if field.get("value") is not None else self.children(field)[1].get("children", [])
         body = element.find("ProtoBody")
         if body is None or not len(body):
