@@ -73,7 +73,7 @@ def read_seconds(path: Path, rounds: int) -> tuple[float, int]:
     times, count = [], 0
     for _ in range(rounds):
         start = time.perf_counter()
-        count = sum(o is not None for o in environment.load(path, np.eye(4), agents, set()).obstacles)
+        count = sum(o is not None for o in environment.load(path, np.eye(4), agents, set())[0].obstacles)
         times.append(time.perf_counter() - start)
     return statistics.median(times), count
 

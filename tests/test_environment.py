@@ -19,7 +19,7 @@ from vrmlgen.scenario.model import Agent, BoxObstacle, CylinderObstacle, MeshObs
 from .support import run_cli
 from .validators import castle_messages, xsd_errors
 
-AGENT = Agent(name="A", start=(0, 0, 0), goal=(1, 0, 0), radius=0.5)  # a body from y = -0.5 to 0.5
+AGENT = Agent(name="A", start=(100, 0, 100), goal=(101, 0, 100), radius=0.5)  # a body from y = -0.5 to 0.5, clear of the scenes
 
 TOWN_WRL = """#VRML V2.0 utf8
 # a small test town
@@ -68,7 +68,7 @@ TOWN_X3D = """<?xml version="1.0" encoding="UTF-8"?>
 
 
 def town_obstacles(path):
-    return {o.name: o for o in environment.load(path, np.eye(4), [AGENT], set()).obstacles if o is not None}
+    return {o.name: o for o in environment.load(path, np.eye(4), [AGENT], set())[0].obstacles if o is not None}
 
 
 @pytest.mark.parametrize("encoding", ["wrl", "x3dv", "x3d", "wrz", "x3d.gz"])
@@ -331,3 +331,27 @@ DEF Arch Shape { geometry Extrusion { crossSection [ 1 1, 1 -1, -1 -1, -1 1, 1 1
     assert len(found["Plinth"].loaded_mesh.faces) == 2 * 4 + 2 * 3  # four sides of two triangles, two capped squares
     arch = found["Arch"].loaded_mesh.vertices + found["Arch"].center  # a square section along a bent spine in the y = 0 plane
     assert arch[:, 1].min() == pytest.approx(-1) and arch[:, 1].max() == pytest.approx(1) and arch[:, 0].max() == pytest.approx(4 + 1 / math.sqrt(2))
+
+
+def test_ground_bound_agents_stand_on_the_environments_ground(tmp_path):
+    """A world modelled with its ground's top at y = 0 (a raised terrace whose top is at 1 m, a deck of
+    one IndexedFaceSet at 2 m):
+    each ground agent's centre goes to the surface under its start plus its radius; a free agent,
+    and one where the world has no ground, keep their heights; the ground is then no obstacle."""
+    (tmp_path / "yard.wrl").write_text("""#VRML V2.0 utf8
+DEF Lawn Transform { translation 0 -0.05 0 children Shape { geometry Box { size 40 0.1 40 } } }
+DEF Terrace Transform { translation 10 0.5 10 rotation 0 1 0 0.3 children Shape { geometry Box { size 6 1 6 } } }
+DEF Deck Shape { geometry IndexedFaceSet { coord Coordinate { point [ -20 2 30, 20 2 30, 20 2 50, -20 2 50 ] } coordIndex [ 0 1 2 3 -1 ] } }
+""")
+    scenario = SCENARIO.replace('"town.wrl"', '"yard.wrl"').replace("translation = [0, 0, 2]\nyaw = 90", "translation = [0, 0, 0]\nyaw = 0")
+    walkers = [("OnLawn", (-5, 0, -5), (5, 0, -5), ""), ("OnTerrace", (10, 1, 10), (11, 1, 10), ""), ("Flyer", (-5, 2, 5), (5, 2, 5), 'motion = "free"'),
+               ("Outside", (60, 0.3, 0), (61, 0.3, 0), ""), ("OnDeck", (0, 2.1, 40), (2, 2.1, 40), "")]
+    scenario = scenario.split("[[agents]]")[0] + "".join(
+        f'[[agents]]\nname = "{n}"\nstart = {list(s)}\ngoal = {list(g)}\nradius = 0.3\n{extra}\n' for n, s, g, extra in walkers)
+    (tmp_path / "yard.toml").write_text(scenario)
+    loaded = vrmlgen.load_scenario(tmp_path / "yard.toml")
+    heights = {a.name: (a.start[1], a.goal[1]) for a in loaded.agents}
+    assert heights == {"OnLawn": (0.3, 0.3), "OnTerrace": (1.3, 1.3), "Flyer": (2, 2), "Outside": (0.3, 0.3), "OnDeck": pytest.approx((2.3, 2.3))}
+    assert "Lawn" not in {o.name for o in loaded.obstacles} and "Terrace" in {o.name for o in loaded.obstacles}
+    result = vrmlgen.simulate(loaded)
+    assert result.positions[:, 0, 1] == pytest.approx(0.3) and result.metrics[0].reached

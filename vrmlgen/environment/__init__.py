@@ -1,7 +1,7 @@
 """Existing worlds as environments: a VRML97, X3D, glTF, OBJ, STL or PLY scene read into obstacles.
 
 `load(path, placement, agents, names)` reads the file (gzipped or not), walks it into placed
-pieces and makes those the agents can meet obstacles; the Environment it returns keeps every
+pieces, stands the agents on its ground and makes the pieces they can meet obstacles; the Environment it returns keeps every
 piece (to draw them) and the files it read (to copy them beside a world that Inlines it).
 """
 
@@ -16,6 +16,7 @@ import numpy as np
 from ..errors import ScenarioError
 from ..scenario.model import NUMBER_LIMIT
 from . import classic, xml
+from .ground import footprint, on_ground
 from .obstacles import CLEARANCE, Part, as_obstacle, mesh_part, obstacles as _obstacles, parts as _placed_parts
 from .walk import placed
 
@@ -40,7 +41,7 @@ class Environment:
 
     def extent(self) -> float:
         """The largest horizontal side of all its pieces' bounding box (m)."""
-        boxes = [_footprint(p) for p in self.pieces]
+        boxes = [footprint(p) for p in self.pieces]
         if not boxes:
             return 1.0
         low, high = np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0)
@@ -51,22 +52,6 @@ class Environment:
         return [o if o is not None else as_obstacle(p, p.name) for p, o in zip(self.pieces, self.obstacles)]
 
 
-def _footprint(piece: Part) -> tuple[np.ndarray, np.ndarray]:
-    """A piece's (x, z) bounds."""
-    if piece.vertices is not None:
-        xz = piece.vertices[np.unique(piece.faces)][:, [0, 2]]
-        return xz.min(0), xz.max(0)
-    kind, fields = piece.primitive
-    centre = np.asarray(fields["center"])[[0, 2]]
-    if "radius" in fields:
-        reach = np.array([fields["radius"]] * 2)
-    else:  # a box turned by its yaw
-        c, s = abs(np.cos(fields["yaw"])), abs(np.sin(fields["yaw"]))
-        sx, sz = fields["size"][0] / 2, fields["size"][2] / 2
-        reach = np.array([c * sx + s * sz, s * sx + c * sz])
-    return centre - reach, centre + reach
-
-
 def world_file(path) -> Environment:
     """A whole world file read as an environment (none of it an obstacle): to wrap it, as `marker bake WORLD` does."""
     path = Path(path)
@@ -74,15 +59,17 @@ def world_file(path) -> Environment:
     return Environment(path, encoding(path), tuple(pieces), (None,) * len(pieces), tuple(files), False)
 
 
-def load(path, placement: np.ndarray, agents, names: set[str]) -> Environment:
-    """The environment at `path` placed by `placement` (4 x 4), its obstacles named uniquely against `names`."""
+def load(path, placement: np.ndarray, agents, names: set[str], motion: str = "ground") -> tuple[Environment, tuple]:
+    """The environment at `path` placed by `placement` (4 x 4), its obstacles named uniquely against
+    `names`; and the agents, the ground-bound ones (`motion`: the world's default) standing on its ground."""
     path = Path(path)
     pieces, files = parts(path, placement)
+    agents = on_ground(agents, pieces, motion)
     ys = [(a.start[1] - a.radius, max(a.start[1], a.goal[1]) + a.radius) for a in agents]
     low, high = min(y[0] for y in ys), max(y[1] for y in ys)
     made = _obstacles(pieces, low, high, names)
     ground = any(o is None and p.high <= low + CLEARANCE for p, o in zip(pieces, made))
-    return Environment(path, encoding(path), tuple(pieces), tuple(made), tuple(files), ground)
+    return Environment(path, encoding(path), tuple(pieces), tuple(made), tuple(files), ground), agents
 
 
 def parts(path, placement: np.ndarray | None = None) -> tuple[list[Part], list[Path]]:

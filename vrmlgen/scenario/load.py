@@ -91,7 +91,7 @@ def from_dict(data: dict, source: Path | None = None) -> Scenario:
     obstacles = tuple(_finish_obstacle(o, k, base) for k, o in enumerate(scenario.obstacles))
     loaded = None
     if world.environment:
-        loaded = _environment(world, base, agents, {o.name for o in obstacles})
+        loaded, agents = _environment(world, base, agents, {o.name for o in obstacles})
         obstacles += tuple(o for o in loaded.obstacles if o is not None)
     scenario = dataclasses.replace(scenario, world=world, agents=agents, obstacles=obstacles, source=source, loaded_environment=loaded)
     from .checks import check
@@ -101,7 +101,7 @@ def from_dict(data: dict, source: Path | None = None) -> Scenario:
 
 
 def _environment(world, base: Path, agents, names: set[str]):
-    """`world.environment` loaded and placed."""
+    """`world.environment` loaded and placed, and the agents standing on its ground."""
     from .. import environment
 
     path = base / world.environment
@@ -113,7 +113,7 @@ def _environment(world, base: Path, agents, names: set[str]):
     matrix[:3, :3] = np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]) * place.scale
     matrix[:3, 3] = place.translation
     try:
-        return environment.load(path, matrix, agents, names)
+        return environment.load(path, matrix, agents, names, world.motion)
     except ScenarioError as error:  # about the environment's file (or one it inlines): named so
         raise ScenarioError(error.reason, file=error.file or str(path), field=error.field) from None
 

@@ -1,0 +1,85 @@
+"""The environment's ground under the agents: each ground-bound agent stands on the highest surface
+below the top of its body at its start (a floor, a street, a bridge's deck), so that a world
+modelled with its ground at y = 0 needs no agents written at y = radius."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from .obstacles import Part
+
+REACH = 1e-6  # m: a surface this far above the body's top still carries it (rounding)
+
+
+def on_ground(agents, pieces: list[Part], default_motion: str) -> tuple:
+    """The agents, each ground-bound one with its start and goal height set so that its body rests
+    on the surface below it (unchanged where no piece lies under its start)."""
+    if not pieces:
+        return tuple(agents)
+    lows, highs = (np.array(b) for b in zip(*(footprint(p) for p in pieces)))
+    placed = []
+    for agent in agents:
+        x, y, z = agent.start
+        top = None
+        if (agent.motion or default_motion) == "ground":
+            under = np.flatnonzero(np.all((lows <= (x, z)) & ((x, z) <= highs), axis=1))
+            tops = [t for t in (surface(pieces[k], x, z) for k in under) if t is not None and t <= y + agent.radius + REACH]
+            top = max(tops, default=None)
+        if top is None:
+            placed.append(agent)
+            continue
+        height = top + agent.radius
+        placed.append(dataclasses.replace(agent, start=(x, height, z), goal=(agent.goal[0], height, agent.goal[2])))
+    return tuple(placed)
+
+
+def surface(piece: Part, x: float, z: float) -> float | None:
+    """The highest point of the piece straight above or below (x, z), or None if it is not there."""
+    if piece.primitive is None:
+        return _mesh_surface(piece.vertices, piece.faces, x, z)
+    kind, fields = piece.primitive
+    cx, cy, cz = fields["center"]
+    if "size" in fields:  # a box turned by its yaw
+        c, s = np.cos(fields["yaw"]), np.sin(fields["yaw"])
+        dx, dz = x - cx, z - cz
+        lx, lz = c * dx - s * dz, s * dx + c * dz
+        sx, sy, sz = fields["size"]
+        return cy + sy / 2 if abs(lx) <= sx / 2 and abs(lz) <= sz / 2 else None
+    d2 = (x - cx) ** 2 + (z - cz) ** 2
+    r = fields["radius"]
+    if d2 > r * r:
+        return None
+    return cy + fields["height"] / 2 if "height" in fields else cy + float(np.sqrt(r * r - d2))
+
+
+def footprint(piece: Part) -> tuple[np.ndarray, np.ndarray]:
+    """A piece's (x, z) bounds."""
+    if piece.vertices is not None:
+        xz = piece.vertices[np.unique(piece.faces)][:, [0, 2]]
+        return xz.min(0), xz.max(0)
+    kind, fields = piece.primitive
+    centre = np.asarray(fields["center"])[[0, 2]]
+    if "radius" in fields:
+        reach = np.array([fields["radius"]] * 2)
+    else:  # a box turned by its yaw
+        c, s = abs(np.cos(fields["yaw"])), abs(np.sin(fields["yaw"]))
+        sx, sz = fields["size"][0] / 2, fields["size"][2] / 2
+        reach = np.array([c * sx + s * sz, s * sx + c * sz])
+    return centre - reach, centre + reach
+
+
+def _mesh_surface(vertices: np.ndarray, faces: np.ndarray, x: float, z: float) -> float | None:
+    """The highest of the mesh's triangles over (x, z): barycentric coordinates in the x-z plane."""
+    a, b, c = (vertices[faces[:, k]] for k in range(3))
+    d1, d2, p = b - a, c - a, np.array([x, 0.0, z]) - a
+    det = d1[:, 0] * d2[:, 2] - d1[:, 2] * d2[:, 0]
+    flat = np.abs(det) > 1e-12  # triangles seen edge-on from above cover no area
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = (p[:, 0] * d2[:, 2] - p[:, 2] * d2[:, 0]) / det
+        v = (d1[:, 0] * p[:, 2] - d1[:, 2] * p[:, 0]) / det
+    inside = flat & (u >= -1e-9) & (v >= -1e-9) & (u + v <= 1 + 1e-9)
+    if not inside.any():
+        return None
+    return float((a[inside, 1] + u[inside] * d1[inside, 1] + v[inside] * d2[inside, 1]).max())
