@@ -3,8 +3,9 @@
 A generated town of N buildings (default 5000: boxes, cylinders and detailed IndexedFaceSet houses
 under Transforms, about 10 MB) in VRML97 and X3D XML; prints the time to read it into obstacles
 (parse, walk, obstacles; median of the rounds) against the target (under 5 s), and the time per
-step of a crossing among them against the same obstacles written in the scenario file.
-Run: python benchmarks/bench_environment.py [--buildings N] [--rounds R]
+step of agents crossing the town's boxes and cylinders read from it against the same obstacles
+written in the scenario file, alternately in the same rounds.
+Run: python benchmarks/bench_environment.py [--buildings N] [--rounds R] [--agents N] [--steps S]
 """
 
 from __future__ import annotations
@@ -78,10 +79,46 @@ def read_seconds(path: Path, rounds: int) -> tuple[float, int]:
     return statistics.median(times), count
 
 
+def stepping(buildings: int, agents: int, steps: int, rounds: int, folder: Path) -> tuple[float, float]:
+    """ms per step (medians) among the same boxes and cylinders, read from an environment and
+    written in the scenario file, run alternately."""
+    from vrmlgen import load_scenario
+    from vrmlgen.sim import Simulation
+
+    wrl, _ = town(buildings)
+    (folder / "blocks.wrl").write_text("".join(line for line in wrl.splitlines(True) if "IndexedFaceSet" not in line))
+    side = int(np.ceil(np.sqrt(buildings))) * 12.0
+    lanes = np.linspace(-side / 2, side / 2, agents)  # a row of walkers along the south edge, 0.3 m bodies apart
+    walkers = "".join(f'[[agents]]\nname = "W{k}"\nstart = [{x:.3f}, 0, {-side / 2 - 5 - 2 * (k % 2):.2f}]\ngoal = [{x:.3f}, 0, {side / 2 + 5:.2f}]\n'
+                      f"radius = 0.3\nsensor_radius = 1.5\nmax_speed = 1.3\n" for k, x in enumerate(lanes))
+    head = f"[world]\nduration = {steps * 0.1}\ntime_step = 0.1\n"
+    (folder / "from_environment.toml").write_text(head + 'environment = "blocks.wrl"\n' + walkers)
+    scenario = load_scenario(folder / "from_environment.toml")
+    written = []
+    for o in scenario.obstacles:
+        kind = type(o).__name__
+        if kind == "BoxObstacle":
+            written.append(f'[[obstacles]]\ntype = "box"\nname = "{o.name}"\ncenter = {list(o.center)}\nsize = {list(o.size)}\nyaw = {float(np.degrees(o.yaw))!r}\n')
+        else:
+            written.append(f'[[obstacles]]\ntype = "cylinder"\nname = "{o.name}"\ncenter = {list(o.center)}\nradius = {o.radius!r}\nheight = {o.height!r}\n')
+    (folder / "written.toml").write_text(head + walkers + "".join(written))
+    times = {"environment": [], "written": []}
+    for _ in range(rounds):
+        for label, name in (("environment", "from_environment.toml"), ("written", "written.toml")):
+            sim = Simulation(load_scenario(folder / name))
+            start = time.perf_counter()
+            for _ in range(steps):
+                sim.step()
+            times[label].append((time.perf_counter() - start) / steps * 1000)
+    return statistics.median(times["environment"]), statistics.median(times["written"])
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--buildings", type=int, default=5000, help="buildings in the town (default 5000)")
     parser.add_argument("--rounds", type=int, default=3, help="rounds; times are medians (default 3)")
+    parser.add_argument("--agents", type=int, default=200, help="agents crossing the town in the stepping comparison (default 200)")
+    parser.add_argument("--steps", type=int, default=100, help="steps of 0.1 s timed in the stepping comparison (default 100)")
     args = parser.parse_args()
     wrl, x3d = town(args.buildings)
     with tempfile.TemporaryDirectory() as tmp:
@@ -91,6 +128,10 @@ def main():
             seconds, count = read_seconds(path, args.rounds)
             print(f"{name}: {path.stat().st_size / 2**20:.1f} MB, {args.buildings} buildings -> {count} obstacles in {seconds:.2f} s "
                   f"(median of {args.rounds}; target under 5 s: {'met' if seconds < 5 else 'not met'})")
+        boxes = args.buildings * 2 // 3
+        environment_ms, written_ms = stepping(args.buildings, args.agents, args.steps, args.rounds, Path(tmp))
+        print(f"stepping {args.agents} agents among the {boxes} boxes and cylinders of the town: {environment_ms:.2f} ms/step from the "
+              f"environment, {written_ms:.2f} ms/step written in the scenario file (ratio {environment_ms / written_ms:.2f}; medians of {args.rounds})")
 
 
 if __name__ == "__main__":
