@@ -542,11 +542,12 @@ def street_grey_share(png) -> float:
     return float(((abs(r - g) < 8) & (abs(g - b) < 10) & (r > 50) & (r < 110)).mean())
 
 
-def test_the_town_environment_is_shown_by_x_ite_through_its_inline_and_by_x3dom_embedded(tmp_path):
-    assert run_cli("export", EXAMPLES / "town.toml", "--out", tmp_path, "--format", "x3d,html").returncode == 0
+def test_the_town_environment_is_shown_by_x_ite_through_its_inline_and_embedded_in_both_pages(tmp_path):
+    assert run_cli("export", EXAMPLES / "town.toml", "--out", tmp_path, "--format", "x3d,html,xite").returncode == 0
     xite = run_probe("xite", tmp_path / "town.x3d", "--at", "30", "--size", "640x400", "--screenshot", tmp_path / "xite.png")
     assert_loaded(xite, f"X_ITE {PACKAGES['x_ite']}")
     assert_clean_console(xite)
-    page = run_probe("page", tmp_path / "town.html", "--at", "30", "--screenshot", tmp_path / "x3dom.png")
-    assert_clean_console(page)
-    assert street_grey_share(tmp_path / "xite.png") > 0.01 and street_grey_share(tmp_path / "x3dom.png") > 0.01
+    for page, shot in (("town.html", "x3dom.png"), ("town.xite.html", "xite_page.png")):
+        assert_clean_console(run_probe("page", tmp_path / page, "--at", "30", "--screenshot", tmp_path / shot))
+        assert street_grey_share(tmp_path / shot) > 0.01, shot
+    assert street_grey_share(tmp_path / "xite.png") > 0.01
