@@ -155,7 +155,7 @@ def _dask(address):
     try:
         from distributed import Client
     except ImportError:
-        raise ExportError("--executor dask: Dask is not installed: pip install 'vrmlgen[dask]'") from None
+        raise ExportError("--executor dask: Dask is not installed: pip install 'dask[distributed]' (or '.[dask]' in the source folder)") from None
     try:
         client = Client(address, timeout="10s")
     except (OSError, TimeoutError, ValueError) as error:

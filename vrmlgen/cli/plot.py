@@ -13,7 +13,7 @@ PLOT_FORMATS = ("png", "svg")
 
 def add_command(commands) -> None:
     plot = commands.add_parser("plot", help="paths, coordinates and obstacle distances (PNG, SVG); overlays for several runs",
-                               description="Figures of runs; needs matplotlib (pip install 'vrmlgen[plot]').")
+                               description="Figures of runs; needs matplotlib (pip install matplotlib, or '.[plot]' in the source folder).")
     plot.add_argument("inputs", nargs="+", type=locate, metavar="RESULT_OR_SCENARIO",
                       help="a scenario file or a bundled example's name, a saved .npz result, or a batch / sweep folder")
     plot.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
@@ -48,7 +48,7 @@ def plots_module():
     try:
         from .. import plots
     except ImportError as error:
-        raise ExportError(f"plots need matplotlib ({error}): pip install 'vrmlgen[plot]'") from None
+        raise ExportError(f"plots need matplotlib ({error}): pip install matplotlib (or '.[plot]' in the source folder)") from None
     return plots
 
 

@@ -1,4 +1,4 @@
-"""Plots of simulation results with matplotlib (`pip install vrmlgen[plot]`): paths on the ground
+"""Plots of simulation results with matplotlib (`pip install matplotlib`, or the `plot` extra): paths on the ground
 plane with the obstacles to scale, coordinates and obstacle distances against time, and overlays of
 several runs of one scene (a sweep, with and without the field)."""
 
