@@ -277,3 +277,17 @@ def test_progress_bar_when_forced(folder, tmp_path):
     result = run_cli("batch", folder / "good.toml", "--out", tmp_path / "out", "--progress")
     final = result.stderr.replace("\r", "\n").strip().splitlines()[-1]
     assert "1/1" in final and "ok 1, failed 0, left 0, skipped 0" in final
+
+
+def test_a_changed_environment_or_a_file_it_inlines_redoes_its_scenario(tmp_path):
+    scenarios, out = tmp_path / "scenarios", tmp_path / "out"
+    (scenarios / "world").mkdir(parents=True)
+    (scenarios / "world" / "shed.wrl").write_text('#VRML V2.0 utf8\nDEF Shed Transform { translation 1 0 6 children Shape { geometry Box { size 1 1 1 } } }\n')
+    (scenarios / "world" / "yard.x3d").write_text('<X3D><Scene><Inline url=\'"shed.wrl"\'/></Scene></X3D>')
+    (scenarios / "park.toml").write_text(walk("park").replace("[world]\n", '[world]\nenvironment = "world/yard.x3d"\n'))
+    assert run_cli("batch", scenarios, "--out", out, "--format", "x3d").returncode == 0
+    (entry,) = manifest(out)["scenarios"]
+    assert sorted(entry["meshes"]) == ["world/shed.wrl", "world/yard.x3d"]
+    assert run_cli("batch", scenarios, "--out", out, "--format", "x3d").stdout.splitlines()[1].startswith("skipped")
+    (scenarios / "world" / "shed.wrl").write_text((scenarios / "world" / "shed.wrl").read_text().replace("1 0 6", "2 0 6"))
+    assert run_cli("batch", scenarios, "--out", out, "--format", "x3d").stdout.splitlines()[1].startswith("ok")

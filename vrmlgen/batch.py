@@ -105,9 +105,12 @@ def sha256_file(path: Path) -> str:
 
 
 def _mesh_hashes(scenario: Scenario) -> dict[str, str]:
-    files = [a.mesh for a in scenario.agents if a.mesh] + [o.file for o in scenario.obstacles if isinstance(o, MeshObstacle) and not o.from_environment]
-    files += [scenario.world.environment] if scenario.world.environment else []
+    """The files a scenario reads besides itself (meshes; an environment and every file it reads),
+    relative to it, with their SHA-256."""
     base = scenario.source.parent if scenario.source else Path.cwd()
+    files = [a.mesh for a in scenario.agents if a.mesh] + [o.file for o in scenario.obstacles if isinstance(o, MeshObstacle) and not o.from_environment]
+    if scenario.loaded_environment is not None:
+        files += [Path(os.path.relpath(f, base.resolve())).as_posix() for f in scenario.loaded_environment.files]
     return {name: sha256_file(base / name) for name in sorted(set(files))}
 
 
