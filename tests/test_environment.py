@@ -173,6 +173,11 @@ def test_a_gltf_scene_gives_its_meshes_by_node_name(tmp_path):
      ("PROTO P: no field 'radus' (it has r)", "line 3")),
     ('<X3D><Scene><ProtoInstance name="Tree"/></Scene></X3D>', ("ProtoInstance Tree: no ProtoDeclare of that name before it", "line 1")),
     ('<X3D><Scene><Shape><Box size="1 x 1"/></Shape></Scene></X3D>', ("Box.size", "expected numbers")),
+    ('#VRML V2.0 utf8\nShape { geometry Extrusion { crossSection [ 1 1 1 ] } }\n', ("Extrusion.crossSection: expected finite numbers in groups of 2", "line 2")),
+    ('#VRML V2.0 utf8\nShape { geometry Extrusion { orientation [ 0 1 0 ] } }\n', ("Extrusion.orientation: expected finite numbers in groups of 4",)),
+    ('#VRML V2.0 utf8\nShape { geometry Extrusion { spine [ ] } }\n', ("Extrusion.spine: expected at least one spine point",)),
+    ('#VRML V2.0 utf8\nShape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 0, 1 1 ] } coordIndex [ 0 1 2 ] } }\n',
+     ("Coordinate.point: expected finite numbers in groups of 3", "line 2")),
 ])
 def test_bad_environments_name_the_file_the_line_and_the_node(tmp_path, text, words):
     path = tmp_path / ("bad.x3d" if text.startswith("<") else "bad.wrl")
@@ -355,3 +360,18 @@ DEF Deck Shape { geometry IndexedFaceSet { coord Coordinate { point [ -20 2 30, 
     assert "Lawn" not in {o.name for o in loaded.obstacles} and "Terrace" in {o.name for o in loaded.obstacles}
     result = vrmlgen.simulate(loaded)
     assert result.positions[:, 0, 1] == pytest.approx(0.3) and result.metrics[0].reached
+
+
+def test_a_proto_instance_in_another_ones_field_keeps_its_own_field_values(tmp_path):
+    (tmp_path / "nested.x3d").write_text("""<X3D><Scene>
+  <ProtoDeclare name="Post"><ProtoInterface><field name="at" type="SFVec3f" value="0 0 0"/></ProtoInterface>
+    <ProtoBody><Transform><IS><connect nodeField="translation" protoField="at"/></IS><Shape><Cylinder radius="0.2" height="2"/></Shape></Transform></ProtoBody>
+  </ProtoDeclare>
+  <ProtoDeclare name="Yard"><ProtoInterface><field name="things" type="MFNode"/></ProtoInterface>
+    <ProtoBody><Group><IS><connect nodeField="children" protoField="things"/></IS></Group></ProtoBody>
+  </ProtoDeclare>
+  <ProtoInstance name="Yard"><fieldValue name="things">
+    <ProtoInstance name="Post" DEF="Post1"><fieldValue name="at" value="3 0 4"/></ProtoInstance>
+  </fieldValue></ProtoInstance>
+</Scene></X3D>""")
+    assert town_obstacles(tmp_path / "nested.x3d")["Post1"].center == pytest.approx((3, 0, 4))

@@ -7,6 +7,7 @@ import numpy as np
 
 from ..errors import ScenarioError
 from .nodes import SceneNode
+from .walk import rotation_matrix
 
 ROUND_SECTIONS = 24  # the facets round a cylinder or cone made a mesh
 
@@ -47,10 +48,7 @@ def triangles(node: SceneNode) -> tuple[np.ndarray, np.ndarray]:
 
 def _points(node: SceneNode) -> np.ndarray:
     coord = node.node("coord")
-    points = coord.floats("point", []) if coord is not None else np.zeros(0)
-    if len(points) % 3:
-        raise ScenarioError("expected x y z triples", field=f"{node.label()}.coord.point")
-    return points.reshape(-1, 3)
+    return coord.rows("point", 3) if coord is not None else np.zeros((0, 3))
 
 
 def _fans(index: np.ndarray, node: SceneNode) -> np.ndarray:
@@ -93,12 +91,12 @@ def _elevation_grid(node: SceneNode) -> tuple[np.ndarray, np.ndarray]:
 def _extrusion(node: SceneNode) -> tuple[np.ndarray, np.ndarray]:
     """The cross-section swept along the spine (the spine-aligned frames of the VRML spec), scaled and
     turned per spine point, with its caps."""
-    section = node.floats("crossSection", [1, 1, 1, -1, -1, -1, -1, 1, 1, 1]).reshape(-1, 2)
-    spine = node.floats("spine", [0, 0, 0, 0, 1, 0]).reshape(-1, 3)
-    scales = node.floats("scale", [1, 1]).reshape(-1, 2)
-    turns = node.floats("orientation", [0, 0, 1, 0]).reshape(-1, 4)
-    from .walk import rotation_matrix  # the walk's own conversion of axis-angle
-
+    section = node.rows("crossSection", 2, [1, 1, 1, -1, -1, -1, -1, 1, 1, 1])
+    spine = node.rows("spine", 3, [0, 0, 0, 0, 1, 0])
+    scales = node.rows("scale", 2, [1, 1])
+    turns = node.rows("orientation", 4, [0, 0, 1, 0])
+    if not (len(spine) and len(scales) and len(turns)):
+        node.fail("spine", "expected at least one spine point, scale and orientation")
     n = len(spine)
     frames = _spine_frames(spine)
     rings = []
@@ -116,15 +114,13 @@ def _extrusion(node: SceneNode) -> tuple[np.ndarray, np.ndarray]:
     for cap, ring in (("beginCap", 0), ("endCap", n - 1)):
         if node.flag(cap, True) and m >= 3:
             faces.append(np.column_stack([np.full(m - 2, ring * m), ring * m + fan, ring * m + fan + 1]))
-    return vertices, np.concatenate(faces).astype(np.int64)
+    return vertices, np.concatenate(faces).astype(np.int64) if faces else np.zeros((0, 3), np.int64)
 
 
 def _spine_frames(spine: np.ndarray) -> list[np.ndarray]:
     """Each spine point's (X, Y, Z) axes as matrix columns (the VRML spec's spine-aligned cross-section
     plane): Y along the spine, Z across its bend, kept from flipping; a straight spine's frame turns
     +Y onto it."""
-    from .walk import rotation_matrix
-
     n = len(spine)
     ahead, behind = spine[np.minimum(np.arange(n) + 1, n - 1)], spine[np.maximum(np.arange(n) - 1, 0)]
     ys = ahead - behind

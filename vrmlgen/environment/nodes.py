@@ -49,6 +49,13 @@ class SceneNode:
             self.fail(name, f"expected {len(default)} finite number{'s' if len(default) > 1 else ''}, got {' '.join(f'{v:g}' for v in values[:6])!r}")
         return values
 
+    def rows(self, name: str, width: int, default=()) -> np.ndarray:
+        """A field of numbers in rows of `width` (points, 2D points, rotations), finite; (N, width)."""
+        values = self.floats(name, default)
+        if len(values) % width or not np.all(np.isfinite(values)):
+            self.fail(name, f"expected finite numbers in groups of {width}, got {len(values)} number{'s' if len(values) != 1 else ''}")
+        return values.reshape(-1, width)
+
     def size(self, name: str, default) -> np.ndarray:
         """A vector of lengths, each above zero."""
         values = self.vector(name, default)

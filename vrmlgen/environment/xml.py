@@ -86,7 +86,7 @@ class _Reader:
             self.fail(element, "expected a ProtoDeclare with a name")
         interface = element.find("ProtoInterface")
         defaults = {}
-        for field in (interface.iter("field") if interface is not None else ()):
+        for field in (interface.findall("field") if interface is not None else ()):
             if not field.get("name"):
                 self.fail(field, f"ProtoDeclare {name}: expected a field with a name")
             defaults[field.get("name")] = scalars(field.get("value")) if field.get("value") is not None else self.children(field)[1].get("children", [])
@@ -102,7 +102,7 @@ class _Reader:
             self.fail(element, f"ProtoInstance {name}: {where}")
         defaults, body = self.protos[name]
         values = dict(defaults)
-        for value in element.iter("fieldValue"):
+        for value in element.findall("fieldValue"):  # its own, not those of instances nested in its values
             field = value.get("name")
             if field not in defaults:
                 self.fail(value, f"ProtoInstance {name}: no field {field!r} (it has {', '.join(defaults) or 'none'})")
