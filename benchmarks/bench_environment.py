@@ -22,7 +22,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from vrmlgen import environment  # noqa: E402
-from vrmlgen.scenario.model import Agent  # noqa: E402
+from vrmlgen.scenario.model import Agent, Placement  # noqa: E402
 
 HOUSE_RINGS = 12  # facets round a detailed house: what makes the file about 10 MB at 5000 buildings
 
@@ -74,7 +74,7 @@ def read_seconds(path: Path, rounds: int) -> tuple[float, int]:
     times, count = [], 0
     for _ in range(rounds):
         start = time.perf_counter()
-        count = sum(o is not None for o in environment.load(path, np.eye(4), agents, set())[0].obstacles)
+        count = sum(o is not None for o in environment.load(path, Placement(), agents, set())[0].obstacles)
         times.append(time.perf_counter() - start)
     return statistics.median(times), count
 

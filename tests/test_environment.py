@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 import vrmlgen
 from vrmlgen import environment
-from vrmlgen.scenario.model import Agent, BoxObstacle, CylinderObstacle, MeshObstacle, SphereObstacle
+from vrmlgen.scenario.model import Agent, BoxObstacle, CylinderObstacle, MeshObstacle, Placement, SphereObstacle
 
 from .support import run_cli
 from .validators import castle_messages, xsd_errors
@@ -68,7 +68,7 @@ TOWN_X3D = """<?xml version="1.0" encoding="UTF-8"?>
 
 
 def town_obstacles(path):
-    return {o.name: o for o in environment.load(path, np.eye(4), [AGENT], set())[0].obstacles if o is not None}
+    return {o.name: o for o in environment.load(path, Placement(), [AGENT], set())[0].obstacles if o is not None}
 
 
 @pytest.mark.parametrize("encoding", ["wrl", "x3dv", "x3d", "wrz", "x3d.gz"])
@@ -316,7 +316,7 @@ def test_any_text_is_read_or_refused_with_a_scenario_error(tmp_path_factory, dat
     for name, text in texts.items():
         (folder / name).write_text(text)
         try:
-            environment.load(folder / name, np.eye(4), [AGENT], set())
+            environment.load(folder / name, Placement(), [AGENT], set())
         except vrmlgen.ScenarioError as error:
             assert str(error).startswith(str(folder / name)), str(error)
 

@@ -14,16 +14,16 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ScenarioError
-from ..scenario.model import NUMBER_LIMIT
+from .. import writers
 from . import classic, xml
 from .ground import footprint, on_ground
 from .obstacles import CLEARANCE, Part, as_obstacle, mesh_part, obstacles as _obstacles, parts as _placed_parts
-from .walk import placed
+from .walk import placed, rotation_matrix
 
 CLASSIC = (".wrl", ".x3dv")
 XML = (".x3d",)
 MESHES = (".glb", ".gltf", ".obj", ".stl", ".ply")
-GZIPPED = {".wrz": ".wrl", ".x3dvz": ".x3dv", ".x3dz": ".x3d"}
+GZIPPED = {f".{packed}": f".{plain}" for packed, plain in writers.GZIPPED.items()}  # .wrz -> .wrl, ...
 ENDINGS = (*CLASSIC, *XML, *MESHES, *GZIPPED)
 MAX_BYTES = 256 * 2**20
 
@@ -59,17 +59,26 @@ def world_file(path) -> Environment:
     return Environment(path, encoding(path), tuple(pieces), (None,) * len(pieces), tuple(files), False)
 
 
-def load(path, placement: np.ndarray, agents, names: set[str], motion: str = "ground") -> tuple[Environment, tuple]:
-    """The environment at `path` placed by `placement` (4 x 4), its obstacles named uniquely against
-    `names`; and the agents, the ground-bound ones (`motion`: the world's default) standing on its ground."""
+def load(path, place, agents, names: set[str], motion: str = "ground") -> tuple[Environment, tuple]:
+    """The environment at `path` under the placement `place` (translation, yaw, scale), its obstacles
+    named uniquely against `names`; and the agents, the ground-bound ones (`motion`: the world's
+    default) standing on its ground."""
     path = Path(path)
-    pieces, files = parts(path, placement)
+    pieces, files = parts(path, placement_matrix(place))
     agents = on_ground(agents, pieces, motion)
     ys = [(a.start[1] - a.radius, max(a.start[1], a.goal[1]) + a.radius) for a in agents]
     low, high = min(y[0] for y in ys), max(y[1] for y in ys)
     made = _obstacles(pieces, low, high, names)
     ground = any(o is None and p.high <= low + CLEARANCE for p, o in zip(pieces, made))
     return Environment(path, encoding(path), tuple(pieces), tuple(made), tuple(files), ground), agents
+
+
+def placement_matrix(place) -> np.ndarray:
+    """The 4 x 4 matrix of a placement: scale, then the yaw about +Y, then the translation."""
+    matrix = np.eye(4)
+    matrix[:3, :3] = rotation_matrix((0.0, 1.0, 0.0, place.yaw)) * place.scale
+    matrix[:3, 3] = place.translation
+    return matrix
 
 
 def parts(path, placement: np.ndarray | None = None) -> tuple[list[Part], list[Path]]:
@@ -147,7 +156,5 @@ def _mesh_parts(path: Path, placement: np.ndarray) -> list[Part]:
             continue
         world = placement @ matrix
         vertices = np.asarray(mesh.vertices, float) @ world[:3, :3].T + world[:3, 3]
-        if not np.all(np.abs(vertices) <= NUMBER_LIMIT):
-            raise ScenarioError(f"{node}: expected its points within {NUMBER_LIMIT:g} m of the origin once placed", file=str(path))
-        pieces.append(mesh_part(str(node), vertices, np.asarray(mesh.faces, np.int64)))
+        pieces.append(mesh_part(str(node), vertices, np.asarray(mesh.faces, np.int64), path))
     return pieces

@@ -35,7 +35,7 @@ class Proto:
 def parse(text: str, source: str) -> list[SceneNode]:
     """The top-level nodes of a VRML97 / ClassicVRML file's text; a ScenarioError names the line."""
     tokens = [m for m in TOKEN.finditer(text) if not m.group().startswith("#")]
-    return _Parser(text, tokens, source).scene()
+    return _Parser(text, tokens, source).statements(end=None)
 
 
 class _Parser:
@@ -68,10 +68,6 @@ class _Parser:
         if self.take() != token:
             self.at -= 1
             self.fail(f"expected '{token}', got '{self.peek()}'")
-
-    def scene(self) -> list[SceneNode]:
-        nodes = self.statements(end=None)
-        return nodes
 
     def statements(self, end: str | None) -> list[SceneNode]:
         nodes = []

@@ -47,14 +47,14 @@ def parts(found: list[Placed], placement: np.ndarray) -> list[Part]:
         except ScenarioError as error:
             raise in_file(error, item.source) from None
         if len(faces):
-            vertices = local @ matrix[:3, :3].T + matrix[:3, 3]
-            if not np.all(np.abs(vertices) <= NUMBER_LIMIT):
-                raise ScenarioError(f"{item.name}: expected its points within {NUMBER_LIMIT:g} m of the origin once placed", file=item.source)
-            out.append(mesh_part(item.name, vertices, faces, item.color))
+            out.append(mesh_part(item.name, local @ matrix[:3, :3].T + matrix[:3, 3], faces, item.source, item.color))
     return out
 
 
-def mesh_part(name: str, vertices: np.ndarray, faces: np.ndarray, color=None) -> Part:
+def mesh_part(name: str, vertices: np.ndarray, faces: np.ndarray, source, color=None) -> Part:
+    """A mesh piece of the file `source`, its points in scenario coordinates (within NUMBER_LIMIT of the origin)."""
+    if not np.all(np.abs(vertices) <= NUMBER_LIMIT):
+        raise ScenarioError(f"{name}: expected its points within {NUMBER_LIMIT:g} m of the origin once placed", file=str(source))
     ys = vertices[np.unique(faces), 1]
     return Part(name, float(ys.min()), float(ys.max()), vertices=vertices, faces=faces, color=color)
 

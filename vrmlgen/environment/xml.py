@@ -27,7 +27,7 @@ def parse(data: bytes, source: str) -> list[SceneNode]:
     scene = root if root.tag == "Scene" else root.find("Scene")
     if scene is None:
         raise ScenarioError("expected an X3D file with a <Scene>", file=source)
-    return _Reader(source).children(scene)[1].get("children", [])
+    return _Reader(source).children(scene).get("children", [])
 
 
 class _Reader:
@@ -40,8 +40,8 @@ class _Reader:
     def fail(self, element, message: str):
         raise ScenarioError(f"{message} (line {element.sourceline})", file=self.source)
 
-    def children(self, element) -> tuple[SceneNode | None, dict[str, list]]:
-        """(None, {containerField: nodes}) of an element's node children."""
+    def children(self, element) -> dict[str, list]:
+        """{containerField: nodes} of an element's node children."""
         by_field: dict[str, list] = {}
         for child in element:
             if not isinstance(child.tag, str) or child.tag in SKIPPED:
@@ -55,7 +55,7 @@ class _Reader:
             node = self.node(child)
             if node is not None:
                 by_field.setdefault(child.get("containerField") or CONTAINERS.get(node.type, "children"), []).append(node)
-        return None, by_field
+        return by_field
 
     def node(self, element) -> SceneNode | None:
         use = element.get("USE")
@@ -70,7 +70,7 @@ class _Reader:
             for key, value in element.attrib.items():
                 if key not in ("DEF", "USE", "containerField", "class", "id", "style"):
                     node.fields[key] = [value.strip()] if key == "url" and '"' not in value else scalars(value)  # url='town.x3d' is common
-            node.fields.update(self.children(element)[1])
+            node.fields.update(self.children(element))
             connects = element.find("IS")
             for connect in connects.iter("connect") if connects is not None else ():
                 if not connect.get("nodeField") or not connect.get("protoField"):
@@ -89,7 +89,7 @@ class _Reader:
         for field in (interface.findall("field") if interface is not None else ()):
             if not field.get("name"):
                 self.fail(field, f"ProtoDeclare {name}: expected a field with a name")
-            defaults[field.get("name")] = scalars(field.get("value")) if field.get("value") is not None else self.children(field)[1].get("children", [])
+            defaults[field.get("name")] = scalars(field.get("value")) if field.get("value") is not None else self.children(field).get("children", [])
         body = element.find("ProtoBody")
         if body is None or not len(body):
             self.fail(element, f"ProtoDeclare {name}: expected a ProtoBody with a node")
@@ -106,9 +106,9 @@ class _Reader:
             field = value.get("name")
             if field not in defaults:
                 self.fail(value, f"ProtoInstance {name}: no field {field!r} (it has {', '.join(defaults) or 'none'})")
-            values[field] = scalars(value.get("value")) if value.get("value") is not None else self.children(value)[1].get("children", [])
+            values[field] = scalars(value.get("value")) if value.get("value") is not None else self.children(value).get("children", [])
         outer, self.defs = self.defs, {}  # a body's DEF names are its own
-        nodes = self.children(copy.deepcopy(body))[1]
+        nodes = self.children(copy.deepcopy(body))
         self.defs = outer
         root = next(iter(n for group in nodes.values() for n in group), None)
         if root is None:

@@ -107,13 +107,8 @@ def _environment(world, base: Path, agents, names: set[str]):
     path = base / world.environment
     if not path.is_file():
         raise ScenarioError(f"environment file not found: {path}", field="world.environment")
-    place = world.environment_placement
-    c, s = math.cos(place.yaw), math.sin(place.yaw)
-    matrix = np.eye(4)
-    matrix[:3, :3] = np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]) * place.scale
-    matrix[:3, 3] = place.translation
     try:
-        return environment.load(path, matrix, agents, names, world.motion)
+        return environment.load(path, world.environment_placement, agents, names, world.motion)
     except ScenarioError as error:  # about the environment's file (or one it inlines): named so
         raise ScenarioError(error.reason, file=error.file or str(path), field=error.field) from None
 
