@@ -151,12 +151,13 @@ def ring(n, radius=15.0, **keys):
     return [agent(f"A{k}", (radius * math.cos(2 * math.pi * k / n), 0, radius * math.sin(2 * math.pi * k / n)), (0, 0, 0), **keys) for k in range(n)]
 
 
-def test_twelve_agents_to_one_goal_one_arrives_the_others_wait_close_round_it():
-    result = run(ring(12), duration=60)
-    statuses = [m.status for m in result.metrics]
-    assert statuses.count("arrived") == 1 and statuses.count("held back") == 11
-    # 11 bodies of 1 m round the one on the goal fit within 3 m (two rings: 6 at 1 m, the rest at 2 m)
-    assert max(m.final_distance for m in result.metrics) < 3.0
+@pytest.mark.parametrize("n, within", [(12, 2.2), (20, 2.8)])
+def test_people_sent_to_one_point_gather_round_it_and_all_arrive(n, within):
+    result = run(ring(n), duration=60)
+    assert [m.status for m in result.metrics] == ["arrived"] * n
+    # n bodies of 1 m packed round the goal: a disc of area n·π·0.5² / 0.8 (a loose hexagonal packing)
+    assert max(m.final_distance for m in result.metrics) < within
+    assert within < math.sqrt(n * 0.25 / 0.8) + 0.5 + 0.1
 
 
 def test_everyone_who_enters_the_goal_region_has_arrived():

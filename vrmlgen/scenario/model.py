@@ -22,6 +22,7 @@ _MISSING = dataclasses.MISSING
 NUMBER_LIMIT = 1e6  # no number of a file may be larger in magnitude (1000 km, 11.6 days, 1e6 m/s ...)
 MIN_LENGTH = 1e-3  # the smallest size, radius or distance: every file writes lengths to 0.1 mm
 MIN_TIME_STEP = 1e-3
+TIME_GAP = 0.6
 
 
 def spec(default=_MISSING, *, doc: str, unit: str = "", gt=None, ge=None, le=None):
@@ -58,6 +59,7 @@ class Field:
     obstacle_repulsion: float = spec(10.0, doc="Default repulsive value k of obstacles (eq. 6: `k·(D-d)/D`).", unit="m/s", ge=0)
     agent_repulsion: float = spec(1.0, doc="Default repulsive value k of agents felt by other agents.", unit="m/s", ge=0)
     agents_repel: bool = spec(True, doc="Whether agents repel each other.")
+    time_gap: float = spec(TIME_GAP, doc="Time gap T of the headway: an agent closes the gap to the person in its way ahead no faster than `gap / T` (the collision-free speed model's time gap; smaller: denser, faster crowds).", unit="s", ge=MIN_TIME_STEP)
     tangential: float = spec(1.0, doc="Share of each repulsion added sideways when the object lies ahead (another agent: to the right; an obstacle: round its nearer side); breaks head-on and local-minimum dead-locks.", ge=0)
     slowdown_distance: float = spec(1.0, doc="Distance to the goal below which the attraction speed falls linearly.", unit="m", ge=MIN_LENGTH)
     arrival_tolerance: float = spec(0.05, doc="An agent within this distance of its goal stops there (and has arrived).", unit="m", ge=MIN_LENGTH)

@@ -130,13 +130,12 @@ def transitions(states: np.ndarray):
     return np.nonzero(states & ~before), np.nonzero(~states & before)
 
 
-def agent_metrics(times, positions, starts, goals, radius, sensor, goal_radius, names, obstacle_names, obstacle_gaps, agent_gap, no_way):
+def agent_metrics(times, positions, starts, goals, radius, sensor, within, names, obstacle_names, obstacle_gaps, agent_gap, no_way):
     """The per-agent figures of the paper (|V|, unit vector) and of a simulation (path, arrival,
-    clearance), and how each run ended (`STATUSES`)."""
+    clearance), and how each run ended (`STATUSES`); `within` (T, N) says who had arrived when."""
     final = positions[-1]
     steps = _lengths(positions[1:] - positions[:-1])
-    left = _lengths(positions - goals[None])
-    within = left <= goal_radius[None] + 1e-9
+    left = _lengths(positions[-1:] - goals[None])
     status = end_status(times, positions, radius, sensor, within[-1], no_way)
     v = final - starts
     v_norm = np.sqrt(np.einsum("ij,ij->i", v, v))

@@ -20,15 +20,17 @@ import math
 import numpy as np
 
 from ..scenario.model import Scenario
-from . import fields, neighbors
+from . import fields, kernels, neighbors
 from .navigation import Navigation
 from .obstacles import ObstacleSet
 
 SKIN = 1e-6  # projections aim this far beyond contact, so a resolved step passes the strict check
 RELAX_ITERATIONS = 16  # passes at most; a pass that pushes nothing ends the relaxation
-CONTACT_PASSES = 4  # velocity passes over the touching pairs
-WAIT_CONE = 0.7  # cos of the half-angle within which a standing agent counts as straight ahead (45 degrees)
+CONTACT_PASSES = 500  # Gauss-Seidel passes over the contact constraints at most (most sub-steps converge in a few)
+STANDING = 0.1  # m/s: slower than this over a step, an agent stands
+GATHER = 0.5  # a gap below this share of the smaller radius: two people stand together
 NO_PAIRS = (np.empty(0, int), np.empty(0, int), np.empty(0), np.empty((0, 3)))  # (agent, obstacle, d, n) without obstacles
+SHORTEST = 1 / 8  # a step that still penetrates is halved down to this share of it, then undone
 MIN_SLOPE = 0.04  # a ground agent pushed out along a surface this steep (|n_xz|² below it) moves at most 25 x the depth
 
 
@@ -72,9 +74,12 @@ class Simulation:
         self.obstacle_reach = np.maximum(self.sensor, self.radius + self.cap) + SKIN
         self.near_obstacles = neighbors.NearObstacles(self.obstacles, self.obstacle_reach)
         self._sides = (np.empty(0, np.int64), np.empty(0))  # the side each agent passes each obstacle in range on: keys a·M + m, sides
-        self.waiting = np.zeros(self.n, bool)  # stands behind an agent that stands at (or waits for) the same goal
+        self.goal_radius = np.array([a.goal_radius or fp.arrival_tolerance for a in agents], float)
         self.goal_id = np.unique(self.goals, axis=0, return_inverse=True)[1].reshape(-1)  # one id per goal point
         self._shared_goals = len(np.unique(self.goal_id)) < self.n
+        gap = self.goals - self.positions
+        self.arrived = np.einsum("ij,ij->i", gap, gap) <= self.goal_radius**2  # in the goal region, or standing in the crowd gathered at a shared goal
+        self.time_gap = fp.time_gap
         self.search = search or neighbors.for_size(self.n)
         self._any_dynamic = bool(self.obstacles.dynamic.any())
         self._static = ~self.obstacles.dynamic
@@ -104,8 +109,10 @@ class Simulation:
     def step(self) -> None:
         """Advance one time step (several sub-steps if the speeds demand it); then bring the routes up
         to date with where the agents stand."""
+        before = self.positions
         for _ in range(self.substeps):
             self._substep()
+        self._arrive(before)
         if self.navigation is not None:
             self.navigation.refresh(self.positions)
 
@@ -117,8 +124,7 @@ class Simulation:
         gap = self.goals - pos
         settled = np.einsum("ij,ij->i", gap, gap) <= self.field.arrival_tolerance**2  # at the goal: stands
         active = self.start_time <= self.t + 1e-12
-        standing = settled | self.waiting
-        movable = active & ~standing
+        movable = active & ~settled
         if self._any_dynamic:
             a, _, d, normal = near
             depth = np.maximum(self.radius[a] + SKIN - d, 0.0)
@@ -129,8 +135,7 @@ class Simulation:
                 movable[a[depth > 0]] = True  # pushed agents may push on in the relaxation
                 near = self.near_obstacles.pairs(pos, centers)
         i, j, delta, dist2 = self.search.pairs(pos, self.reach)
-        i_leads = self._leads(pos, i, j)
-        velocity = self._velocity(pos, near, movable, i, j, delta, dist2, i_leads, standing)
+        velocity = self._velocity(pos, near, movable, i, j, delta, dist2)
         # only these pairs can touch within one relaxed step (at most `cap` long)
         a, m, d, _ = near
         touch = np.flatnonzero(d < self.radius[a] + self.cap + SKIN)
@@ -138,7 +143,7 @@ class Simulation:
         target = self.radius[i] + self.radius[j] + SKIN
         close = np.flatnonzero(dist2 <= (target + 2 * self.cap) ** 2)
         i, j, target = i[close], j[close], target[close]
-        new = self._relax(pos, pos + velocity * self.h, centers, movable, touch, i, j, target, i_leads[close])
+        new = self._relax(pos, pos + velocity * self.h, centers, movable, touch, i, j, target)
         static = self._static[touch[1]]
         new = self._keep_valid(previous, new, centers, (touch[0][static], touch[1][static]), i, j)
         moved = new - previous
@@ -169,7 +174,10 @@ class Simulation:
         self._sides = (keys[on], side[on])
         return side
 
-    def _velocity(self, pos, near, active, i, j, delta, dist2, i_leads, standing) -> np.ndarray:
+    def _velocity(self, pos, near, active, i, j, delta, dist2) -> np.ndarray:
+        """Where each agent heads and how fast: the attraction along its way, bent by the repulsive
+        fields (eq. 6; other people only steer), no faster than the gap ahead allows within the
+        time gap (`fields.headway`), then no faster towards any body than keeps it apart (`_contacts`)."""
         fp = self.field
         direction, velocity, approach = fields.attraction(pos, self.goals, self.max_speed, fp.slowdown_distance, self.h, self._route)
         push = np.zeros_like(pos)
@@ -178,24 +186,29 @@ class Simulation:
             side = self._sides_of(a, m, d, normal, direction)
             if side.any():
                 tangential = np.where(self._routed_past[a] & self._static[m], 0.0, fp.tangential)
-                push += fields.obstacle_field(a, d, normal, self.sensor[a], self.obstacles.repulsion[m], direction, tangential, side)
-                # obstacles' repulsion may slow an agent down but never stop it or turn it back: only bodies block
+                push += fields.obstacle_field(a, d, normal, self.sensor[a], self.obstacles.repulsion[m], direction, tangential, side, self.radius[a])
+                # the fields bend and slow an agent but never stop it or turn it back: only bodies block
                 push = fields.keep_progress(push, direction, velocity)
         if len(i) and self.agent_k.any():
-            # of two agents sharing a goal only the one behind gives way (and queues: `_contacts`)
-            push += fields.pair_field(delta, np.sqrt(dist2), self.radius, self.sensor, self.agent_k, direction, i, j,
-                                      np.where(i_leads == 0, fp.tangential, 0.0), i_leads == 1, i_leads == -1)
+            crowd = fields.pair_field(delta, np.sqrt(dist2), self.radius, self.sensor, self.agent_k, direction, i, j, fp.tangential)
+            # other people steer an agent; how fast it may go is the headway's to say
+            push += fields.keep_progress(crowd - np.einsum("ij,ij->i", crowd, direction)[:, None] * direction, direction, velocity)
         # repulsions fade over the last `slowdown_distance` so that a goal beside an object is reachable
         velocity = (velocity + push * approach[:, None]) * self.axes
         if fp.jitter:
             velocity = velocity + self.rng.normal(0.0, fp.jitter, (self.n, 3)) * (1.0, 0.0, 1.0)
-        if len(i):
-            velocity = self._contacts(velocity, delta, dist2, i, j, i_leads, direction, standing)
         velocity = fields.clamp(velocity, self.max_speed)
+        velocity[~active] = 0.0
+        if len(i):
+            # who goes first where two are in each other's way: the one nearer its goal (then the lower index)
+            rank = np.lexsort((np.arange(self.n), np.einsum("ij,ij->i", pos - self.goals, pos - self.goals))).argsort()
+            velocity = fields.clamp(velocity, np.minimum(self.max_speed, fields.headway(velocity, delta, dist2, self.radius, i, j, self.time_gap, rank)))
+        walls = np.flatnonzero((d < self.radius[a] + 2 * self.cap + SKIN) & self._static[m] & active[a]) if len(a) else np.empty(0, int)
+        velocity = self._contacts(velocity, delta, dist2, i, j, active, (a[walls], d[walls], normal[walls]))
         velocity[~active] = 0.0
         return velocity
 
-    def _relax(self, pos, new, centers, active, touch, i, j, target, i_leads) -> np.ndarray:
+    def _relax(self, pos, new, centers, active, touch, i, j, target) -> np.ndarray:
         """Jacobi projections of the proposed step against obstacles (the pairs `touch`), agents and
         bounds, each pass ending with the speed limit, until nothing penetrates (or RELAX_ITERATIONS
         passes); only `active` agents move."""
@@ -204,7 +217,7 @@ class Simulation:
         if not (len(rows) or len(i)):  # nothing within reach: the step stands (it is at most `cap` long)
             return new if self.bounds is None else np.clip(new, *self.bounds)
         if len(i):
-            share_i, share_j = self._shares(active, i, j, i_leads)
+            share_i, share_j = self._shares(active, i, j)
             # two ground agents keep their heights: they part along the ground, as far as their heights ask
             level = self._level
             if not level:
@@ -252,61 +265,55 @@ class Simulation:
             k = rows[too_far]
             new[k] = pos[k] + step[too_far] * (self.step_cap[k] / length[too_far])[:, None]
 
-    def _leads(self, pos, i, j) -> np.ndarray:
-        """Per pair: +1 when i leads j to their shared goal (it is nearer to it; ties go to i, the
-        lower index), -1 when j leads, 0 for different goals. The leader goes first: it neither feels
-        nor gives way to the agent behind it, so a crowd converging on one goal never locks into a
-        ring around it."""
-        if not self._shared_goals:
-            return np.zeros(len(i), np.int8)
-        same_goal = self.goal_id[i] == self.goal_id[j]
-        if not same_goal.any():
-            return np.zeros(len(i), np.int8)
-        gap = self.goals - pos
-        left = np.einsum("ij,ij->i", gap, gap)
-        return np.where(same_goal, np.where(left[i] <= left[j], 1, -1), 0).astype(np.int8)
-
-    def _contacts(self, velocity, delta, dist2, i, j, i_leads, direction, standing) -> np.ndarray:
-        """Agents touching each other stop closing in on each other: their velocities lose the
-        closing part (shared, or all from the one behind a leader to a shared goal), so they slide
-        past each other or follow instead of jamming. With a standing leader straight ahead, the one
-        behind waits (`waiting`) until that one moves on."""
-        self.waiting[:] = False
+    def _contacts(self, velocity, delta, dist2, i, j, movable, walls) -> np.ndarray:
+        """Bodies that could touch within the sub-step close in on each other (and on static
+        obstacles, the pairs `walls`: agent, d, normal) no faster than their gap allows: the excess
+        is taken off, shared between two agents that may move, so that bodies in contact slide past
+        each other and follow instead of jamming (`kernels.speculative_contacts`)."""
         dist = np.sqrt(dist2)
-        touching = np.flatnonzero(dist - self.radius[i] - self.radius[j] <= self.cap + self.field.contact_tolerance)
-        if not len(touching):
+        gap = dist - self.radius[i] - self.radius[j]
+        near = np.flatnonzero(gap <= 2 * self.cap + self.field.contact_tolerance)
+        w_agent, w_d, w_normal = walls
+        if not (len(near) or len(w_agent)):
             return velocity
-        a, b, lead = i[touching], j[touching], i_leads[touching]
-        u = delta[touching] / np.maximum(dist[touching], 1e-12)[:, None]  # from a towards b
-        # each touching pair's closing speed is taken off, shared (or all from the one behind), a few
-        # Jacobi passes so that an agent touching several others ends up pressing on none of them
-        take_a = np.where(lead == 1, 0.0, np.where(lead == -1, 1.0, 0.5))
+        a, b = i[near], j[near]
+        u = delta[near] / np.maximum(dist[near], 1e-12)[:, None]  # from a towards b
+        share = movable[a] / np.maximum(movable[a].astype(float) + movable[b], 1.0)
         out = velocity.copy()
-        for _ in range(CONTACT_PASSES):
-            closing = np.maximum(np.einsum("ij,ij->i", out[a] - out[b], u), 0.0)
-            if not closing.any():
-                break
-            on_a, on_b = closing * take_a, closing * (1 - take_a)
-            for k in (0, 1, 2):
-                out[:, k] += np.bincount(b, u[:, k] * on_b, self.n) - np.bincount(a, u[:, k] * on_a, self.n)
-        if self._shared_goals:
-            follower = np.where(lead == 1, b, a)
-            leader = np.where(lead == 1, a, b)
-            toward_leader = np.where((lead == 1)[:, None], -u, u)
-            ahead = (lead != 0) & (np.einsum("ij,ij->i", toward_leader, direction[follower]) >= WAIT_CONE) & standing[leader]
-            self.waiting[follower[ahead]] = True
-            out[self.waiting] = 0.0
+        kernels.speculative_contacts(
+            out, np.concatenate([a, w_agent]).astype(np.int64), np.concatenate([b, np.full(len(w_agent), -1)]).astype(np.int64),
+            np.ascontiguousarray(np.vstack([u, -w_normal * self.axes[w_agent]])),
+            np.concatenate([np.maximum(gap[near] - 2 * SKIN, 0.0), np.maximum(w_d - self.radius[w_agent] - 2 * SKIN, 0.0)]) / self.h,
+            np.concatenate([share, np.ones(len(w_agent))]), self.max_speed, CONTACT_PASSES)
         return out if self._level else out * self.axes
 
-    def _shares(self, active, i, j, i_leads):
-        """How much of a pair's separation each agent takes: none for one that may not move, or that
-        leads the other to their shared goal."""
+    def _shares(self, active, i, j):
+        """How much of a pair's separation each agent takes: none for one that may not move."""
         move_i, move_j = active[i].astype(float), active[j].astype(float)
-        both = move_i * move_j > 0
-        move_i = np.where(both & (i_leads == 1), 0.0, move_i)
-        move_j = np.where(both & (i_leads == -1), 0.0, move_j)
         total = np.maximum(move_i + move_j, 1.0)
         return move_i / total, move_j / total
+
+    def _arrive(self, before) -> None:
+        """Bring `arrived` up to date: in its goal region, or standing in the crowd gathered at a
+        shared goal (touching, through others of that goal, someone in the region), so that people
+        sent to one point count as arrived once they stand in the crowd round it."""
+        gap = self.goals - self.positions
+        region = np.einsum("ij,ij->i", gap, gap) <= self.goal_radius**2
+        if not self._shared_goals:
+            self.arrived = region
+            return
+        moved = self.positions - before
+        standing = np.einsum("ij,ij->i", moved, moved) <= (STANDING * self.dt) ** 2
+        may = region | self.arrived | standing  # who may count as arrived through a neighbour
+        i, j, _, dist2 = self.search.pairs(self.positions, self.reach)
+        gathered = (self.goal_id[i] == self.goal_id[j]) & may[i] & may[j]
+        gathered &= np.sqrt(dist2) - self.radius[i] - self.radius[j] <= GATHER * np.minimum(self.radius[i], self.radius[j])
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import connected_components
+
+        graph = coo_matrix((np.ones(int(gathered.sum())), (i[gathered], j[gathered])), shape=(self.n, self.n))
+        _, label = connected_components(graph, directed=False)
+        self.arrived = np.isin(label, label[region]) & may
 
     def _keep_valid(self, pos, new, centers, walls, i, j) -> np.ndarray:
         """Undo the step of every agent that would penetrate a static obstacle (of the pairs `walls`)
@@ -314,13 +321,14 @@ class Simulation:
         agent against something else overlaps it: the analysis records that contact."""
         if not (len(i) or len(walls[0])):
             return new
-        kept = np.zeros(self.n, bool)
+        share = np.ones(self.n)  # of each agent's step that it takes
+        step = new - pos
         while True:
-            bad = self._penetrating(pos, new, centers, walls, i, j) & ~kept
+            bad = self._penetrating(pos, new, centers, walls, i, j) & (share > 0)
             if not bad.any():
                 return new
-            new = np.where(bad[:, None], pos, new)
-            kept |= bad
+            share[bad] = np.where(share[bad] > SHORTEST, share[bad] / 2, 0.0)
+            new = pos + share[:, None] * step
 
     def _penetrating(self, before, pos, centers, walls, i, j) -> np.ndarray:
         """Agents to send back: those inside a static obstacle, and of each overlapping pair the one

@@ -58,26 +58,32 @@ def choose_sides(side, d, normal, reach, direction):
     return np.where(fresh, np.where(lateral >= -BIAS, 1.0, -1.0), np.where(in_range, side, 0.0))
 
 
-def obstacle_field(agent, d, normal, reach, k, direction, tangential, side):
+def obstacle_field(agent, d, normal, reach, k, direction, tangential, side, radius=None):
     """Summed repulsion (N, 3) on N agents (N = len(direction)) from the (agent, obstacle) pairs
     `agent`, at distances `d` with normals `normal`, the agent's range `reach` and the obstacle's
-    value `k` (all per pair), sidestepping on the chosen `side` by the share `tangential`."""
+    value `k` (all per pair), sidestepping on the chosen `side` by the share `tangential`. With the
+    body's `radius` (per pair), an object that the way ahead passes by (its nearest point farther
+    than the radius from the line of the way) steers the agent but does not brake it: the part of
+    its repulsion against the way is left out, so a door's posts centre an agent without slowing it."""
+    e = direction[agent]
+    facing = -np.einsum("pi,pi->p", normal, e)
+    ahead = np.maximum(facing, 0.0)
     w = repulsion_magnitude(d, reach, k)
-    ahead = np.maximum(-np.einsum("pi,pi->p", normal, direction[agent]), 0.0)
     force = w[:, None] * (normal + (tangential * side * ahead)[:, None] * right_of(normal))
+    if radius is not None:
+        passed = (facing <= 0) | (d * d * (1 - facing * facing) >= radius * radius)
+        against = np.minimum(np.einsum("pi,pi->p", force, e), 0.0)
+        force = np.where(passed[:, None], (force - against[:, None] * e) * ahead[:, None], force)
     return np.stack([np.bincount(agent, force[:, c], len(direction)) for c in range(3)], axis=-1)
 
 
-def pair_field(delta, dist, radius, reach, k, direction, i, j, tangential, i_deaf=None, j_deaf=None):
+def pair_field(delta, dist, radius, reach, k, direction, i, j, tangential):
     """Summed repulsion (N, 3) between agents over the pairs (i, j) with offsets `delta = p_j - p_i`:
-    each agent feels the other's body, except where `i_deaf`/`j_deaf` (per pair) say it does not.
-    Works per component on flat arrays (the hot loop of crowds)."""
+    each agent feels the other's body. Works per component on flat arrays (the hot loop of crowds)."""
     inv = 1.0 / np.maximum(dist, 1e-12)
     ux, uy, uz = delta[:, 0] * inv, delta[:, 1] * inv, delta[:, 2] * inv  # unit vector from i towards j
     w_i = repulsion_magnitude(dist - radius[j], reach[i], k[j])
     w_j = repulsion_magnitude(dist - radius[i], reach[j], k[i])
-    if i_deaf is not None:
-        w_i, w_j = np.where(i_deaf, 0.0, w_i), np.where(j_deaf, 0.0, w_j)
     d_i, d_j = direction[i], direction[j]
     side_i = tangential * w_i * np.maximum(ux * d_i[:, 0] + uy * d_i[:, 1] + uz * d_i[:, 2], 0.0)
     side_j = tangential * w_j * np.maximum(-(ux * d_j[:, 0] + uy * d_j[:, 1] + uz * d_j[:, 2]), 0.0)
@@ -94,8 +100,8 @@ def keep_progress(push, direction, attraction):
     the attraction's speed: the field bends and slows an agent but never holds it still or turns it
     back (scaling keeps the push's own direction, so a strong push adds no sideways swing)."""
     speed = np.sqrt(np.einsum("ij,ij->i", attraction, attraction))
-    against = -np.einsum("ij,ij->i", push, direction)
-    scale = np.minimum(1.0, HOLD * speed / np.maximum(against, 1e-12))
+    size = np.sqrt(np.einsum("ij,ij->i", push, push))
+    scale = np.minimum(1.0, HOLD * speed / np.maximum(size, 1e-12))
     return push * scale[:, None]
 
 
@@ -103,3 +109,21 @@ def clamp(velocity, max_speed):
     """Scale each velocity down to at most its agent's maximum speed."""
     speed = np.sqrt(np.einsum("ij,ij->i", velocity, velocity))
     return velocity * np.minimum(1.0, max_speed / np.maximum(speed, 1e-12))[:, None]
+
+
+def headway(velocity, delta, dist2, radius, i, j, time_gap, rank):
+    """Per agent, the speed (N,) at which it closes the gap to the body in its way ahead within
+    `time_gap` (+inf where nothing is in its way): the collision-free speed model's `gap / T`. An
+    agent waits only for those of lower `rank` (N,) than its own: a total order, so that no ring of
+    agents each waiting for the next forms; one in the way of a higher-ranked agent is pushed aside
+    by the contacts."""
+    speed = np.sqrt(np.einsum("ij,ij->i", velocity, velocity))
+    u = velocity / np.maximum(speed, 1e-12)[:, None]
+    reach2 = (radius[i] + radius[j]) ** 2
+    i_first = rank[i] < rank[j]
+    cap = np.full(len(velocity), np.inf)
+    for a, along, waits in ((i, np.einsum("ij,ij->i", delta, u[i]), ~i_first), (j, -np.einsum("ij,ij->i", delta, u[j]), i_first)):
+        k = np.flatnonzero(waits & (along > 0) & (dist2 - along**2 < reach2) & (speed[a] > 0))  # the other stands in a's way
+        gap = along[k] - np.sqrt(np.maximum(reach2[k] - (dist2[k] - along[k] ** 2), 0.0))
+        np.minimum.at(cap, a[k], np.maximum(gap, 0.0) / time_gap)
+    return cap

@@ -267,7 +267,7 @@ class _Field:
         import skfmm
 
         free = clearance >= radius - grid.cell  # within a cell of the body's reach: narrow gaps stay open
-        comfort = max((reach - radius) / 2, grid.cell)
+        comfort = max(min((reach - radius) / 2, radius), grid.cell)
         speed = SLOWEST + (1 - SLOWEST) * np.sqrt(np.clip((clearance - radius) / comfort, 0.0, 1.0))  # steep at the walls: routes keep to the middle
         rows, cols = grid.locate(goal_xz[None])
         phi = np.ones(grid.shape)

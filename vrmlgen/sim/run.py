@@ -17,10 +17,11 @@ def simulate(scenario: Scenario, search=None, progress=None) -> SimResult:
     steps = max(1, int(round(scenario.world.duration / scenario.world.time_step)))
     positions = np.empty((steps + 1, sim.n, 3))
     headings = np.empty((steps + 1, sim.n))
-    positions[0], headings[0] = sim.positions, sim.headings
+    arrived = np.empty((steps + 1, sim.n), bool)
+    positions[0], headings[0], arrived[0] = sim.positions, sim.headings, sim.arrived
     for k in range(1, steps + 1):
         sim.step()
-        positions[k], headings[k] = sim.positions, sim.headings
+        positions[k], headings[k], arrived[k] = sim.positions, sim.headings, sim.arrived
         if progress is not None:
             progress(k, steps)
     times = np.round(np.arange(steps + 1) * scenario.world.time_step, 9)
@@ -29,7 +30,6 @@ def simulate(scenario: Scenario, search=None, progress=None) -> SimResult:
     track = obstacles.track(times)  # the moving obstacles' centres (T, M_dynamic, 3)
     names = tuple(a.name for a in scenario.agents)
     found = analysis.Detections(times, positions, track, obstacles, sim.radius, sim.sensor, scenario.field.contact_tolerance, names)
-    goal_radius = np.array([a.goal_radius or scenario.field.arrival_tolerance for a in scenario.agents])
     no_way = np.zeros(sim.n, bool) if sim.navigation is None else sim.navigation.unreachable
     events = found.events + analysis.pushed_events(times, positions, sim.max_speed, names, obstacles, track)
     order = {"detect_start": 0, "contact_start": 1, "pushed": 2, "contact_end": 3, "detect_end": 4}
@@ -39,6 +39,6 @@ def simulate(scenario: Scenario, search=None, progress=None) -> SimResult:
         dynamic_names=tuple(name for name, dyn in zip(obstacles.names, obstacles.dynamic) if dyn),
         obstacle_positions=track, spd_detect=found.spd, ssd_detect=found.ssd,
         events=tuple(sorted(events, key=lambda e: (e.time, e.agent, order[e.kind], e.other))),
-        metrics=analysis.agent_metrics(times, positions, positions[0], sim.goals, sim.radius, sim.sensor, goal_radius, names,
+        metrics=analysis.agent_metrics(times, positions, positions[0], sim.goals, sim.radius, sim.sensor, arrived, names,
                                        obstacles.names, found.obstacle_gaps, found.agent_gap, no_way),
     )
