@@ -13,26 +13,22 @@ import numpy as np
 
 DT = 0.01  # JuPedSim's own default iteration step (s)
 
+# model name -> JuPedSim model class, and the agent parameters that carry a body of radius r
+_MODELS = {
+    "cfsm": ("CollisionFreeSpeedModel", lambda r: {"radius": r}),
+    "avm": ("AnticipationVelocityModel", lambda r: {"radius": r}),
+    "sfm": ("SocialForceModel", lambda r: {"radius": r}),
+    "gcfm": ("GeneralizedCentrifugalForceModel", lambda r: {"a_min": r, "b_max": r, "b_min": 0.8 * r}),
+}
 
-def _agent_parameters(jps, model: str):
-    """The JuPedSim model and a factory of agent parameters (radius, desired speed, **placement)."""
-    if model == "cfsm":
-        return jps.CollisionFreeSpeedModel(), lambda r, v, **at: jps.CollisionFreeSpeedModelAgentParameters(
-            radius=r, desired_speed=v, **at
-        )
-    if model == "avm":
-        return jps.AnticipationVelocityModel(), lambda r, v, **at: jps.AnticipationVelocityModelAgentParameters(
-            radius=r, desired_speed=v, **at
-        )
-    if model == "sfm":
-        return jps.SocialForceModel(), lambda r, v, **at: jps.SocialForceModelAgentParameters(
-            radius=r, desired_speed=v, **at
-        )
-    if model == "gcfm":
-        return jps.GeneralizedCentrifugalForceModel(), lambda r, v, **at: jps.GeneralizedCentrifugalForceModelAgentParameters(
-            a_min=r, b_max=r, b_min=0.8 * r, desired_speed=v, **at
-        )
-    raise ValueError(f"unknown JuPedSim model {model!r}; expected cfsm, avm, sfm or gcfm")
+
+def _model(jps, name: str):
+    """The JuPedSim model `name`, its agent parameters class and the body's parameters of a radius."""
+    if name not in _MODELS:
+        raise ValueError(f"unknown JuPedSim model {name!r}; expected one of {', '.join(_MODELS)}")
+    cls, body = _MODELS[name]
+    seed = {"rng_seed": 0} if name == "avm" else {}
+    return getattr(jps, cls)(**seed), getattr(jps, cls + "AgentParameters"), body
 
 
 def jupedsim_run(scene, model: str = "cfsm") -> tuple[np.ndarray, np.ndarray, float]:
@@ -48,16 +44,18 @@ def jupedsim_run(scene, model: str = "cfsm") -> tuple[np.ndarray, np.ndarray, fl
     radius r and desired speed v (every other parameter, of the model and of the agents, is
     JuPedSim's default):
       "cfsm": CollisionFreeSpeedModel, agents' radius = r, desired_speed = v.
-      "avm":  AnticipationVelocityModel, agents' radius = r, desired_speed = v.
+      "avm":  AnticipationVelocityModel(rng_seed=0) (its default seed is drawn when jupedsim is
+              imported, so runs would not repeat), agents' radius = r, desired_speed = v.
       "sfm":  SocialForceModel, agents' radius = r, desired_speed = v.
       "gcfm": GeneralizedCentrifugalForceModel, agents are ellipses: a_min = b_max = r (a circle of
               radius r when standing), b_min = 0.8 r (the shoulders narrowing to 0.8 r at full
-              speed, the 0.20 / 0.25 m of Chraibi et al. 2010), a_v = 1 (default), desired_speed = v.
+              speed, the 0.20 / 0.25 m of Chraibi et al. 2010), a_v = 1 (default), desired_speed = v;
+              JuPedSim requires b_min >= 0.1 m, so r >= 0.125 m.
     Raises ValueError for any other model name.
     """
     import jupedsim as jps
 
-    jps_model, parameters = _agent_parameters(jps, model)
+    jps_model, parameters, body = _model(jps, model)
     sim = jps.Simulation(model=jps_model, geometry=scene.walkable, dt=DT)
     journeys = []
     for polygon in scene.exits:
@@ -66,8 +64,9 @@ def jupedsim_run(scene, model: str = "cfsm") -> tuple[np.ndarray, np.ndarray, fl
     person_of = {}  # JuPedSim agent id -> scene person
     for k, (start, r, v, e) in enumerate(zip(scene.starts, scene.radius, scene.speed, scene.exit_of)):
         journey, stage = journeys[e]
-        at = dict(position=(float(start[0]), float(start[1])), journey_id=journey, stage_id=stage)
-        person_of[sim.add_agent(parameters(float(r), float(v), **at))] = k
+        person = parameters(position=(float(start[0]), float(start[1])), journey_id=journey, stage_id=stage,
+                            desired_speed=float(v), **body(float(r)))
+        person_of[sim.add_agent(person)] = k
 
     per_frame = max(1, round(scene.time_step / DT))
     frames = int(np.floor(scene.duration / (per_frame * DT) + 1e-9)) + 1

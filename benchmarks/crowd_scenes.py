@@ -118,20 +118,20 @@ def corridor_density(density, length=30.0, width=4.0, seed=0, duration=40.0) -> 
                    lines={"area": ((length / 2 - 2, 0), (length / 2 + 2, width))})
 
 
-def counterflow(share, n=60, width=3.0, length=24.0, seed=0, duration=120.0) -> CrowdScene:
-    """ISO 20414's counterflow: n people in a corridor `width` x `length`; a `share` of them start at
-    the east end walking west, the rest at the west end walking east (each group in the first 8 m of
-    its end); each leaves 1 m past the far end, in the open areas at both ends."""
+def counterflow(share, n=40, width=3.0, length=24.0, seed=0, duration=120.0) -> CrowdScene:
+    """ISO 20414's counterflow: n people walk east along a corridor `width` x `length` from its west
+    end, and a counterflow of a `share` of everyone west from its east end (each group in the first
+    8 m of its end); each leaves 1 m past the far end, in the open areas at both ends."""
     from shapely.geometry import box
 
     walkable = box(-0.01, 0, length + 0.01, width).union(box(-30, -10, 0, width + 10)).union(box(length, -10, length + 30, width + 10))
     rng = np.random.default_rng(seed)
-    east = int(round(share * n))
-    west = scatter(rng, n - east, (0.3, 7.7, 0.3, width - 0.3), 2 * RADIUS + 0.05)
-    starts = west if not east else np.vstack([west, scatter(rng, east, (length - 7.7, length - 0.3, 0.3, width - 0.3), 2 * RADIUS + 0.05)])
+    west = int(round(n * share / (1 - share)))
+    east = scatter(rng, n, (0.3, 7.7, 0.3, width - 0.3), 2 * RADIUS + 0.05)
+    starts = east if not west else np.vstack([east, scatter(rng, west, (length - 7.7, length - 0.3, 0.3, width - 0.3), 2 * RADIUS + 0.05)])
     exits = [box(length + 1, -10, length + 2, width + 10), box(-2, -10, -1, width + 10)]
     beyond = [[length + 28, width / 2], [-28, width / 2]]
-    return _people(f"counterflow {share:.0%}", walkable, starts, exits, beyond, [0] * (n - east) + [1] * east, duration)
+    return _people(f"counterflow {share:.0%}", walkable, starts, exits, beyond, [0] * n + [1] * west, duration)
 
 
 def head_on(radii, clearance=0.2, length=12.0, duration=60.0) -> CrowdScene:

@@ -27,6 +27,7 @@ from .obstacles import ObstacleSet
 SKIN = 1e-6  # projections aim this far beyond contact, so a resolved step passes the strict check
 RELAX_ITERATIONS = 16  # passes at most; a pass that pushes nothing ends the relaxation
 CONTACT_PASSES = 500  # Gauss-Seidel passes over the contact constraints at most (most sub-steps converge in a few)
+REFRESH = 0.25  # s: how often each agent's way is looked at again
 STANDING = 0.1  # m/s: slower than this over a step, an agent stands
 GATHER = 0.5  # a gap below this share of the smaller radius: two people stand together
 NO_PAIRS = (np.empty(0, int), np.empty(0, int), np.empty(0), np.empty((0, 3)))  # (agent, obstacle, d, n) without obstacles
@@ -76,7 +77,8 @@ class Simulation:
         self._sides = (np.empty(0, np.int64), np.empty(0))  # the side each agent passes each obstacle in range on: keys a·M + m, sides
         self.goal_radius = np.array([a.goal_radius or fp.arrival_tolerance for a in agents], float)
         self.goal_id = np.unique(self.goals, axis=0, return_inverse=True)[1].reshape(-1)  # one id per goal point
-        self._shared_goals = len(np.unique(self.goal_id)) < self.n
+        self._shared = np.bincount(self.goal_id, minlength=self.n)[self.goal_id] > 1  # (N,) shares its goal with someone
+        self._shared_goals = bool(self._shared.any())
         gap = self.goals - self.positions
         self.arrived = np.einsum("ij,ij->i", gap, gap) <= self.goal_radius**2  # in the goal region, or standing in the crowd gathered at a shared goal
         self.time_gap = fp.time_gap
@@ -87,6 +89,7 @@ class Simulation:
         walls = self._static & np.array([o.repulsive for o in scenario.obstacles], bool)
         self.navigation = self._navigation(scenario, walls) if fp.navigation and walls.any() and self.ground.any() else None
         self._route = None if self.navigation is None else self.navigation.directions
+        self._refresh_every = max(1, round(REFRESH / self.dt))
         # the sidestep round obstacles unlocks a pure field's dead-locks; with navigation a ground
         # agent has none among the static obstacles (its way is clear or routed round them), and the
         # sidestep could only push it at a wall: it is kept for the moving obstacles the route ignores
@@ -114,7 +117,7 @@ class Simulation:
             self._substep()
         self._arrive(before)
         if self.navigation is not None:
-            self.navigation.refresh(self.positions)
+            self.navigation.refresh(self.positions, self._refresh_every)
 
     def _substep(self) -> None:
         t1 = self.t + self.h
@@ -202,7 +205,10 @@ class Simulation:
         if len(i):
             # who goes first where two are in each other's way: the one nearer its goal (then the lower index)
             rank = np.lexsort((np.arange(self.n), np.einsum("ij,ij->i", pos - self.goals, pos - self.goals))).argsort()
-            velocity = fields.clamp(velocity, np.minimum(self.max_speed, fields.headway(velocity, delta, dist2, self.radius, i, j, self.time_gap, rank)))
+            # nobody waits behind someone who has arrived at a goal of their own: they walk round
+            other_goal = self.goal_id[i] != self.goal_id[j]
+            passed = (other_goal & self.arrived[j], other_goal & self.arrived[i])
+            velocity = fields.clamp(velocity, np.minimum(self.max_speed, fields.headway(direction, velocity, delta, dist2, self.radius, i, j, self.time_gap, rank, passed)))
         walls = np.flatnonzero((d < self.radius[a] + 2 * self.cap + SKIN) & self._static[m] & active[a]) if len(a) else np.empty(0, int)
         velocity = self._contacts(velocity, delta, dist2, i, j, active, (a[walls], d[walls], normal[walls]))
         velocity[~active] = 0.0
@@ -298,12 +304,18 @@ class Simulation:
         shared goal (touching, through others of that goal, someone in the region), so that people
         sent to one point count as arrived once they stand in the crowd round it."""
         gap = self.goals - self.positions
-        region = np.einsum("ij,ij->i", gap, gap) <= self.goal_radius**2
+        left2 = np.einsum("ij,ij->i", gap, gap)
+        region = left2 <= self.goal_radius**2
         if not self._shared_goals:
             self.arrived = region
             return
         moved = self.positions - before
         standing = np.einsum("ij,ij->i", moved, moved) <= (STANDING * self.dt) ** 2
+        # of a shared goal, one standing on the goal point (it lies under its body) is at it too
+        region |= self._shared & standing & (left2 <= (self.radius + self.field.arrival_tolerance) ** 2)
+        if not region.any():
+            self.arrived = region
+            return
         may = region | self.arrived | standing  # who may count as arrived through a neighbour
         i, j, _, dist2 = self.search.pairs(self.positions, self.reach)
         gathered = (self.goal_id[i] == self.goal_id[j]) & may[i] & may[j]

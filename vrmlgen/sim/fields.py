@@ -17,6 +17,7 @@ import numpy as np
 
 BIAS = 0.2  # |lateral share of the normal| below which an obstacle counts as dead ahead
 HOLD = 0.75  # the largest share of the attraction's speed that repulsions may take back
+PASSING = 0.0  # the share of its repulsion an object the way runs alongside keeps (it grows to all as the way turns towards it)
 
 
 def repulsion_magnitude(d, reach, k):
@@ -73,7 +74,7 @@ def obstacle_field(agent, d, normal, reach, k, direction, tangential, side, radi
     if radius is not None:
         passed = (facing <= 0) | (d * d * (1 - facing * facing) >= radius * radius)
         against = np.minimum(np.einsum("pi,pi->p", force, e), 0.0)
-        force = np.where(passed[:, None], (force - against[:, None] * e) * ahead[:, None], force)
+        force = np.where(passed[:, None], (force - against[:, None] * e) * (PASSING + (1 - PASSING) * ahead)[:, None], force)
     return np.stack([np.bincount(agent, force[:, c], len(direction)) for c in range(3)], axis=-1)
 
 
@@ -111,19 +112,25 @@ def clamp(velocity, max_speed):
     return velocity * np.minimum(1.0, max_speed / np.maximum(speed, 1e-12))[:, None]
 
 
-def headway(velocity, delta, dist2, radius, i, j, time_gap, rank):
-    """Per agent, the speed (N,) at which it closes the gap to the body in its way ahead within
-    `time_gap` (+inf where nothing is in its way): the collision-free speed model's `gap / T`. An
+def headway(way, velocity, delta, dist2, radius, i, j, time_gap, rank, passed=None):
+    """Per agent, the speed (N,) at which it closes the gap to the body in its way ahead (along its
+    unit direction `way` (N, 3) to the goal) within `time_gap` (+inf where nothing is in its way):
+    the collision-free speed model's `gap / T`. An
     agent waits only for those of lower `rank` (N,) than its own: a total order, so that no ring of
     agents each waiting for the next forms; one in the way of a higher-ranked agent is pushed aside
-    by the contacts."""
-    speed = np.sqrt(np.einsum("ij,ij->i", velocity, velocity))
-    u = velocity / np.maximum(speed, 1e-12)[:, None]
+    by the contacts. Nobody waits for one coming towards it (its `velocity` against the way): the
+    two pass each other or the contacts sort them out. Where `passed` (per pair) is true for the pair's first or second agent, it
+    does not wait for the other: that one stands for good (it has arrived at a goal of its own),
+    and the agent walks round it."""
     reach2 = (radius[i] + radius[j]) ** 2
     i_first = rank[i] < rank[j]
-    cap = np.full(len(velocity), np.inf)
-    for a, along, waits in ((i, np.einsum("ij,ij->i", delta, u[i]), ~i_first), (j, -np.einsum("ij,ij->i", delta, u[j]), i_first)):
-        k = np.flatnonzero(waits & (along > 0) & (dist2 - along**2 < reach2) & (speed[a] > 0))  # the other stands in a's way
+    i_waits, j_waits = ~i_first, i_first
+    if passed is not None:
+        i_waits, j_waits = i_waits & ~passed[0], j_waits & ~passed[1]
+    cap = np.full(len(way), np.inf)
+    for a, b, along, waits in ((i, j, np.einsum("ij,ij->i", delta, way[i]), i_waits), (j, i, -np.einsum("ij,ij->i", delta, way[j]), j_waits)):
+        coming = np.einsum("ij,ij->i", velocity[b], way[a]) < 0
+        k = np.flatnonzero(waits & ~coming & (along > 0) & (dist2 - along**2 < reach2))  # the other stands in a's way
         gap = along[k] - np.sqrt(np.maximum(reach2[k] - (dist2[k] - along[k] ** 2), 0.0))
         np.minimum.at(cap, a[k], np.maximum(gap, 0.0) / time_gap)
     return cap

@@ -53,12 +53,17 @@ class Navigation:
         self._room = np.zeros(len(starts))  # (N,) how far it may stray from that way before it is measured again
         self._beyond = np.zeros(len(starts))  # (N,) and how far it may walk along it
         self._blocked_for = np.zeros(len(starts))  # (N,) how far it may move before a blocked whole way can be clear
+        self._calls = 0
         self.route(self.blocked(walkers, starts), starts)
 
-    def refresh(self, positions) -> None:
+    def refresh(self, positions, every: int = 1) -> None:
         """Route the agents within their sensor range of a wall whose way ahead, as far as the
         sensor reaches, has become blocked; let the routed ones whose straight way is clear again
-        walk it (the field is coarser than the exact repulsion that centres them in a door)."""
+        walk it (the field is coarser than the exact repulsion that centres them in a door); at
+        every `every`-th call."""
+        self._calls += 1
+        if self._calls % every:
+            return
         fresh = np.flatnonzero(self.ground & ~self.routed & ~self.unreachable)
         blocked, here = self._way(fresh, positions, self.sensor + self.radius)
         self.route(fresh[blocked & (here <= self.sensor[fresh])], positions, local=True)
@@ -259,7 +264,18 @@ class _Field:
     def __init__(self, grid: _Grid, goal_xz: np.ndarray, time: np.ndarray, reached: np.ndarray):
         self.grid, self.goal = grid, goal_xz
         self.reached = reached
-        gz, gx = np.gradient(time, grid.cell)
+        filled, (r, c) = _filled(time, reached, grid.cell)
+        gz, gx = (_walkable_slope(filled, reached, grid.cell, axis) for axis in (0, 1))
+        if reached.any() and not reached.all():
+            # off the walkable cells (a body pressed to a door post): back to the nearest walkable
+            # cell and on along the way from there, never back into the room
+            rows, cols = np.indices(reached.shape)
+            toward = np.stack([r - rows, c - cols]).astype(float)
+            toward /= np.maximum(np.hypot(*toward), 1e-12)
+            on_z, on_x = gz[r, c], gx[r, c]
+            on = np.maximum(np.hypot(on_z, on_x), 1e-12)
+            gz = np.where(reached, gz, on_z / on - toward[0])
+            gx = np.where(reached, gx, on_x / on - toward[1])
         self.gx, self.gz = gx.astype(np.float32), gz.astype(np.float32)
 
     @classmethod
@@ -267,7 +283,7 @@ class _Field:
         import skfmm
 
         free = clearance >= radius - grid.cell  # within a cell of the body's reach: narrow gaps stay open
-        comfort = max(min((reach - radius) / 2, radius), grid.cell)
+        comfort = max((reach - radius) / 2, grid.cell)
         speed = SLOWEST + (1 - SLOWEST) * np.sqrt(np.clip((clearance - radius) / comfort, 0.0, 1.0))  # steep at the walls: routes keep to the middle
         rows, cols = grid.locate(goal_xz[None])
         phi = np.ones(grid.shape)
@@ -277,7 +293,7 @@ class _Field:
         except ValueError:  # nothing to march from (the goal cell is walled in)
             time = np.ma.masked_all(grid.shape)
         reached = ~np.ma.getmaskarray(time)
-        return cls(grid, goal_xz, _filled(time, reached, grid.cell), reached)
+        return cls(grid, goal_xz, time, reached)
 
     def reaches(self, points) -> np.ndarray:
         rows, cols = self.grid.locate(points[:, [0, 2]])
@@ -292,17 +308,18 @@ class _Fields:
 
     def __init__(self):
         self.fields: list[_Field] = []
-        self._gx, self._gz, self._used = np.empty(0, np.float32), np.empty(0, np.float32), 0
+        self._values, self._used = np.empty((2, 0), np.float32), 0  # rows: dT/dx, dT/dz
         self._layout: list[tuple] = []  # per field: offset, rows, columns, x0, z0, cell, goal x, goal z
         self._table = None
 
     def add(self, field: _Field) -> int:
         """Store a field; its number."""
         size = field.gx.size
-        if self._used + size > len(self._gx):  # grow by doubling: each gradient is copied O(1) times
-            capacity = max(self._used + size, 2 * len(self._gx))
-            self._gx, self._gz = (np.concatenate([b[: self._used], np.empty(capacity - self._used, np.float32)]) for b in (self._gx, self._gz))
-        self._gx[self._used : self._used + size], self._gz[self._used : self._used + size] = field.gx.ravel(), field.gz.ravel()
+        if self._used + size > self._values.shape[1]:  # grow by doubling: each field is copied O(1) times
+            grown = np.empty((2, max(self._used + size, 2 * self._values.shape[1])), np.float32)
+            grown[:, : self._used] = self._values[:, : self._used]
+            self._values = grown
+        self._values[:, self._used : self._used + size] = field.gx.ravel(), field.gz.ravel()
         grid = field.grid
         self._layout.append((self._used, *grid.shape, grid.x0, grid.z0, grid.cell, *field.goal))
         self._used += size
@@ -322,15 +339,20 @@ class _Fields:
         r, c = (positions[:, 2] - z0) / cell, (positions[:, 0] - x0) / cell
         return (r >= 1) & (r <= rows - 2) & (c >= 1) & (c <= cols - 2)
 
-    def direction(self, which, positions, straight) -> np.ndarray:
-        """Unit horizontal -∇T of field `which[k]` at `positions[k]` (bilinear); straight within two
-        cells of the goal."""
-        offset, rows, cols, x0, z0, cell, goal_x, goal_z = self._columns(which)
+    def _sample(self, which, positions, rows_of_values):
+        """Bilinear readings of field `which[k]` at `positions[k]`, one array per row of values asked (0: dT/dx, 1: dT/dz)."""
+        offset, rows, cols, x0, z0, cell, _, _ = self._columns(which)
         r, c = (positions[:, 2] - z0) / cell, (positions[:, 0] - x0) / cell
         r0, c0 = np.clip(np.floor(r).astype(int), 0, rows - 2), np.clip(np.floor(c).astype(int), 0, cols - 2)
         fr, fc = np.clip(r - r0, 0.0, 1.0), np.clip(c - c0, 0.0, 1.0)
         at = offset + r0 * cols + c0
-        gx, gz = (_bilinear(b, at, cols, fr, fc) for b in (self._gx, self._gz))
+        return [_bilinear(self._values[k], at, cols, fr, fc) for k in rows_of_values]
+
+    def direction(self, which, positions, straight) -> np.ndarray:
+        """Unit horizontal -∇T of field `which[k]` at `positions[k]` (bilinear); straight within two
+        cells of the goal."""
+        _, _, _, _, _, cell, goal_x, goal_z = self._columns(which)
+        gx, gz = self._sample(which, positions, (0, 1))
         norm = np.hypot(gx, gz)
         near_goal = np.hypot(positions[:, 0] - goal_x, positions[:, 2] - goal_z) < 2 * cell
         use = (norm > 1e-9) & ~near_goal
@@ -339,16 +361,33 @@ class _Fields:
         return out
 
 
-def _filled(time, reached, cell) -> np.ndarray:
+def _filled(time, reached, cell):
     """Travel times with the cells the march did not reach (walls, enclosures) set uphill of their
-    nearest reached cell, so that -∇T next to a wall points away from it."""
+    nearest reached cell, so that -∇T next to a wall points away from it; and that nearest reached
+    cell's (row, column) for every cell."""
     from scipy import ndimage
 
     values = np.ma.getdata(time).astype(float)
     if reached.all() or not reached.any():
-        return np.where(reached, values, 0.0)
+        return np.where(reached, values, 0.0), np.indices(reached.shape)
     depth, (r, c) = ndimage.distance_transform_edt(~reached, return_indices=True)
-    return np.where(reached, values, values[r, c] + depth * cell)
+    return np.where(reached, values, values[r, c] + depth * cell), (r, c)
+
+
+def _walkable_slope(values, reached, cell, axis) -> np.ndarray:
+    """dT/d(axis) from the differences between reached neighbours only (one-sided beside a wall, so
+    the filled-in values of the walls do not bend the way next to them), from all neighbours where
+    no reached pair is to hand."""
+    ahead = np.diff(values, axis=axis) / cell  # between k and k + 1
+    both = np.logical_and(np.take(reached, range(reached.shape[axis] - 1), axis=axis), np.take(reached, range(1, reached.shape[axis]), axis=axis))
+    pad = [(0, 0), (0, 0)]
+    pad[axis] = (1, 0)
+    before, before_ok = np.pad(ahead, pad, mode="edge"), np.pad(both, pad)
+    pad[axis] = (0, 1)
+    after, after_ok = np.pad(ahead, pad, mode="edge"), np.pad(both, pad)
+    count = before_ok.astype(int) + after_ok
+    walkable = (np.where(before_ok, before, 0.0) + np.where(after_ok, after, 0.0)) / np.maximum(count, 1)
+    return np.where(count > 0, walkable, np.gradient(values, cell, axis=axis))
 
 
 def _bilinear(flat, at, cols, fr, fc) -> np.ndarray:
