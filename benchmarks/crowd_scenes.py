@@ -66,6 +66,21 @@ def scatter(rng, n, box, spacing, taken=np.empty((0, 2))):
     return np.array(out)
 
 
+def lattice(rng, density, box, spacing=2 * RADIUS + 0.01):
+    """Points at `density` (per m²) on a hexagonal lattice over box (xmin, xmax, ymin, ymax), each
+    moved at random by up to a quarter of the room the lattice leaves (and kept in the box), so that
+    no two come closer than `spacing` (random placement cannot fill a plane past about half its area)."""
+    side = np.sqrt(2 / (np.sqrt(3) * density))  # the hexagonal lattice of that density
+    if side < spacing:
+        raise ValueError(f"a density of {density}/m² leaves less than {spacing} m between centres")
+    rows = np.arange(box[2], box[3] + 1e-9, side * np.sqrt(3) / 2)
+    points = [(x, y) for k, y in enumerate(rows) for x in np.arange(box[0] + (k % 2) * side / 2, box[1] + 1e-9, side)]
+    jitter = (side - spacing) / 2
+    angle, length = rng.uniform(0, 2 * np.pi, len(points)), rng.uniform(0, jitter / 2, len(points))
+    moved = np.array(points) + np.stack([np.cos(angle), np.sin(angle)], axis=1) * length[:, None]
+    return np.clip(moved, (box[0], box[2]), (box[1], box[3]))
+
+
 def _people(name, walkable, starts, exits, beyond, exit_of, duration, radius=RADIUS, speed=SPEED, **keys) -> CrowdScene:
     n = len(starts)
     return CrowdScene(name, walkable, np.asarray(starts, float), np.broadcast_to(np.asarray(radius, float), (n,)).copy(),
@@ -109,12 +124,10 @@ def corridor_density(density, length=30.0, width=4.0, seed=0, duration=40.0) -> 
     walking east; speeds are measured in its middle (a 4 m stretch) while the crowd passes it."""
     from shapely.geometry import box
 
-    area = length * width
-    n = int(round(density * area))
-    starts = scatter(np.random.default_rng(seed), n, (0.25, length - 0.25, 0.25, width - 0.25), 2 * RADIUS + 0.01)
+    starts = lattice(np.random.default_rng(seed), density, (0.25, length - 0.25, 0.25, width - 0.25))
     walkable = box(0, 0, length + 60, width)
     return _people(f"RiMEA 4 at {density:g}/m²", walkable, starts, [box(length + 39, 0, length + 40, width)], [[length + 59, width / 2]],
-                   np.zeros(n), duration,
+                   np.zeros(len(starts)), duration,
                    lines={"area": ((length / 2 - 2, 0), (length / 2 + 2, width))})
 
 

@@ -99,6 +99,6 @@ def test_docs_install_the_project_never_a_namesake_from_a_registry():
         for block in BLOCK.finditer((ROOT / page).read_text(encoding="utf-8")):
             for line in block["body"].splitlines():
                 if line.startswith("pip install"):  # never a package of that name from a registry
-                    assert re.fullmatch(r"pip install ('\.\[\w+\]'|\.|pyrvo|x3d)( .*)?", line.split("#")[0].strip()), f"{page}: {line}"
+                    assert re.fullmatch(r"pip install ('\.\[\w+\]'|\.|pyrvo|x3d|jupedsim)( .*)?", line.split("#")[0].strip()), f"{page}: {line}"
     for source in (ROOT / "vrmlgen").rglob("*.py"):  # nor do the messages and help texts
         assert not re.search(r"pip install '?vrmlgen", source.read_text(encoding="utf-8")), source

@@ -191,11 +191,11 @@ class Simulation:
                 tangential = np.where(self._routed_past[a] & self._static[m], 0.0, fp.tangential)
                 push += fields.obstacle_field(a, d, normal, self.sensor[a], self.obstacles.repulsion[m], direction, tangential, side, self.radius[a])
                 # the fields bend and slow an agent but never stop it or turn it back: only bodies block
-                push = fields.keep_progress(push, direction, velocity)
+                push = fields.keep_progress(push, velocity)
         if len(i) and self.agent_k.any():
             crowd = fields.pair_field(delta, np.sqrt(dist2), self.radius, self.sensor, self.agent_k, direction, i, j, fp.tangential)
             # other people steer an agent; how fast it may go is the headway's to say
-            push += fields.keep_progress(crowd - np.einsum("ij,ij->i", crowd, direction)[:, None] * direction, direction, velocity)
+            push += fields.keep_progress(crowd - np.einsum("ij,ij->i", crowd, direction)[:, None] * direction, velocity)
         # repulsions fade over the last `slowdown_distance` so that a goal beside an object is reachable
         velocity = (velocity + push * approach[:, None]) * self.axes
         if fp.jitter:

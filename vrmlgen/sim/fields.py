@@ -96,13 +96,13 @@ def pair_field(delta, dist, radius, reach, k, direction, i, j, tangential):
     return np.stack([fx, fy, fz], axis=-1)
 
 
-def keep_progress(push, direction, attraction):
-    """The repulsion `push`, scaled down where its component against `direction` exceeds `HOLD` of
-    the attraction's speed: the field bends and slows an agent but never holds it still or turns it
+def keep_progress(push, attraction, share=HOLD):
+    """The repulsion `push`, scaled down where it exceeds `share` (default `HOLD`) of the
+    attraction's speed: the field bends and slows an agent but never holds it still or turns it
     back (scaling keeps the push's own direction, so a strong push adds no sideways swing)."""
     speed = np.sqrt(np.einsum("ij,ij->i", attraction, attraction))
     size = np.sqrt(np.einsum("ij,ij->i", push, push))
-    scale = np.minimum(1.0, HOLD * speed / np.maximum(size, 1e-12))
+    scale = np.minimum(1.0, share * speed / np.maximum(size, 1e-12))
     return push * scale[:, None]
 
 
