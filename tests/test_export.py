@@ -123,20 +123,20 @@ def test_colour_keys_switch_exactly_at_the_events(fig10, worlds):
 
 
 def test_detection_states_by_hand(fig10):
-    """The run's events: A1 detects Rock1 (SSD) 8.55-10.45 s, D1 (another agent) 14.45-15.25 s and
-    Block1 (SPD) 28.3-31.85 s; D1 sees A1 over the same 14.45-15.25 s. The states switch on the
+    """The run's events: A1 detects Rock1 (SSD) 8.55-11.15 s, D1 (another agent) 14.2-15.15 s and
+    Block1 (SPD) 28.05-31.9 s; D1 sees A1 over the same 14.2-15.15 s. The states switch on the
     frames of the events (an end's frame no longer detects)."""
     scenario, result = fig10
     events = [(e.time, e.other, e.kind) for e in result.events if e.agent == "A1" and e.kind.startswith("detect")]
-    assert events == [(8.55, "Rock1", "detect_start"), (10.45, "Rock1", "detect_end"), (14.45, "D1", "detect_start"),
-                      (15.25, "D1", "detect_end"), (28.3, "Block1", "detect_start"), (31.85, "Block1", "detect_end")]
+    assert events == [(8.55, "Rock1", "detect_start"), (11.15, "Rock1", "detect_end"), (14.2, "D1", "detect_start"),
+                      (15.15, "D1", "detect_end"), (28.05, "Block1", "detect_start"), (31.9, "Block1", "detect_end")]
     states = palette.detection_states(result)
     frame = lambda t: int(np.searchsorted(result.times, t))  # noqa: E731
-    times = (8.5, 8.55, 10.4, 10.45, 14.4, 14.45, 15.2, 15.25, 30.0)
+    times = (8.5, 8.55, 11.1, 11.15, 14.15, 14.2, 15.1, 15.15, 30.0)
     assert [int(states[frame(t), 0]) for t in times] == [palette.OWN, palette.SSD, palette.SSD, palette.OWN, palette.OWN, palette.AGENT,
                                                          palette.AGENT, palette.OWN, palette.SPD]
     d1 = [a.name for a in scenario.agents].index("D1")
-    assert [int(states[frame(t), d1]) for t in (14.4, 14.45, 15.2, 15.25)] == [palette.OWN, palette.AGENT, palette.AGENT, palette.OWN]
+    assert [int(states[frame(t), d1]) for t in (14.15, 14.2, 15.1, 15.15)] == [palette.OWN, palette.AGENT, palette.AGENT, palette.OWN]
     assert not (states == palette.AGENT)[~result.ssd_detect].any()  # seeing an agent is an SSD detection
     agent = palette.detection_colors(scenario)[2]
     assert palette.delta_e(agent, scenario.agents[d1].color) >= palette.MIN_DELTA_E  # D1 is orange: the agent colour is another

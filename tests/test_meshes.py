@@ -175,5 +175,5 @@ def test_an_agent_walks_along_a_wall_mesh_as_along_a_box(tmp_path):
     assert out_of_range.positions[:, 0, 0] == pytest.approx(1.1)  # dead straight
     assert out_of_range.metrics[0].min_clearance["obstacles"]["Wall"] == pytest.approx(1.0 - 0.3, abs=1e-3)
     in_range, as_box = walk(mesh, 2.0), walk({"type": "box", "size": [20, 2, 0.2]}, 2.0)
-    assert in_range.positions[:, 0, 0].max() < 2.2  # eased off to about the 2 m sensor range, not out of a 10 m disc
+    assert as_box.positions[:, 0, 0] == pytest.approx(1.1)  # a wall the way runs along steers none: straight on
     assert in_range.positions == pytest.approx(as_box.positions, abs=0.01)  # exactly as by the same box

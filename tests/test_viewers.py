@@ -165,7 +165,7 @@ def export_world(outdir, example: str, colors: str, ending: str) -> Path:
 
 
 # World times (s after CLOCK's start) read from the worlds in X_ITE. fig10: A1 detects Rock1 (SSD)
-# 8.55-10.45 s, A1 and D1 each other 14.45-15.25 s, A1 Block1 (SPD) 28.3-31.85 s; 75 s is 15 s
+# 8.55-11.15 s, A1 and D1 each other 14.2-15.15 s, A1 Block1 (SPD) 28.05-31.9 s; 75 s is 15 s
 # into the second loop.
 # A grid every 2 s adds position/heading checks all along the run.
 FIG10_TIMES = sorted([0.5, 7.3, 9.5, 10.1, 14.8, 21.1, 30.0, 40.0, 75.0] + [round(0.37 + 2 * k, 2) for k in range(30)])

@@ -17,7 +17,7 @@ import numpy as np
 
 BIAS = 0.2  # |lateral share of the normal| below which an obstacle counts as dead ahead
 HOLD = 0.75  # the largest share of the attraction's speed that repulsions may take back
-PASSING = 0.0  # the share of its repulsion an object the way runs alongside keeps (it grows to all as the way turns towards it)
+ALONGSIDE = 0.1  # an object the way passes by steers by the share of its repulsion the way turns towards it, beyond this cos (6 degrees)
 
 
 def repulsion_magnitude(d, reach, k):
@@ -65,7 +65,9 @@ def obstacle_field(agent, d, normal, reach, k, direction, tangential, side, radi
     value `k` (all per pair), sidestepping on the chosen `side` by the share `tangential`. With the
     body's `radius` (per pair), an object that the way ahead passes by (its nearest point farther
     than the radius from the line of the way) steers the agent but does not brake it: the part of
-    its repulsion against the way is left out, so a door's posts centre an agent without slowing it."""
+    its repulsion against the way is left out, and the rest counts as far as the way turns towards
+    the object, so a door's posts centre an agent without slowing it and a corridor's walls, which
+    the way runs along, do not push it to the middle."""
     e = direction[agent]
     facing = -np.einsum("pi,pi->p", normal, e)
     ahead = np.maximum(facing, 0.0)
@@ -74,7 +76,8 @@ def obstacle_field(agent, d, normal, reach, k, direction, tangential, side, radi
     if radius is not None:
         passed = (facing <= 0) | (d * d * (1 - facing * facing) >= radius * radius)
         against = np.minimum(np.einsum("pi,pi->p", force, e), 0.0)
-        force = np.where(passed[:, None], (force - against[:, None] * e) * (PASSING + (1 - PASSING) * ahead)[:, None], force)
+        turning = np.clip((facing - ALONGSIDE) / (1 - ALONGSIDE), 0.0, 1.0)  # a wall along the way (a corridor's) steers none
+        force = np.where(passed[:, None], (force - against[:, None] * e) * turning[:, None], force)
     return np.stack([np.bincount(agent, force[:, c], len(direction)) for c in range(3)], axis=-1)
 
 
