@@ -13,6 +13,8 @@ import math
 import numpy as np
 import pytest
 import tomli_w
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from vrmlgen import simulate
 from vrmlgen.scenario.load import from_dict
@@ -225,3 +227,22 @@ def test_the_freeze_finder_finds_an_agent_held_against_a_wall():
             "obstacles": [{"type": "wall", "name": "Across", "start": [3, 0, -6], "end": [3, 0, 6]}]}
     scenario = from_dict(data)
     assert frozen_agents(simulate(scenario), scenario) == ["Stuck"]
+
+
+@settings(max_examples=6, deadline=None, derandomize=True)
+@given(n=st.integers(8, 30), seed=st.integers(0, 10**6), walls=st.booleans())
+def test_no_random_crowd_has_an_agent_frozen_with_its_way_open(n, seed, walls):
+    # n people with starts and goals of their own scattered over a 12 m x 12 m square (goals at
+    # least two bodies apart, so that every goal can be stood on), among four pillars or none
+    rng = np.random.default_rng(seed)
+    starts, goals = scatter(rng, n, (-6, 6), (-6, 6), 0.7), scatter(rng, n, (-6, 6), (-6, 6), 1.0)
+    pillars = [{"type": "box", "name": f"B{k}", "center": [x, 1, z], "size": [1.2, 2, 1.2]} for k, (x, z) in enumerate([(-3, -3), (3, -3), (-3, 3), (3, 3)])]
+    if walls:
+        keep = [k for k in range(n) if all(max(abs(p[0] - c[0]), abs(p[1] - c[1])) > 1.3 for p in (starts[k], goals[k]) for c in ((-3, -3), (3, -3), (-3, 3), (3, 3)))]
+        starts, goals = [starts[k] for k in keep], [goals[k] for k in keep]
+    agents = [{"name": f"R{k:02d}", "start": [s[0], 0, s[1]], "goal": [g[0], 0, g[1]], "radius": 0.3, "sensor_radius": 1.0, "max_speed": 1.3}
+              for k, (s, g) in enumerate(zip(starts, goals))]
+    scenario = from_dict({"world": {"duration": 60.0}, "agents": agents, "obstacles": pillars if walls else []})
+    result = simulate(scenario)
+    assert frozen_agents(result, scenario) == []
+    assert all(m.reached for m in result.metrics), [(m.name, m.status) for m in result.metrics if not m.reached]

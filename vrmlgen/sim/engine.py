@@ -82,6 +82,7 @@ class Simulation:
         gap = self.goals - self.positions
         self.arrived = np.einsum("ij,ij->i", gap, gap) <= self.goal_radius**2  # in the goal region, or standing in the crowd gathered at a shared goal
         self.time_gap = fp.time_gap
+        self._r_max, self._v_max = float(self.radius.max(initial=0.0)), float(self.max_speed.max(initial=0.0))
         self.search = search or neighbors.for_size(self.n)
         self._any_dynamic = bool(self.obstacles.dynamic.any())
         self._static = ~self.obstacles.dynamic
@@ -203,12 +204,15 @@ class Simulation:
         velocity = fields.clamp(velocity, self.max_speed)
         velocity[~active] = 0.0
         if len(i):
-            # who goes first where two are in each other's way: the one nearer its goal (then the lower index)
-            rank = np.lexsort((np.arange(self.n), np.einsum("ij,ij->i", pos - self.goals, pos - self.goals))).argsort()
+            left = np.einsum("ij,ij->i", pos - self.goals, pos - self.goals)  # who goes first: the one nearer its goal (then the lower index)
             # nobody waits behind someone who has arrived at a goal of their own: they walk round
             other_goal = self.goal_id[i] != self.goal_id[j]
             passed = (other_goal & self.arrived[j], other_goal & self.arrived[i])
-            velocity = fields.clamp(velocity, np.minimum(self.max_speed, fields.headway(direction, velocity, delta, dist2, self.radius, i, j, self.time_gap, rank, passed)))
+            # only a body nearer than this can hold an agent below its full speed
+            slows = np.flatnonzero(dist2 < (2 * self._r_max + self._v_max * self.time_gap) ** 2)
+            cap = fields.headway(direction, velocity, delta[slows], dist2[slows], self.radius, i[slows], j[slows], self.time_gap, left,
+                                 (passed[0][slows], passed[1][slows]))
+            velocity = fields.clamp(velocity, np.minimum(self.max_speed, cap))
         walls = np.flatnonzero((d < self.radius[a] + 2 * self.cap + SKIN) & self._static[m] & active[a]) if len(a) else np.empty(0, int)
         velocity = self._contacts(velocity, delta, dist2, i, j, active, (a[walls], d[walls], normal[walls]))
         velocity[~active] = 0.0

@@ -115,18 +115,18 @@ def clamp(velocity, max_speed):
     return velocity * np.minimum(1.0, max_speed / np.maximum(speed, 1e-12))[:, None]
 
 
-def headway(way, velocity, delta, dist2, radius, i, j, time_gap, rank, passed=None):
+def headway(way, velocity, delta, dist2, radius, i, j, time_gap, left, passed=None):
     """Per agent, the speed (N,) at which it closes the gap to the body in its way ahead (along its
     unit direction `way` (N, 3) to the goal) within `time_gap` (+inf where nothing is in its way):
-    the collision-free speed model's `gap / T`. An
-    agent waits only for those of lower `rank` (N,) than its own: a total order, so that no ring of
-    agents each waiting for the next forms; one in the way of a higher-ranked agent is pushed aside
-    by the contacts. Nobody waits for one coming towards it (its `velocity` against the way): the
-    two pass each other or the contacts sort them out. Where `passed` (per pair) is true for the pair's first or second agent, it
-    does not wait for the other: that one stands for good (it has arrived at a goal of its own),
-    and the agent walks round it."""
+    the collision-free speed model's `gap / T`. An agent waits only for those with less `left`
+    (N,) to go than itself (ties: the lower index first): a total order, so that no ring of agents
+    each waiting for the next forms; one in the way of an agent that goes first is pushed aside by
+    the contacts. Nobody waits for one coming towards it (its `velocity` against the way): the two
+    pass each other or the contacts sort them out. Where `passed` (per pair) is true for the
+    pair's first or second agent, it does not wait for the other: that one stands for good (it has
+    arrived at a goal of its own), and the agent walks round it."""
     reach2 = (radius[i] + radius[j]) ** 2
-    i_first = rank[i] < rank[j]
+    i_first = (left[i] < left[j]) | ((left[i] == left[j]) & (i < j))
     i_waits, j_waits = ~i_first, i_first
     if passed is not None:
         i_waits, j_waits = i_waits & ~passed[0], j_waits & ~passed[1]
