@@ -1,16 +1,17 @@
-"""The engine: attraction along the way (straight, or routed round walls), repulsive fields, then a
-step that never lets bodies overlap or outrun their speed.
+"""The engine: attraction along the way (straight, or routed round walls), bent by the repulsive
+fields and held to the gap ahead, then a step that never lets bodies overlap or outrun their speed.
 
 Ground agents move in the x-z plane at their start height; free agents in 3D. Each sub-step
-(1) pushes agents out of dynamic obstacles that moved into them, (2) computes the velocity
-`attraction + Σ repulsion` (the obstacles' share never holding an agent still), takes the closing
-speed off touching pairs (queues at shared goals) and clamps it to the maximum speed, (3) proposes
-the step and relaxes it against obstacles and other agents (Jacobi projections, each pass ending
-with the speed limit; agents pushed by a moving obstacle push on) and (4) checks it with SPD/SSD:
-an agent whose step would still penetrate a static obstacle or another agent keeps its previous
-position, repeated until none does. Previous positions were valid, so no such overlap can appear.
-Only a moving obstacle that pins an agent against something can overlap it, and that contact is
-recorded.
+(1) pushes agents out of dynamic obstacles that moved into them, (2) computes the velocity: the
+attraction bent by the repulsions (which never hold an agent still; other people only steer),
+clamped to the maximum speed and to the headway (`gap / time_gap` to the body in the way), then
+made collision-free by speculative contact constraints (`kernels.speculative_contacts`), (3)
+proposes the step and relaxes it against obstacles and other agents (Jacobi projections, each pass
+ending with the speed limit; agents pushed by a moving obstacle push on) and (4) checks it with
+SPD/SSD: an agent whose step would still penetrate a static obstacle or another agent takes half of
+it, then less, and at last none, until none does. Previous positions were valid, so no such overlap
+can appear. Only a moving obstacle that pins an agent against something can overlap it, and that
+contact is recorded. Each step ends with the arrivals and, now and then, the routes brought up to date.
 """
 
 from __future__ import annotations
