@@ -289,7 +289,7 @@ class Simulation:
             return velocity
         a, b = i[near], j[near]
         u = delta[near] / np.maximum(dist[near], 1e-12)[:, None]  # from a towards b
-        share = movable[a] / np.maximum(movable[a].astype(float) + movable[b], 1.0)
+        share = self._shares(movable, a, b)[0]
         out = velocity.copy()
         kernels.speculative_contacts(
             out, np.concatenate([a, w_agent]).astype(np.int64), np.concatenate([b, np.full(len(w_agent), -1)]).astype(np.int64),
