@@ -135,7 +135,7 @@ def agent_metrics(times, positions, starts, goals, radius, sensor, within, names
     clearance), and how each run ended (`STATUSES`); `within` (T, N) says who had arrived when."""
     final = positions[-1]
     steps = _lengths(positions[1:] - positions[:-1])
-    left = _lengths(positions[-1:] - goals[None])
+    left = _lengths(final - goals)
     status = end_status(times, positions, radius, sensor, within[-1], no_way)
     v = final - starts
     v_norm = np.sqrt(np.einsum("ij,ij->i", v, v))
@@ -144,7 +144,7 @@ def agent_metrics(times, positions, starts, goals, radius, sensor, within, names
     entered = np.where(outside.any(axis=0), len(times) - np.argmax(outside[::-1], axis=0), 0)  # the final stretch in the goal region
     path = np.ascontiguousarray(steps.T).sum(axis=1)
     rows = zip(names, radius.tolist(), *map(_vectors, (starts, goals, final, v, unit)), _numbers(v_norm), _numbers(path),
-               times[np.minimum(entered, len(times) - 1)].tolist(), within[-1].tolist(), _numbers(left[-1]), obstacle_gaps, agent_gap.tolist(), status)
+               times[np.minimum(entered, len(times) - 1)].tolist(), within[-1].tolist(), _numbers(left), obstacle_gaps, agent_gap.tolist(), status)
     return tuple(
         AgentMetrics(name=name, radius=r, start=start, goal=goal, final=end, V=vector, V_norm=norm, unit=direction, path_length=length,
                      arrival_time=arrival if reached else None, reached=reached, status=state, final_distance=distance,

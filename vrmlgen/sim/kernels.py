@@ -15,8 +15,7 @@ def speculative_contacts(velocity, a, b, normal, room, share_a, max_speed, passe
     (1: it moves; 0: it stands) each update is an orthogonal projection onto a convex set, all of
     which hold v = 0, so the passes converge to velocities that meet every constraint. Distances
     between convex bodies are convex in their offset, so a velocity that meets every linearised
-    constraint keeps the bodies apart. Returns the largest excess left after the last pass."""
-    worst = 0.0
+    constraint keeps the bodies apart. Stops early once no pass finds an excess."""
     for _ in range(passes):
         worst = 0.0
         for k in range(len(a)):
@@ -42,7 +41,6 @@ def speculative_contacts(velocity, a, b, normal, room, share_a, max_speed, passe
                 _cap(velocity, j, max_speed[j])
         if worst <= 1e-9:
             break
-    return worst
 
 
 @njit(cache=True, inline="always")

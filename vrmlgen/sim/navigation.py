@@ -308,18 +308,17 @@ class _Fields:
 
     def __init__(self):
         self.fields: list[_Field] = []
-        self._values, self._used = np.empty((2, 0), np.float32), 0  # rows: dT/dx, dT/dz
+        self._gx, self._gz, self._used = np.empty(0, np.float32), np.empty(0, np.float32), 0
         self._layout: list[tuple] = []  # per field: offset, rows, columns, x0, z0, cell, goal x, goal z
         self._table = None
 
     def add(self, field: _Field) -> int:
         """Store a field; its number."""
         size = field.gx.size
-        if self._used + size > self._values.shape[1]:  # grow by doubling: each field is copied O(1) times
-            grown = np.empty((2, max(self._used + size, 2 * self._values.shape[1])), np.float32)
-            grown[:, : self._used] = self._values[:, : self._used]
-            self._values = grown
-        self._values[:, self._used : self._used + size] = field.gx.ravel(), field.gz.ravel()
+        if self._used + size > len(self._gx):  # grow by doubling: each gradient is copied O(1) times
+            capacity = max(self._used + size, 2 * len(self._gx))
+            self._gx, self._gz = (np.concatenate([b[: self._used], np.empty(capacity - self._used, np.float32)]) for b in (self._gx, self._gz))
+        self._gx[self._used : self._used + size], self._gz[self._used : self._used + size] = field.gx.ravel(), field.gz.ravel()
         grid = field.grid
         self._layout.append((self._used, *grid.shape, grid.x0, grid.z0, grid.cell, *field.goal))
         self._used += size
@@ -339,20 +338,15 @@ class _Fields:
         r, c = (positions[:, 2] - z0) / cell, (positions[:, 0] - x0) / cell
         return (r >= 1) & (r <= rows - 2) & (c >= 1) & (c <= cols - 2)
 
-    def _sample(self, which, positions, rows_of_values):
-        """Bilinear readings of field `which[k]` at `positions[k]`, one array per row of values asked (0: dT/dx, 1: dT/dz)."""
-        offset, rows, cols, x0, z0, cell, _, _ = self._columns(which)
+    def direction(self, which, positions, straight) -> np.ndarray:
+        """Unit horizontal -∇T of field `which[k]` at `positions[k]` (bilinear); straight within two
+        cells of the goal."""
+        offset, rows, cols, x0, z0, cell, goal_x, goal_z = self._columns(which)
         r, c = (positions[:, 2] - z0) / cell, (positions[:, 0] - x0) / cell
         r0, c0 = np.clip(np.floor(r).astype(int), 0, rows - 2), np.clip(np.floor(c).astype(int), 0, cols - 2)
         fr, fc = np.clip(r - r0, 0.0, 1.0), np.clip(c - c0, 0.0, 1.0)
         at = offset + r0 * cols + c0
-        return [_bilinear(self._values[k], at, cols, fr, fc) for k in rows_of_values]
-
-    def direction(self, which, positions, straight) -> np.ndarray:
-        """Unit horizontal -∇T of field `which[k]` at `positions[k]` (bilinear); straight within two
-        cells of the goal."""
-        _, _, _, _, _, cell, goal_x, goal_z = self._columns(which)
-        gx, gz = self._sample(which, positions, (0, 1))
+        gx, gz = (_bilinear(b, at, cols, fr, fc) for b in (self._gx, self._gz))
         norm = np.hypot(gx, gz)
         near_goal = np.hypot(positions[:, 0] - goal_x, positions[:, 2] - goal_z) < 2 * cell
         use = (norm > 1e-9) & ~near_goal
