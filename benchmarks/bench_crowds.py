@@ -78,6 +78,9 @@ def run(job):
     if "area" in scene.lines:
         density, speed = measure.speeds_in(times, xy, scene.lines["area"], FD_WINDOW)
         row.update(density=density, speed=speed, weidmann=float(scenes.weidmann(density)))
+    if "corridor" in scene.lines:
+        lanes, mixed = measure.lane_order(times, xy, scene.exit_of, scene.lines["corridor"])
+        row.update(lanes=lanes, lanes_mixed=mixed)
     return row
 
 
@@ -86,6 +89,7 @@ def table(rows) -> str:
     columns = [("scene", "scene", "{}"), ("peer", "peer", "{}"), ("out", "out", "{}"), ("people", "of", "{}"), ("last_out", "last out (s)", "{:.1f}"),
                ("mean_travel", "mean travel (s)", "{:.1f}"), ("specific_flow", "J_s (1/(m·s))", "{:.2f}"), ("longest_gap", "longest door gap (s)", "{:.2f}"),
                ("density", "density (1/m²)", "{:.2f}"), ("speed", "speed (m/s)", "{:.2f}"), ("weidmann", "Weidmann (m/s)", "{:.2f}"),
+               ("lanes", "lanes Φ", "{:.2f}"), ("lanes_mixed", "Φ if mixed", "{:.2f}"),
                ("overlap", "overlap (m)", "{:.3f}"), ("in_wall", "into wall (m)", "{:.3f}"), ("stalled", "stood > 10 s", "{}"),
                ("wall_per_sim_s", "wall s / sim s", "{:.3f}")]
     used = [c for c in columns if any(r.get(c[0]) is not None for r in rows)]

@@ -88,6 +88,33 @@ def speeds_in(times, xy, area, window):
     return (float(np.mean(density)), float(np.mean(speed))) if density else (np.nan, np.nan)
 
 
+def lane_order(times, xy, group, area, lane=2 * 0.2, reach=3.0, seed=0):
+    """How far a bidirectional flow has formed lanes, as Rex and Löwen (2007) measure it: for each
+    person in the corridor `area` ((x0, y0), (x1, y1), along x) with others in its lane (within
+    `lane` across the corridor and `reach` along it), `((same - opposite) / (same + opposite))²` of
+    their walking directions (`group`), the mean over people and frames with both directions in the
+    corridor; 1 is perfect lanes. Beside it the same with the directions shuffled among the same
+    positions: what no lanes at all give."""
+    (x0, y0), (x1, y1) = area
+    rng = np.random.default_rng(seed)
+    group = np.asarray(group)
+    ordered, mixed = [], []
+    for p in xy[::10]:
+        inside = np.flatnonzero((p[:, 0] >= x0) & (p[:, 0] <= x1) & (p[:, 1] >= y0) & (p[:, 1] <= y1))
+        g = group[inside]
+        if len(np.unique(g)) < 2:
+            continue
+        q = p[inside]
+        near = (np.abs(q[:, None, 1] - q[None, :, 1]) < lane) & (np.abs(q[:, None, 0] - q[None, :, 0]) < reach)
+        np.fill_diagonal(near, False)
+        for labels, out in ((g, ordered), (rng.permutation(g), mixed)):
+            same = (near & (labels[:, None] == labels[None, :])).sum(axis=1)
+            total = near.sum(axis=1)
+            has = total > 0
+            out.extend((((2 * same - total)[has] / total[has]) ** 2).tolist())
+    return (float(np.mean(ordered)), float(np.mean(mixed))) if ordered else (np.nan, np.nan)
+
+
 def stalled(times, xy, arrived_at, still=0.05, longest=10.0) -> int:
     """How many people stood (moved less than `still` m) for longer than `longest` s before they left."""
     step = max(1, int(round(longest / (times[1] - times[0]))))

@@ -144,7 +144,8 @@ def counterflow(share, n=40, width=3.0, length=24.0, seed=0, duration=120.0) -> 
     starts = east if not west else np.vstack([east, scatter(rng, west, (length - 7.7, length - 0.3, 0.3, width - 0.3), 2 * RADIUS + 0.05)])
     exits = [box(length + 1, -10, length + 2, width + 10), box(-2, -10, -1, width + 10)]
     beyond = [[length + 28, width / 2], [-28, width / 2]]
-    return _people(f"counterflow {share:.0%}", walkable, starts, exits, beyond, [0] * n + [1] * west, duration)
+    return _people(f"counterflow {share:.0%}", walkable, starts, exits, beyond, [0] * n + [1] * west, duration,
+                   lines={"corridor": ((0.0, 0.0), (length, width))})
 
 
 def head_on(radii, clearance=0.2, length=12.0, duration=60.0) -> CrowdScene:

@@ -174,13 +174,34 @@ def counterflow(share):
     return {"world": {"duration": 120.0}, "agents": agents, "obstacles": walls_round((-8.0, 32.0, 0.0, 3.0))}
 
 
-def test_counterflow_everyone_arrives_and_travel_time_grows_with_the_share():
+def lane_order(positions, east, lane=0.4, reach=3.0):
+    """Rex and Löwen's lane order: over the people in the corridor (x 0..24) with others in their
+    lane (within `lane` across, `reach` along), the mean of ((same - opposite) / all)² of their
+    directions (`east`, per person), every 10th frame with both directions in the corridor."""
+    values = []
+    for p in positions[::10]:
+        inside = np.flatnonzero((p[:, 0] > 0) & (p[:, 0] < 24))
+        if len(set(east[inside])) < 2:
+            continue
+        x, z, g = p[inside, 0], p[inside, 2], east[inside]
+        near = (np.abs(z[:, None] - z[None, :]) < lane) & (np.abs(x[:, None] - x[None, :]) < reach)
+        np.fill_diagonal(near, False)
+        same, total = (near & (g[:, None] == g[None, :])).sum(1), near.sum(1)
+        values += list(((2 * same - total)[total > 0] / total[total > 0]) ** 2)
+    return float(np.mean(values))
+
+
+def test_counterflow_everyone_arrives_lanes_form_and_travel_time_grows_with_the_share():
     travel = {}
     for share in (0.0, 0.3, 0.5):
         result = simulate(from_dict(counterflow(share)))
         assert all(m.reached for m in result.metrics)
         travel[share] = np.mean([m.arrival_time for m in result.metrics if m.name.startswith("E")])
         assert smallest_gap(result.positions, 0.2) > -1e-6
+        if share:
+            east = np.array([m.name.startswith("E") for m in result.metrics])
+            mixed = lane_order(result.positions, np.random.default_rng(0).permutation(east))  # the same places, no lanes
+            assert lane_order(result.positions, east) > max(0.75, mixed + 0.3)
     assert travel[0.0] < travel[0.3] < travel[0.5]
 
 

@@ -22,7 +22,7 @@ _MISSING = dataclasses.MISSING
 NUMBER_LIMIT = 1e6  # no number of a file may be larger in magnitude (1000 km, 11.6 days, 1e6 m/s ...)
 MIN_LENGTH = 1e-3  # the smallest size, radius or distance: every file writes lengths to 0.1 mm
 MIN_TIME_STEP = 1e-3
-TIME_GAP = 0.6
+TIME_GAP = 0.75
 
 
 def spec(default=_MISSING, *, doc: str, unit: str = "", gt=None, ge=None, le=None):

@@ -194,30 +194,39 @@ class Simulation:
                 push += fields.obstacle_field(a, d, normal, self.sensor[a], self.obstacles.repulsion[m], direction, tangential, side, self.radius[a])
                 # the fields bend and slow an agent but never stop it or turn it back: only bodies block
                 push = fields.keep_progress(push, velocity)
+        cap = self._headway(pos, direction, velocity, i, j, delta, dist2) if len(i) else None
         if len(i) and self.agent_k.any():
-            crowd = fields.pair_field(delta, np.sqrt(dist2), self.radius, self.sensor, self.agent_k, direction, i, j, fp.tangential)
-            # other people steer an agent; how fast it may go is the headway's to say
-            push += fields.keep_progress(crowd - np.einsum("ij,ij->i", crowd, direction)[:, None] * direction, velocity)
+            # no sidestep round a crowd gathered at one's own goal: one joins it instead of circling it
+            joining = (self.goal_id[i] == self.goal_id[j]) & (self.arrived[i] | self.arrived[j])
+            crowd = fields.pair_field(delta, np.sqrt(dist2), self.radius, self.sensor, self.agent_k, direction, i, j,
+                                      np.where(joining, 0.0, fp.tangential))
+            # other people steer an agent, no faster sideways than the headway lets it walk on (one
+            # held in a queue keeps its place in it); how fast it may go is the headway's to say
+            push += fields.keep_progress(crowd - np.einsum("ij,ij->i", crowd, direction)[:, None] * direction, fields.clamp(velocity, cap))
         # repulsions fade over the last `slowdown_distance` so that a goal beside an object is reachable
         velocity = (velocity + push * approach[:, None]) * self.axes
         if fp.jitter:
             velocity = velocity + self.rng.normal(0.0, fp.jitter, (self.n, 3)) * (1.0, 0.0, 1.0)
         velocity = fields.clamp(velocity, self.max_speed)
         velocity[~active] = 0.0
-        if len(i):
-            left = np.einsum("ij,ij->i", pos - self.goals, pos - self.goals)  # who goes first: the one nearer its goal (then the lower index)
-            # nobody waits behind someone who has arrived at a goal of their own: they walk round
-            other_goal = self.goal_id[i] != self.goal_id[j]
-            passed = (other_goal & self.arrived[j], other_goal & self.arrived[i])
-            # only a body nearer than this can hold an agent below its full speed
-            slows = np.flatnonzero(dist2 < (2 * self._r_max + self._v_max * self.time_gap) ** 2)
-            cap = fields.headway(direction, velocity, delta[slows], dist2[slows], self.radius, i[slows], j[slows], self.time_gap, left,
-                                 (passed[0][slows], passed[1][slows]))
-            velocity = fields.clamp(velocity, np.minimum(self.max_speed, cap))
+        if cap is not None:
+            velocity = fields.clamp(velocity, cap)
         walls = np.flatnonzero((d < self.radius[a] + 2 * self.cap + SKIN) & self._static[m] & active[a]) if len(a) else np.empty(0, int)
         velocity = self._contacts(velocity, delta, dist2, i, j, active, (a[walls], d[walls], normal[walls]))
         velocity[~active] = 0.0
         return velocity
+
+    def _headway(self, pos, direction, velocity, i, j, delta, dist2) -> np.ndarray:
+        """Each agent's speed limit (N,): its maximum speed, or less where the body in its way
+        (`fields.headway`) is nearer than the time gap lets it walk at that speed."""
+        left = np.einsum("ij,ij->i", pos - self.goals, pos - self.goals)  # who goes first: the one nearer its goal (then the lower index)
+        # nobody waits behind someone who has arrived: they walk round (or join the crowd at a shared goal)
+        passed = (self.arrived[j], self.arrived[i])
+        # only a body nearer than this can hold an agent below its full speed
+        slows = np.flatnonzero(dist2 < (2 * self._r_max + self._v_max * self.time_gap) ** 2)
+        cap = fields.headway(direction, velocity, delta[slows], dist2[slows], self.radius, i[slows], j[slows], self.time_gap, left,
+                             (passed[0][slows], passed[1][slows]))
+        return np.minimum(self.max_speed, cap)
 
     def _relax(self, pos, new, centers, active, touch, i, j, target) -> np.ndarray:
         """Jacobi projections of the proposed step against obstacles (the pairs `touch`), agents and
@@ -299,8 +308,13 @@ class Simulation:
         return out if self._level else out * self.axes
 
     def _shares(self, active, i, j):
-        """How much of a pair's separation each agent takes: none for one that may not move."""
+        """How much of a pair's separation each agent takes: none for one that may not move, nor for
+        one that has arrived against one still coming (the newcomer walks round it, so that a crowd
+        gathered at its goal grows at its edge and does not churn)."""
         move_i, move_j = active[i].astype(float), active[j].astype(float)
+        arrived_i, arrived_j = self.arrived[i], self.arrived[j]
+        move_i[arrived_i & ~arrived_j & active[j]] = 0.0
+        move_j[arrived_j & ~arrived_i & active[i]] = 0.0
         total = np.maximum(move_i + move_j, 1.0)
         return move_i / total, move_j / total
 
@@ -316,8 +330,9 @@ class Simulation:
             return
         moved = self.positions - before
         standing = np.einsum("ij,ij->i", moved, moved) <= (STANDING * self.dt) ** 2
-        # of a shared goal, one standing on the goal point (it lies under its body) is at it too
-        region |= self._shared & standing & (left2 <= (self.radius + self.field.arrival_tolerance) ** 2)
+        # of a shared goal, one on the goal point or beside it (the point within GATHER of its
+        # radius from its body: a ring of people round it that nobody can enter) is at it too
+        region |= self._shared & (left2 <= ((1 + GATHER) * self.radius + self.field.arrival_tolerance) ** 2)
         if not region.any():
             self.arrived = region
             return

@@ -18,6 +18,7 @@ import numpy as np
 BIAS = 0.2  # |lateral share of the normal| below which an obstacle counts as dead ahead
 HOLD = 0.75  # the largest share of the attraction's speed that repulsions may take back
 ALONGSIDE = 0.1  # an object the way passes by steers by the share of its repulsion the way turns towards it, beyond this cos (6 degrees)
+IN_WAY = 0.8  # a body stands in an agent's way when its line passes closer than this share of their two radii (people walk staggered)
 
 
 def repulsion_magnitude(d, reach, k):
@@ -118,7 +119,10 @@ def clamp(velocity, max_speed):
 def headway(way, velocity, delta, dist2, radius, i, j, time_gap, left, passed=None):
     """Per agent, the speed (N,) at which it closes the gap to the body in its way ahead (along its
     unit direction `way` (N, 3) to the goal) within `time_gap` (+inf where nothing is in its way):
-    the collision-free speed model's `gap / T`. An agent waits only for those with less `left`
+    the collision-free speed model's `gap / T`. A body counts as in the way when the line passes
+    it closer than `IN_WAY` of the two radii: one offset by more is passed with a slight sidestep
+    that the contacts let slide, so that a crowd walks staggered (the zipper of a bottleneck)
+    rather than in single file. An agent waits only for those with less `left`
     (N,) to go than itself (ties: the lower index first): a total order, so that no ring of agents
     each waiting for the next forms; one in the way of an agent that goes first is pushed aside by
     the contacts. Nobody waits for one coming towards it (its `velocity` against the way): the two
@@ -133,7 +137,7 @@ def headway(way, velocity, delta, dist2, radius, i, j, time_gap, left, passed=No
     cap = np.full(len(way), np.inf)
     for a, b, along, waits in ((i, j, np.einsum("ij,ij->i", delta, way[i]), i_waits), (j, i, -np.einsum("ij,ij->i", delta, way[j]), j_waits)):
         coming = np.einsum("ij,ij->i", velocity[b], way[a]) < 0
-        k = np.flatnonzero(waits & ~coming & (along > 0) & (dist2 - along**2 < reach2))  # the other stands in a's way
+        k = np.flatnonzero(waits & ~coming & (along > 0) & (dist2 - along**2 < IN_WAY**2 * reach2))  # the other stands in a's way
         gap = along[k] - np.sqrt(np.maximum(reach2[k] - (dist2[k] - along[k] ** 2), 0.0))
         np.minimum.at(cap, a[k], np.maximum(gap, 0.0) / time_gap)
     return cap
