@@ -17,7 +17,9 @@ from vrmlgen.markers import dictionaries
 from vrmlgen.markers.board import Board
 from vrmlgen.markers.calibration import MIN_VIEWS, calibrate
 from vrmlgen.markers.camera import Camera
-from vrmlgen.markers.detection import detect, find_markers, object_points, solve_pose
+from vrmlgen.markers.detection import detect
+from vrmlgen.markers.finding import find_markers
+from vrmlgen.markers.pose import object_points, solve_pose
 from vrmlgen.markers.pipeline import bake_photo
 from vrmlgen.world.model import Node, World
 
@@ -75,7 +77,7 @@ def test_without_a_dictionary_each_common_family_is_found_and_named_never_anothe
         assert sorted((f.dictionary, f.marker_id) for f in found) == [(family, int(a)), (family, int(b))]
         assert pose_errors(next(f for f in found if f.marker_id == a), R1, t1)[0] <= 5.0
         assert [f.marker_id for f in detect(image, CAMERA, SIZE, dictionary=family)] == sorted([int(a), int(b)])
-        assert all(find_markers(image, other) == [] for other in dictionaries.COMMON if other != family)  # pinned: none
+        assert all(find_markers(image, other).markers == [] for other in dictionaries.COMMON if other != family)  # pinned: none
 
 
 def test_lens_distortion_is_removed_before_the_pose():
@@ -98,7 +100,7 @@ def test_ambiguous_view_follows_the_previous_frame():
     assert len(rvecs) == 2 and max(errors.ravel()) < 2 * max(min(errors.ravel()), 0.05), "the view must be ambiguous"
     solutions = [cv2.Rodrigues(r)[0] for r in rvecs]
     for previous in solutions:
-        chosen, *_ = solve_pose(corners, CAMERA, SIZE, previous)
+        chosen = solve_pose(corners, CAMERA, SIZE, previous).rotation
         other = next(s for s in solutions if s is not previous)
         assert S.rotation_error_deg(chosen, previous) < S.rotation_error_deg(chosen, other) / 3, "refined near the previous one"
     assert S.rotation_error_deg(solutions[0], solutions[1]) > 2, "the two solutions differ"

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from lxml import etree
 
-from vrmlgen.markers.detection import find_markers
+from vrmlgen.markers.finding import find_markers
 from vrmlgen.markers.presets import PRESETS
 
 from . import markers_synth as S
@@ -64,7 +64,7 @@ def test_detect_names_the_family_it_found_and_the_ones_it_tried(setup, tmp_path)
     photo = tmp_path / "six.png"
     cv2.imwrite(str(photo), S.render([S.marker(117, 0.1, R, t, dictionary=cv2.aruco.DICT_6X6_250)], K))
     done = run_cli("marker", "detect", photo, "--camera", camera, "--size", 0.1)
-    assert done.returncode == 0 and done.stdout.startswith(f"{photo}: id 117 (DICT_6X6_250) t=({t[0]:.4f}, "), done.stdout
+    assert done.returncode == 0 and done.stdout.startswith(f"{photo}: DICT_6X6_250 id 117 t=({t[0]:.4f}, "), done.stdout
     pinned = run_cli("marker", "detect", photo, "--camera", camera, "--size", 0.1, "--dictionary", "4x4_50")
     assert_refused(pinned, "no marker of DICT_4X4_50 found")
     empty = tmp_path / "empty.png"
@@ -78,7 +78,7 @@ def test_bake_writes_the_anchored_world(setup, tmp_path):
     out = tmp_path / "out"
     done = run_cli("marker", "bake", EXAMPLES / "spd_demo.toml", "--photo", photo, "--camera", camera, "--size", 0.1, "--out", out)
     assert done.returncode == 0, done.stderr
-    assert "marker 1" in done.stdout, "spd_demo.toml anchors on the SPD preset's marker when several are seen"
+    assert "marker DICT_4X4_50 id 1 at" in done.stdout, "spd_demo.toml anchors on the SPD preset's marker when several are seen"
     stem = "spd_demo"  # the scenario's name
     assert files_in(out) == sorted(f"{stem}{e}" for e in (".anchor.json", ".backdrop.png", ".html", ".wrl", ".x3d"))
     assert xsd_errors(out / f"{stem}.x3d") == [] and castle_messages(out / f"{stem}.wrl") == (0, "")
@@ -109,7 +109,7 @@ def test_generated_markers_read_back(tmp_path):
     assert done.returncode == 0, done.stderr
     for name, p in PRESETS.items():
         image = cv2.imread(str(tmp_path / f"{name}.png"))
-        assert [(d, i) for d, i, _ in find_markers(image)] == [(p.dictionary, p.marker_id)]
+        assert [(d, i) for d, i, _ in find_markers(image).markers] == [(p.dictionary, p.marker_id)]
         svg = etree.parse(str(tmp_path / f"{name}.svg")).getroot()
         assert svg.get("width") == f"{50 + 2 * 2 * 50 / 6 :.4f}mm"  # 50 mm marker, quiet zone of two of its six cells
         assert any(e in (svg.findtext("{*}text") or "") for e in p.examples)
@@ -191,9 +191,9 @@ def test_bad_input_is_refused_cleanly(setup, tmp_path, case):
     elif case == "no-marker":
         empty = tmp_path / "empty.png"
         cv2.imwrite(str(empty), S.background((1280, 720)))
-        done, words = run_cli(*bake, "--photo", empty), (str(empty), "no marker found")
+        done, words = run_cli(*bake, "--photo", empty), (str(empty), "marker DICT_4X4_50 id 2 (the scenario's preset ssd", "no marker of DICT_4X4_50 found")
     elif case == "absent-id":
-        done, words = run_cli(*bake, "--photo", photo, "--marker", 4), ("marker 4 not found", "found 1, 9")
+        done, words = run_cli(*bake, "--photo", photo, "--marker", 4), ("marker id 4 not found", "found DICT_4X4_50 id 1, DICT_4X4_50 id 9")
     elif case == "no-camera":
         bake[bake.index(camera)] = tmp_path / "missing.json"
         done, words = run_cli(*bake, "--photo", photo), ("missing.json", "cannot read the camera file")

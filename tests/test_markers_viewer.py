@@ -18,7 +18,7 @@ import pytest
 
 from vrmlgen.atomic import write_files
 from vrmlgen.markers.camera import Camera
-from vrmlgen.markers.detection import find_markers
+from vrmlgen.markers.finding import find_markers
 from vrmlgen.markers.pipeline import bake_photo
 from vrmlgen.world.model import Node, World
 
@@ -77,7 +77,7 @@ def test_scene_origin_is_drawn_on_the_marker_centre(tmp_path, form):
     assert 50 < magenta.sum() < 2000, f"the origin sphere covers {magenta.sum()} pixels"
     ys, xs = np.nonzero(magenta)
     origin = np.array([xs.mean(), ys.mean()])
-    found = find_markers(backdrop)
+    found = find_markers(backdrop).markers
     assert [(d, i) for d, i, _ in found] == [("DICT_4X4_50", 2)], "the backdrop shows the photo's marker"
     centre = diagonal_centre(found[0][2])
     assert np.linalg.norm(origin - centre) < 2.0, f"origin drawn at {origin.round(2)}, marker centre at {centre.round(2)}"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 from ..errors import MarkerError
@@ -88,10 +89,12 @@ def _board_options(parser):
 
 
 def _camera_options(parser):
-    parser.add_argument("--camera", type=Path, required=True, metavar="CAMERA_JSON", help="the camera file of `vrmlgen marker calibrate`")
+    parser.add_argument("--camera", type=Path, required=True, metavar="CAMERA_FILE",
+                        help="the camera file of `vrmlgen marker calibrate`, or OpenCV's YAML/XML (camera_matrix, distortion_coefficients)")
     parser.add_argument("--size", type=float, required=True, metavar="METRES", help="the marker's printed side (black square)")
-    parser.add_argument("--dictionary", help="the marker's ArUco dictionary (default: try the common ones, "
-                                             "7X7_1000, APRILTAG_36H11, 6X6_250, ARUCO_ORIGINAL, 5X5_100, 4X4_50, and say which matched)")
+    parser.add_argument("--dictionary", help="the marker's ArUco dictionary, or an OpenCV dictionary file (.yml, .xml) "
+                                             "(default: try the common ones, 7X7_1000, APRILTAG_36H11, 6X6_250, ARUCO_ORIGINAL, 5X5_100, "
+                                             "4X4_50, and keep the family the photo's markers share)")
     parser.add_argument("--fps", type=float, default=None, help="frame rate: a video's own by default, a folder of frames' 30; given, it overrides either")
 
 
@@ -105,6 +108,11 @@ def _board(args):
     except ValueError:
         raise MarkerError(f"--squares: expected COLSxROWS such as 7x5, got {args.squares!r}") from None
     return Board((sx, sy), args.square_size, args.marker_size, args.board_dictionary)
+
+
+def _warn(text: str) -> None:
+    """A warning: on stderr, even with `--quiet`."""
+    print(f"vrmlgen: warning: {text}", file=sys.stderr)
 
 
 def _write(args, files: dict) -> int:
@@ -179,23 +187,36 @@ def _detect(args) -> int:
     from ..markers.dictionaries import COMMON, canonical
     from ..markers.pipeline import detect_source
 
-    camera = load_camera(args.camera)
-    results = detect_source(args.source, camera, args.size, args.dictionary, args.fps)
-    if not any(found for *_, found in results):
-        raise MarkerError(f"{args.source}: no marker of {canonical(args.dictionary) if args.dictionary else ', '.join(COMMON) + ' (the common dictionaries)'} found")
+    with stage(args, "read the camera"):
+        camera = load_camera(args.camera)
+    with stage(args, "detect"):
+        results = detect_source(args.source, camera, args.size, args.dictionary, args.fps)
+    if not any(not isinstance(seen, MarkerError) and seen.detections for *_, seen in results):
+        raise MarkerError(f"{args.source}: no marker of {canonical(args.dictionary) if args.dictionary else ', '.join(COMMON) + ' (the common dictionaries)'} found"
+                          + "".join(f"; {label}: skipped: {seen}" for label, _, _, seen in results if isinstance(seen, MarkerError)))
     if args.json:
-        frames = [{"source": label, "time": t, "markers": [d.to_json(cam, args.scale) for d in found]} for label, t, cam, found in results]
-        print(json.dumps({"camera": str(args.camera), "size": args.size, "frames": frames}, indent=2))
+        print(json.dumps({"camera": str(args.camera), "size": args.size, "frames": [_frame_json(args, *r) for r in results]}, indent=2))
         return 0
-    for label, t, cam, found in results:
+    for label, t, cam, seen in results:
         when = "" if t is None else f" t={t:.3f}s"
-        if not found:
+        if isinstance(seen, MarkerError):
+            _warn(f"{label}: skipped: {seen}")
+            continue
+        if not seen.detections:
             say(args, f"{label}{when}: no marker")
-        for d in found:
+        for d in seen.detections:
             x, y, z = d.translation
-            say(args, f"{label}{when}: id {d.marker_id} ({d.dictionary}) t=({x:.4f}, {y:.4f}, {z:.4f}) m, "
+            say(args, f"{label}{when}: {d.name} t=({x:.4f}, {y:.4f}, {z:.4f}) m, "
                   f"rvec=({', '.join(f'{v:.4f}' for v in d.rvec)}), error {d.error:.3f} px (other solution {d.other_error:.3f} px)")
+        for note in seen.notes:
+            _warn(f"{label}{when}: {note}")
     return 0
+
+
+def _frame_json(args, label, t, cam, seen) -> dict:
+    if isinstance(seen, MarkerError):
+        return {"source": label, "time": t, "skipped": str(seen)}
+    return {"source": label, "time": t, "markers": [d.to_json(cam, args.scale) for d in seen.detections], "notes": seen.notes}
 
 
 def _bake(args) -> int:
@@ -209,8 +230,9 @@ def _bake(args) -> int:
     from ..markers.pipeline import bake_photo, bake_video
     from ..markers.presets import PRESETS, preset_for
 
-    camera = load_camera(args.camera)
-    marker = _marker_id(args.marker, PRESETS)
+    with stage(args, "read the camera"):
+        camera = load_camera(args.camera)
+    target = _target(args, PRESETS, preset_for(args.scenario))
     if args.scenario.suffix.lower() in PARSERS:
         with stage(args, "load"):
             scenario = load_scenario(args.scenario)
@@ -223,8 +245,7 @@ def _bake(args) -> int:
             raise MarkerError(f"--result: a world file ({args.scenario.name}) is not simulated; leave --result out")
         with stage(args, "load"):
             world = file_world(args.scenario)
-    preferred = getattr(preset_for(args.scenario), "marker_id", None)
-    options = dict(stem=safe_stem(world.title), marker=marker, preferred=preferred, scale=args.scale, form=args.form, dictionary=args.dictionary)
+    options = dict(stem=safe_stem(world.title), scale=args.scale, form=args.form, **target)
     with stage(args, "find the marker and bake"):
         if args.photo:
             files, report = bake_photo(world, args.photo, camera, args.size, **options)
@@ -234,13 +255,22 @@ def _bake(args) -> int:
     return _write(args, files)
 
 
-def _marker_id(value, presets) -> int | None:
-    if value is None:
-        return None
-    if value.strip().lower() in presets:
-        return presets[value.strip().lower()].marker_id
-    try:
-        return int(value)
-    except ValueError:
-        raise MarkerError(f"--marker: expected a marker id or one of {', '.join(presets)}, got {value!r}") from None
+def _target(args, presets, scenario_preset) -> dict:
+    """The marker to anchor on: {marker: id or None, dictionary: family or None, why}. A preset
+    (named, or the scenario's own when no marker or another family is named) is its family and id."""
+    from ..markers.dictionaries import canonical
 
+    dictionary = canonical(args.dictionary) if args.dictionary else None
+    name = (args.marker or "").strip().lower()
+    if name in presets:
+        p = presets[name]
+        return {"marker": p.marker_id, "dictionary": dictionary or p.dictionary, "why": f" (preset {p.name})"}
+    if args.marker is not None:
+        try:
+            return {"marker": int(args.marker), "dictionary": dictionary, "why": ""}
+        except ValueError:
+            raise MarkerError(f"--marker: expected a marker id or one of {', '.join(presets)}, got {args.marker!r}") from None
+    p = scenario_preset
+    if p is not None and dictionary in (None, p.dictionary):
+        return {"marker": p.marker_id, "dictionary": p.dictionary, "why": f" (the scenario's preset {p.name}; --marker names another)"}
+    return {"marker": None, "dictionary": dictionary, "why": ""}

@@ -1,15 +1,9 @@
-"""Markers in a photo: ids, sub-pixel corners and poses (IPPE, ambiguity resolved).
-
-OpenCV 5: `ArucoDetector` over several dictionaries at once (ids come back as a flat array, empty
-when nothing is found), corner refinement switched on explicitly (its default is none),
-`solvePnPGeneric` with IPPE_SQUARE for both planar solutions, then Levenberg-Marquardt on the
-chosen one.
-"""
+"""Markers in a photo: ids, sub-pixel corners, poses, and what to warn of (a corner the refinement
+moved far from OpenCV's detection, an ambiguous pose, codes of another family ignored)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from functools import cache
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -17,10 +11,12 @@ from ..errors import MarkerError
 from . import dictionaries
 from .anchor import Anchor
 from .camera import as_camera
+from .finding import find_markers
 from .images import as_image
+from .pose import Pose, solve_pose
 from .refine import refine_corners
 
-AMBIGUITY_RATIO = 2.0  # the other IPPE solution is a contender when its error is within this factor
+MOVED_PX = 3.0  # a refined corner farther than this from OpenCV's: the refinement is not trusted
 
 
 @dataclass(frozen=True)
@@ -30,8 +26,18 @@ class Detection:
     corners: np.ndarray  # (4, 2) pixels in the photo: top-left, top-right, bottom-right, bottom-left
     rotation: np.ndarray  # R of X_cam = R·X_marker + t
     translation: np.ndarray  # t, metres
-    error: float  # RMS reprojection error of the corners, pixels
+    error: float  # RMS reprojection error of the corners, pixels per point
     other_error: float  # the same for IPPE's other solution (close to `error`: an ambiguous view)
+    warnings: tuple[str, ...] = ()
+
+    @property
+    def key(self) -> tuple[str, int]:
+        """A marker is its family and its id."""
+        return self.dictionary, self.marker_id
+
+    @property
+    def name(self) -> str:
+        return f"{self.dictionary} id {self.marker_id}"
 
     @property
     def rvec(self) -> np.ndarray:
@@ -48,6 +54,7 @@ class Detection:
             "id": self.marker_id, "dictionary": self.dictionary, "corners": self.corners.round(3).tolist(),
             "rvec": self.rvec.round(6).tolist(), "tvec": self.translation.round(6).tolist(),
             "reprojection_error": round(self.error, 4), "other_solution_error": round(self.other_error, 4),
+            "warnings": list(self.warnings),
             "anchor": {
                 "scale": scale,
                 "camera_fixed": {"viewpoint": {"position": [0, 0, 0], "orientation": [0, 0, 1, 0], "fieldOfView": round(camera.field_of_view, 6)},
@@ -62,115 +69,79 @@ def _rounded(values) -> list:
     return [round(float(v), 6) for v in values]
 
 
-@cache
-def _detector(names: tuple[str, ...]):
-    """One detector for the dictionaries: their candidate squares found once (OpenCV 4.12's multi-dictionary detection)."""
-    import cv2
+@dataclass(frozen=True)
+class Survey:
+    """A photo's detections and the lines to tell about them (warnings, ignored codes)."""
 
-    params = cv2.aruco.DetectorParameters()
-    params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
-    params.cornerRefinementWinSize = 5
-    params.relativeCornerRefinmentWinSize = 0.3
-    params.cornerRefinementMaxIterations = 100
-    params.cornerRefinementMinAccuracy = 0.001
-    detector = cv2.aruco.ArucoDetector(dictionaries.dictionary(names[0]), params)
-    detector.setDictionaries([dictionaries.dictionary(name) for name in names])
-    return detector
+    detections: list[Detection]
+    ignored: str | None = None  # the line naming codes of another family, left out
+    notes: list[str] = field(init=False)
+
+    def __post_init__(self):
+        lines = [f"{d.name}: {w}" for d in self.detections for w in d.warnings] + ([self.ignored] if self.ignored else [])
+        object.__setattr__(self, "notes", lines)
 
 
-def find_markers(image: np.ndarray, dictionary: str | None = None) -> list[tuple[str, int, np.ndarray]]:
-    """(dictionary, id, corners (4, 2)) of every marker found, sorted. Without a dictionary, those of
-    `dictionaries.COMMON`, each square read by one family only: the first of them that reads it."""
-    import cv2
-
-    gray = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
-    names = (dictionaries.canonical(dictionary),) if dictionary else dictionaries.COMMON
-    corners, ids, _, which = _detector(names).detectMarkersMultiDict(gray)
-    candidates = sorted((int(k), int(i), np.asarray(c, float).reshape(4, 2))  # ids flat in OpenCV 5, empty when nothing is found
-                        for k, i, c in zip(np.ravel(which), np.ravel(ids), corners))
-    found = []
-    for k, marker_id, c in candidates:
-        if not any(_same_square(c, other) for *_, other in found):
-            found.append((names[k], marker_id, c))
-    return found
-
-
-def _same_square(a: np.ndarray, b: np.ndarray) -> bool:
-    """Two quads of one marker: centres closer than a quarter of the side."""
-    side = np.linalg.norm(a - np.roll(a, 1, axis=0), axis=1).mean()
-    return bool(np.linalg.norm(a.mean(0) - b.mean(0)) < 0.25 * side)
-
-
-def object_points(size: float) -> np.ndarray:
-    """The marker's corners in its own frame (IPPE_SQUARE's order)."""
-    h = size / 2
-    return np.array([[-h, h, 0], [h, h, 0], [h, -h, 0], [-h, -h, 0]], float)
-
-
-def solve_pose(corners: np.ndarray, camera, size: float, previous: np.ndarray | None = None):
-    """(R, t, error, other_error) from corners in undistorted pixels: the better IPPE solution, or in
-    video the one nearer the previous rotation when both fit about as well; refined by
-    Levenberg-Marquardt."""
-    import cv2
-
-    objects = object_points(size)
-    _, rvecs, tvecs, errors = cv2.solvePnPGeneric(objects, corners, camera.matrix, None, flags=cv2.SOLVEPNP_IPPE_SQUARE)
-    errors = np.asarray(errors, float).ravel()
-    order = list(np.argsort(errors))
-    best = order[0]
-    if previous is not None and len(order) > 1 and errors[order[1]] <= AMBIGUITY_RATIO * max(errors[best], 0.05):
-        best = min(order[:2], key=lambda k: _angle_between(cv2.Rodrigues(rvecs[k])[0], previous))
-    rvec, tvec = cv2.solvePnPRefineLM(objects, corners, camera.matrix, None, rvecs[best].copy(), tvecs[best].copy())
-    projected, _ = cv2.projectPoints(objects, rvec, tvec, camera.matrix, None)
-    error = float(np.sqrt(np.mean(np.sum((projected.reshape(4, 2) - corners) ** 2, axis=1))))
-    other = float(errors[[k for k in range(len(errors)) if k != best][0]]) if len(errors) > 1 else float("inf")
-    return cv2.Rodrigues(rvec)[0], tvec.ravel(), error, other
-
-
-def _angle_between(a: np.ndarray, b: np.ndarray) -> float:
-    return float(np.arccos(np.clip((np.trace(a.T @ b) - 1) / 2, -1, 1)))
-
-
-def detect(image, camera, size: float, dictionary: str | None = None, previous: dict | None = None) -> list[Detection]:
-    """Every marker of `dictionary` (default: of the common families) in the photo with its pose.
-    `image`: an array (BGR or grey) or a path; `camera`: a Camera or a camera.json path; `previous`
-    maps ids to last frame's R."""
+def survey(image, camera, size: float, dictionary: str | None = None, previous: dict | None = None) -> Survey:
+    """Every marker of `dictionary` (default: of the family the photo's markers share, among the
+    common ones) with its pose. `image`: an array (BGR or grey) or a path; `camera`: a Camera or a
+    camera.json path; `previous` maps (dictionary, id) to last frame's R."""
     if not size > 0:
         raise MarkerError(f"--size: expected the marker's side in metres (> 0), got {size}")
     import cv2
 
     image, camera = as_image(image), as_camera(camera)
-
     gray = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
-    found = []
-    for name, marker_id, corners in find_markers(gray, dictionary):
-        ideal = refine_corners(gray, corners, camera, dictionaries.dictionary(name).markerSize + 2)
-        if ideal is None:
-            continue
-        R, t, error, other = solve_pose(ideal, camera, size, (previous or {}).get(marker_id))
-        found.append(Detection(marker_id, name, distort(ideal, camera), R, t, error, other))
-    return found
+    found = find_markers(gray, dictionary)
+    detections = []
+    for name, marker_id, seen in found.markers:
+        ideal, warning = _corners(gray, seen, camera, dictionaries.dictionary(name).markerSize + 2)
+        pose = solve_pose(ideal, camera, size, (previous or {}).get((name, marker_id)))
+        warnings = tuple(w for w in (warning, _ambiguity(pose, ideal)) if w)
+        detections.append(Detection(marker_id, name, camera.distort(ideal), pose.rotation, pose.translation, pose.error, pose.other_error, warnings))
+    return Survey(detections, found.note())
 
 
-def distort(ideal: np.ndarray, camera) -> np.ndarray:
-    """Undistorted pixels back to the photo's (distorted) pixels."""
-    import cv2
-
-    rays = np.column_stack([(ideal - camera.matrix[:2, 2]) / np.diag(camera.matrix)[:2], np.ones(len(ideal))])
-    return cv2.projectPoints(rays, np.zeros(3), np.zeros(3), camera.matrix, camera.dist)[0].reshape(-1, 2)
+def detect(image, camera, size: float, dictionary: str | None = None, previous: dict | None = None) -> list[Detection]:
+    """The detections of `survey`."""
+    return survey(image, camera, size, dictionary, previous).detections
 
 
-def choose(detections: list[Detection], marker_id: int | None, source, preferred: int | None = None) -> Detection:
-    """The detection to anchor on: the asked id, else the preferred (preset) id, else the only one."""
-    ids = [d.marker_id for d in detections]
-    if not detections:
-        raise MarkerError(f"{source}: no marker found")
-    if marker_id is not None:
-        if marker_id not in ids:
-            raise MarkerError(f"{source}: marker {marker_id} not found (found {', '.join(map(str, ids))})")
-        return detections[ids.index(marker_id)]
-    if preferred in ids:
-        return detections[ids.index(preferred)]
-    if len(detections) > 1:
-        raise MarkerError(f"{source}: several markers ({', '.join(map(str, ids))}): choose one with --marker")
-    return detections[0]
+def _corners(gray: np.ndarray, seen: np.ndarray, camera, cells: int) -> tuple[np.ndarray, str | None]:
+    """Undistorted corners: the edge-refined ones, or OpenCV's where the refinement fails or moves
+    a corner far from them or out of the image (and then the warning that says so)."""
+    ideal = refine_corners(gray, seen, camera, cells)
+    if ideal is None:
+        return camera.undistort(seen), "its edges could not be measured: OpenCV's corners kept"
+    photo = camera.distort(ideal)
+    moved = float(np.linalg.norm(photo - seen, axis=1).max())
+    h, w = gray.shape
+    if moved > MOVED_PX or not ((photo >= -0.5) & (photo <= (w - 0.5, h - 0.5))).all():
+        return camera.undistort(seen), f"the edge refinement moved a corner {moved:.1f} px from OpenCV's: OpenCV's corners kept"
+    return ideal, None
+
+
+def _ambiguity(pose: Pose, ideal: np.ndarray) -> str | None:
+    if not pose.ambiguous:
+        return None
+    side = float(np.linalg.norm(ideal - np.roll(ideal, 1, axis=0), axis=1).mean())
+    return (f"ambiguous pose: the other solution fits within {pose.other_error:.2f} px (this one {pose.error:.2f} px) "
+            f"on a marker {side:.0f} px wide; a larger, nearer or more tilted marker decides it")
+
+
+def choose(detections: list[Detection], source, marker_id: int | None = None, dictionary: str | None = None, why: str = "") -> Detection:
+    """The detection to anchor on: `dictionary` id `marker_id` (None: any family, any id), else the
+    only one; `why` tells where the wanted marker comes from (the scenario's preset)."""
+    found = ", ".join(d.name for d in detections)
+    want = f"{dictionary + ' ' if dictionary else ''}id {marker_id}" if marker_id is not None else dictionary
+    matches = [d for d in detections if marker_id in (None, d.marker_id) and dictionary in (None, d.dictionary)]
+    if not matches:
+        searched = f"no marker{f' of {dictionary}' if dictionary else ''} found"
+        if marker_id is None:
+            raise MarkerError(f"{source}: {searched}" + (f" (found {found})" if found else ""))
+        raise MarkerError(f"{source}: marker {want}{why} not found ({f'found {found}' if found else searched})")
+    if len(matches) > 1:
+        names = ", ".join(d.name for d in matches)
+        hint = "choose the family with --dictionary" if marker_id is not None else "choose one with --marker"
+        raise MarkerError(f"{source}: several markers ({names}): {hint}")
+    return matches[0]

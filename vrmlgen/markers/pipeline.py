@@ -10,7 +10,7 @@ import numpy as np
 
 from ..errors import MarkerError
 from .baking import bake, fit_scale
-from .detection import choose, detect
+from .detection import choose, detect, survey
 from .images import image_paths, png_bytes, read_image
 from .video import frame_rate, frames, is_video, track, webm_writer
 
@@ -18,22 +18,28 @@ BAKED = ("wrl", "x3d", "html")
 
 
 def detect_source(source, camera, size: float, dictionary: str | None = None, fps: float | None = None):
-    """[(label, time or None, camera for the frame, detections)] for a photo, a folder of photos or a video."""
+    """[(label, time or None, camera for the frame, Survey or the MarkerError that skipped the photo)]
+    for a photo, a folder of photos (one that cannot be used is skipped, the rest go on) or a video."""
     source = Path(source)
     if is_video(source):
         out, previous = [], {}
         for k, (t, image) in enumerate(frames(source, fps)):
             cam = camera.for_image(image.shape[1::-1], source)
-            found = detect(image, cam, size, dictionary, previous)
-            previous = {d.marker_id: d.rotation for d in found} or previous
-            dictionary = dictionary or next((d.dictionary for d in found), None)  # the family seen first, from then on
-            out.append((f"{source}#{k}", t, cam, found))
+            seen = survey(image, cam, size, dictionary, previous)
+            previous = {d.key: d.rotation for d in seen.detections} or previous
+            dictionary = dictionary or next((d.dictionary for d in seen.detections), None)  # the family seen first, from then on
+            out.append((f"{source}#{k}", t, cam, seen))
         return out
     out = []
     for path in image_paths([source], "photo"):
-        image = read_image(path)
-        cam = camera.for_image(image.shape[1::-1], path)
-        out.append((str(path), None, cam, detect(image, cam, size, dictionary)))
+        try:
+            image = read_image(path)
+            cam = camera.for_image(image.shape[1::-1], path)
+            out.append((str(path), None, cam, survey(image, cam, size, dictionary)))
+        except MarkerError as error:
+            if not source.is_dir():
+                raise
+            out.append((str(path), None, None, error))
     return out
 
 
@@ -52,12 +58,14 @@ def _worlds(world, stem: str, camera) -> dict:
             for name, data in world_files(world, fmt, f"{stem}{FORMATS[fmt]}", **({"width": w, "height": h, "max_width": w, "self_contained": True} if fmt == "html" else {})).items()}
 
 
-def bake_photo(world, photo, camera, size: float, *, stem: str, marker: int | None = None, preferred: int | None = None,
-               scale: float | None = None, form: str = "camera", dictionary: str | None = None):
-    """({file name: content}, report lines): the world anchored on the marker in `photo`."""
+def bake_photo(world, photo, camera, size: float, *, stem: str, marker: int | None = None, dictionary: str | None = None,
+               why: str = "", scale: float | None = None, form: str = "camera"):
+    """({file name: content}, report lines): the world anchored on `dictionary` id `marker` (None:
+    any, when only one is seen) in `photo`; `why` names where the wanted marker comes from."""
     image = read_image(photo)
     camera = camera.for_image(image.shape[1::-1], photo)
-    chosen = choose(detect(image, camera, size, dictionary), marker, photo, preferred)
+    seen = survey(image, camera, size, dictionary)
+    chosen = choose(seen.detections, photo, marker, dictionary, why)
     scale = fit_scale(world, size) if scale is None else _check_scale(scale)
     anchor = chosen.anchor(scale)
     texture = f"{stem}.backdrop.png"
@@ -66,13 +74,13 @@ def bake_photo(world, photo, camera, size: float, *, stem: str, marker: int | No
     files[texture] = png_bytes(_undistorted(image, camera))
     files[f"{stem}.anchor.json"] = json.dumps({"source": str(photo), "form": form, "marker": chosen.to_json(camera, scale)}, indent=2) + "\n"
     t = chosen.translation
-    report = [f"{photo}: marker {chosen.marker_id} at {np.linalg.norm(t):.3f} m, reprojection error {chosen.error:.3f} px, scale {scale:g}"]
+    report = [f"{photo}: marker {chosen.name} at {np.linalg.norm(t):.3f} m, reprojection error {chosen.error:.3f} px, scale {scale:g}"]
+    report += [f"{photo}: warning: {w}" for d in seen.detections if d is chosen for w in d.warnings]
     return files, report
 
 
-def bake_video(world, source, camera, size: float, *, stem: str, marker: int | None = None, preferred: int | None = None,
-               scale: float | None = None, form: str = "camera", dictionary: str | None = None, fps: float | None = None,
-               smooth: int = 5):
+def bake_video(world, source, camera, size: float, *, stem: str, marker: int | None = None, dictionary: str | None = None,
+               why: str = "", scale: float | None = None, form: str = "camera", fps: float | None = None, smooth: int = 5):
     """({file name: content}, report lines): the world anchored on the marker through a video (at
     its own frame rate unless `fps` is given; a folder of frames at FOLDER_RATE)."""
     times, per_frame, cam = [], [], None
@@ -83,33 +91,29 @@ def bake_video(world, source, camera, size: float, *, stem: str, marker: int | N
         for t, image in frames(source, fps):
             cam = camera.for_image(image.shape[1::-1], source)
             found = detect(image, cam, size, dictionary, previous)
-            previous = {d.marker_id: d.rotation for d in found} or previous
+            previous = {d.key: d.rotation for d in found} or previous
             dictionary = dictionary or next((d.dictionary for d in found), None)  # the family seen first, from then on
             times.append(t)
-            per_frame.append({d.marker_id: d for d in found})
+            per_frame.append({d.key: d for d in found})
             if writer is None:
                 writer = webm_writer(movie, frame_rate(source, fps), cam.image_size)
             writer.write(_undistorted(image, cam))
         writer.release()
         movie_bytes = movie.read_bytes()
-    seen = sorted({i for d in per_frame for i in d})
-    if marker is None:
-        marker = preferred if preferred in seen else (seen[0] if len(seen) == 1 else None)
-        if marker is None:
-            raise MarkerError(f"{source}: " + ("no marker found in any frame" if not seen else f"several markers ({', '.join(map(str, seen))}): choose one with --marker"))
-    elif marker not in seen:
-        raise MarkerError(f"{source}: marker {marker} not found in any frame" + (f" (found {', '.join(map(str, seen))})" if seen else ""))
+    seen = {key: next(d[key] for d in per_frame if key in d) for key in sorted({key for d in per_frame for key in d})}
+    chosen = choose(list(seen.values()), f"{source} (every frame)", marker, dictionary, why)
     scale = fit_scale(world, size) if scale is None else _check_scale(scale)
-    path = track(per_frame, times, marker, scale, smooth)
+    path = track(per_frame, times, chosen.key, scale, smooth)
     texture = f"{stem}.backdrop.webm"
     files = _worlds(bake(world, path, cam, texture, form=form), stem, cam)
     files[texture] = movie_bytes
     lost = path.lost()
     files[f"{stem}.anchor.json"] = json.dumps({
-        "source": str(source), "form": form, "marker": marker, "scale": scale, "times": np.round(path.times, 6).tolist(),
-        "found": path.found.tolist(), "lost": [{"first": a, "last": b, "filled": how} for a, b, how in lost],
+        "source": str(source), "form": form, "marker": {"id": chosen.marker_id, "dictionary": chosen.dictionary}, "scale": scale,
+        "times": np.round(path.times, 6).tolist(), "found": path.found.tolist(),
+        "lost": [{"first": a, "last": b, "filled": how} for a, b, how in lost],
         "translations": np.round(path.translations, 6).tolist()}, indent=2) + "\n"
-    report = [f"{source}: {len(times)} frames, marker {marker} seen in {int(path.found.sum())}, scale {scale:g}"]
+    report = [f"{source}: {len(times)} frames, marker {chosen.name} seen in {int(path.found.sum())}, scale {scale:g}"]
     report += [f"  lost in frames {a}-{b}: {how}" for a, b, how in lost]
     return files, report
 

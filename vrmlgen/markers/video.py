@@ -19,7 +19,7 @@ VIDEO_ENDINGS = (".mp4", ".avi", ".mov", ".mkv", ".webm", ".m4v", ".mpg", ".mpeg
 
 @dataclass(frozen=True)
 class Track:
-    marker_id: int
+    marker: tuple[str, int]  # (dictionary, id)
     times: np.ndarray  # (F,) seconds
     rotations: np.ndarray  # (F, 3, 3), after filling and smoothing
     translations: np.ndarray  # (F, 3)
@@ -134,18 +134,18 @@ def webm_writer(path, fps: float, size):
     return writer
 
 
-def track(detections: list, times, marker_id: int, scale: float, smooth: int = 5) -> Track:
-    """The marker's track from per-frame detections ({id: Detection} per frame)."""
-    found = np.array([marker_id in d for d in detections])
+def track(detections: list, times, marker: tuple[str, int], scale: float, smooth: int = 5) -> Track:
+    """The marker's track from per-frame detections ({(dictionary, id): Detection} per frame)."""
+    found = np.array([marker in d for d in detections])
     if not found.any():
-        raise MarkerError(f"marker {marker_id} is not in any frame")
+        raise MarkerError(f"marker {marker[0]} id {marker[1]} is not in any frame")
     F = len(detections)
-    R = np.array([d[marker_id].rotation if marker_id in d else np.eye(3) for d in detections])
-    t = np.array([d[marker_id].translation if marker_id in d else np.zeros(3) for d in detections])
+    R = np.array([d[marker].rotation if marker in d else np.eye(3) for d in detections])
+    t = np.array([d[marker].translation if marker in d else np.zeros(3) for d in detections])
     R, t = _fill(R, t, found, np.asarray(times, float))
     if smooth > 1:
         R, t = _smooth(R, t, smooth)
-    return Track(marker_id, np.asarray(times, float), R, t, found, scale)
+    return Track(marker, np.asarray(times, float), R, t, found, scale)
 
 
 def _fill(R, t, found, times):

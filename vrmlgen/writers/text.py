@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import html
+import math
 import re
 
 import numpy as np
@@ -14,6 +15,10 @@ _CONTROL = re.compile(r"[\x00-\x08\x0b\x0c\x0e-\x1f\x7f]")
 # decimals per field type: 0.1 mm positions, 6-digit keys and times, 5-digit angles
 DECIMALS = {"SFVec3f": 4, "MFVec3f": 4, "SFVec2f": 4, "SFColor": 4, "MFColor": 4, "SFRotation": 5, "MFRotation": 5,
             "SFFloat": 6, "MFFloat": 6, "SFTime": 6, "SFInt32": 0, "MFInt32": 0}
+# an SF value keeps this many significant digits of its largest number, however small (a marker
+# anchor's scale of 0.000625 or its translation): fixed decimals would round it by whole percents
+SIGNIFICANT = 6
+MOST_DECIMALS = 12  # smaller than 1e-12 is 0 (float noise, below what a 32-bit viewer holds anyway)
 
 
 def vrml_string(text: str) -> str:
@@ -58,5 +63,14 @@ def value_text(type_: str, data, encoding: str) -> str:
         text = f"{axis} " + numbers.join(data[:, 3], DECIMALS[type_], " ", f", {axis} ")
     else:
         row_sep = ", " if type_ in ("MFVec3f", "MFColor", "MFRotation") else " "
-        text = numbers.join(data, DECIMALS[type_], " ", row_sep)
+        text = numbers.join(data, _decimals(type_, data), " ", row_sep)
     return f"[ {text} ]" if encoding == "vrml" and type_.startswith("MF") else text
+
+
+def _decimals(type_: str, data: np.ndarray) -> int:
+    """The type's decimals; for an SF value, more where its numbers are small (SIGNIFICANT digits)."""
+    decimals = DECIMALS[type_]
+    top = float(np.abs(data).max()) if type_.startswith("SF") and decimals and data.size else 0.0
+    if top > 0:
+        decimals = min(MOST_DECIMALS, max(decimals, SIGNIFICANT - 1 - math.floor(math.log10(top))))
+    return decimals
