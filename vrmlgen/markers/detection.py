@@ -93,9 +93,10 @@ def survey(image, camera, size: float, dictionary: str | None = None, previous: 
     image, camera = as_image(image), as_camera(camera)
     gray = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
     found = find_markers(gray, dictionary)
+    refined = refine_corners(gray, [seen for *_, seen in found.markers], camera, [_cells(name) for name, *_ in found.markers])
     detections = []
-    for name, marker_id, seen in found.markers:
-        ideal, warning = _corners(gray, seen, camera, dictionaries.dictionary(name).markerSize + 2)
+    for (name, marker_id, seen), ideal in zip(found.markers, refined):
+        ideal, warning = _trusted(ideal, seen, camera, gray.shape)
         pose = solve_pose(ideal, camera, size, (previous or {}).get((name, marker_id)))
         warnings = tuple(w for w in (warning, _ambiguity(pose, ideal)) if w)
         detections.append(Detection(marker_id, name, camera.distort(ideal), pose.rotation, pose.translation, pose.error, pose.other_error, warnings))
@@ -107,15 +108,19 @@ def detect(image, camera, size: float, dictionary: str | None = None, previous: 
     return survey(image, camera, size, dictionary, previous).detections
 
 
-def _corners(gray: np.ndarray, seen: np.ndarray, camera, cells: int) -> tuple[np.ndarray, str | None]:
-    """Undistorted corners: the edge-refined ones, or OpenCV's where the refinement fails or moves
+def _cells(name: str) -> int:
+    """Cells across the family's black square: its bits and the border."""
+    return dictionaries.dictionary(name).markerSize + 2
+
+
+def _trusted(ideal: np.ndarray | None, seen: np.ndarray, camera, shape) -> tuple[np.ndarray, str | None]:
+    """Undistorted corners: the edge-refined ones, or OpenCV's where the refinement failed or moved
     a corner far from them or out of the image (and then the warning that says so)."""
-    ideal = refine_corners(gray, seen, camera, cells)
     if ideal is None:
         return camera.undistort(seen), "its edges could not be measured: OpenCV's corners kept"
     photo = camera.distort(ideal)
     moved = float(np.linalg.norm(photo - seen, axis=1).max())
-    h, w = gray.shape
+    h, w = shape
     if moved > MOVED_PX or not ((photo >= -0.5) & (photo <= (w - 0.5, h - 0.5))).all():
         return camera.undistort(seen), f"the edge refinement moved a corner {moved:.1f} px from OpenCV's: OpenCV's corners kept"
     return ideal, None

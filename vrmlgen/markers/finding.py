@@ -2,8 +2,8 @@
 square read once, and (no family named) the family the photo's markers share.
 
 OpenCV 5: `ArucoDetector` over several dictionaries at once (ids come back as a flat array, empty
-when nothing is found), with its default parameters: no corner refinement, the corners are refined
-on the marker's edges afterwards (refine.py).
+when nothing is found), its sub-pixel corner refinement switched on explicitly (its default is
+none): the edge refinement (refine.py) starts from those corners.
 """
 
 from __future__ import annotations
@@ -36,7 +36,13 @@ def _detector(names: tuple[str, ...]):
     """One detector for the dictionaries: their candidate squares found once."""
     import cv2
 
-    detector = cv2.aruco.ArucoDetector(dictionaries.dictionary(names[0]), cv2.aruco.DetectorParameters())
+    params = cv2.aruco.DetectorParameters()
+    params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
+    params.cornerRefinementWinSize = 5
+    params.relativeCornerRefinmentWinSize = 0.3
+    params.cornerRefinementMaxIterations = 100
+    params.cornerRefinementMinAccuracy = 0.001
+    detector = cv2.aruco.ArucoDetector(dictionaries.dictionary(names[0]), params)
     detector.setDictionaries([dictionaries.dictionary(name) for name in names])
     return detector
 

@@ -1,65 +1,81 @@
-"""Sub-pixel marker corners from the marker's four edges.
+"""Sub-pixel marker corners from the markers' four edges, every marker of a photo at once.
 
 Along each side, intensity profiles across the edge locate it by their integrated darkness
 between the black border and the white quiet zone (exact for anti-aliased and symmetrically
-blurred edges, whatever their phase on the pixel grid); only profiles wholly inside the image
-count (beyond its border there is no edge to measure). The edge points are undistorted, a line is
-fitted to each side and adjacent lines are intersected. The corners come out in undistorted
-pixels (lens distortion removed), ready for a pinhole pose. The four sides are measured at once.
+blurred edges, whatever their phase on the pixel grid); a side's profiles are shortened to stay
+inside the image (beyond its border there is no edge to measure). The edge points are undistorted,
+a line is fitted to each side and adjacent lines are intersected. The corners come out in
+undistorted pixels (lens distortion removed), ready for a pinhole pose.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-SPAN = (0.15, 0.85)  # the part of each side that is sampled (corners are left out)
-STEP = 0.25  # profile sampling step, pixels
+ALONG = np.linspace(0.15, 0.85, 64)  # where a side is profiled, as a fraction of it (corners left out)
+SAMPLES = 49  # per profile; its step is a quarter pixel at a reach of 6 pixels, finer when shorter
+MIN_REACH, MAX_REACH = 2.0, 12.0  # pixels a profile reaches to either side of the edge (enough for a blur of 4 px)
 MIN_POINTS = 4  # edge points a side needs
 
 
-def refine_corners(gray: np.ndarray, corners: np.ndarray, camera, cells: int) -> np.ndarray | None:
-    """Corners (4, 2) in undistorted pixels, or None when an edge cannot be measured.
+def refine_corners(gray: np.ndarray, quads, camera, cells) -> list[np.ndarray | None]:
+    """Per marker, corners (4, 2) in undistorted pixels, or None when an edge cannot be measured.
 
-    `cells`: cells across the black square (bits + 2), which sets how far the profiles reach."""
+    `quads`: the markers' corners (M, 4, 2) in the photo; `cells`: cells across each black square
+    (bits + 2), which sets how far its profiles reach."""
     import cv2
 
-    sides = np.roll(corners, -1, axis=0) - corners
-    lengths = np.linalg.norm(sides, axis=1)
-    reach = max(2.0, 0.6 * lengths.min() / cells)  # within the border band and the quiet zone
-    count = int(np.clip(lengths.min() * 0.7, 8, 80))
-    along = np.linspace(*SPAN, count)
-    offsets = np.linspace(-reach, reach, 2 * int(np.ceil(reach / STEP)) + 1)
+    quads = np.asarray(quads, float).reshape(-1, 4, 2)
+    if not len(quads):
+        return []
     h, w = gray.shape
-    low = np.maximum(np.floor(corners.min(axis=0) - reach - 1), 0)  # the marker's part of the image
-    high = np.minimum(np.ceil(corners.max(axis=0) + reach + 2), (w, h)).astype(int)
-    patch = gray[int(low[1]):high[1], int(low[0]):high[0]].astype(np.float32)
-    directions = sides / lengths[:, None]
-    normals = np.column_stack([directions[:, 1], -directions[:, 0]])  # out of the marker (corners run clockwise on screen)
-    bases = corners[:, None, :] + along[None, :, None] * sides[:, None, :]  # (side, profile, xy)
-    ends = bases[:, :, None, :] + reach * np.array([-1.0, 1.0])[:, None] * normals[:, None, None, :]
-    inside = ((ends >= 0) & (ends <= (w - 1, h - 1))).all(axis=(2, 3))  # a profile is a segment: its ends tell
-    across = (offsets[:, None] * normals[:, None, None, :]).astype(np.float32)  # (side, 1, sample, xy)
-    local = ((bases - low).astype(np.float32)[:, :, None, :] + across).reshape(-1, len(offsets), 2)
-    profiles = cv2.remap(patch, local[..., 0], local[..., 1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-    crossing = _edge_position(profiles, offsets).reshape(4, count)
-    good = inside & np.isfinite(crossing)
-    if (good.sum(axis=1) < MIN_POINTS).any():
-        return None
-    edges = camera.undistort(bases + np.where(good, crossing, 0.0)[..., None] * normals[:, None, :]).reshape(4, count, 2)
-    normal, offset = _fit_lines(edges, good)
-    return np.array([np.linalg.solve(np.array([normal[k - 1], normal[k]]), (offset[k - 1], offset[k])) for k in range(4)])
+    sides = np.roll(quads, -1, axis=1) - quads
+    lengths = np.linalg.norm(sides, axis=2)
+    normals = np.stack([sides[..., 1], -sides[..., 0]], axis=-1) / lengths[..., None]  # out of the marker (corners run clockwise)
+    bases = quads[:, :, None, :] + ALONG[:, None] * sides[:, :, None, :]  # (marker, side, profile, xy)
+    reach = np.clip(0.6 * lengths.min(axis=1) / np.asarray(cells, float), MIN_REACH, MAX_REACH)  # within the border band and the quiet zone
+    reaches = np.minimum(reach[:, None], _room(bases, normals, (w - 1, h - 1)))  # (marker, side)
+    offsets = np.linspace(-1.0, 1.0, SAMPLES) * reaches[..., None]  # (marker, side, sample)
+    points = (bases[:, :, :, None, :] + offsets[:, :, None, :, None] * normals[:, :, None, None, :]).astype(np.float32)
+    rows = points.reshape(-1, SAMPLES, 2)
+    profiles = cv2.remap(gray.astype(np.float32), rows[..., 0], rows[..., 1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    row_offsets = np.broadcast_to(offsets[:, :, None, :], points.shape[:-1]).reshape(-1, SAMPLES)
+    crossing = _edge_position(profiles, row_offsets).reshape(bases.shape[:-1])
+    good = np.isfinite(crossing) & (reaches >= MIN_REACH)[..., None]
+    measured = (good.sum(axis=2) >= MIN_POINTS).all(axis=1)
+    edges = camera.undistort(bases + np.where(good, crossing, 0.0)[..., None] * normals[:, :, None, :]).reshape(bases.shape)
+    use = good | ~measured[:, None, None]  # a marker without enough edge points is fitted anyway, and dropped
+    normal, offset = _fit_lines(edges.reshape(-1, len(ALONG), 2), use.reshape(-1, len(ALONG)))
+    normal, offset = normal.reshape(-1, 4, 2), offset.reshape(-1, 4)
+    previous = np.roll(np.arange(4), 1)  # each corner where the side before it meets its own
+    corners = np.linalg.solve(np.stack([normal[:, previous], normal], axis=2), np.stack([offset[:, previous], offset], axis=2)[..., None])[..., 0]
+    return [c if ok else None for c, ok in zip(corners, measured)]
+
+
+def _room(bases: np.ndarray, normals: np.ndarray, top) -> np.ndarray:
+    """Per side, how far its profiles can reach along the normal, both ways, and stay within
+    [0, top] (negative where a profile's base is outside)."""
+    top = np.asarray(top, float)
+    room = np.full(bases.shape[:-1], np.inf)
+    for direction in (normals, -normals):
+        n = direction[..., None, :]  # (marker, side, 1, xy)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            steps = np.where(n > 0, (top - bases) / n, np.where(n < 0, -bases / n, np.inf))
+        room = np.minimum(room, steps.min(axis=-1))
+    return room.min(axis=-1)
 
 
 def _edge_position(profile: np.ndarray, offsets: np.ndarray) -> np.ndarray:
     """Per row, the step edge's position: the start plus the integral of the profile's darkness
-    (0 bright .. 1 dark), which is exact for area-sampled and symmetrically blurred edges."""
-    end = max(len(offsets) // 5, 1)
-    ones = np.ones(profile.shape[:1], bool)
-    dark = _median(profile[:, :end], ones[:, None])
-    bright = _median(profile[:, -end:], ones[:, None])
+    (0 bright .. 1 dark), which is exact for area-sampled and symmetrically blurred edges.
+    `offsets`: each row's sample positions across the edge."""
+    end = max(offsets.shape[1] // 5, 1)
+    every = np.ones((len(profile), 1), bool)
+    dark = _median(profile[:, :end], every)
+    bright = _median(profile[:, -end:], every)
     contrast = bright - dark
     darkness = np.clip((bright[:, None] - profile) / np.where(contrast > 0, contrast, 1)[:, None], 0, 1)
-    position = offsets[0] + np.trapezoid(darkness, offsets, axis=1)
+    position = offsets[:, 0] + np.trapezoid(darkness, offsets, axis=1)
     return np.where(contrast > 20, position, np.nan)
 
 
@@ -76,7 +92,8 @@ def _fit_lines(points: np.ndarray, use: np.ndarray) -> tuple[np.ndarray, np.ndar
         residual = np.abs(np.einsum("rni,ri->rn", points - centre[:, None], normal))
         sigma = 1.4826 * _median(residual, keep) + 1e-6
         trimmed = keep & (residual <= 3 * sigma[:, None])
-        trimmed[trimmed.sum(axis=1) < MIN_POINTS] = keep[trimmed.sum(axis=1) < MIN_POINTS]
+        few = trimmed.sum(axis=1) < MIN_POINTS
+        trimmed[few] = keep[few]
         if (trimmed == keep).all():
             break
         keep = trimmed
