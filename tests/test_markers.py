@@ -24,6 +24,7 @@ from vrmlgen.markers.pipeline import bake_photo
 from vrmlgen.world.model import Node, World
 
 from . import markers_synth as S
+from .baked_files import project, x3d_fields
 from .validators import castle_messages, xsd_errors
 
 K = S.camera_matrix()
@@ -107,44 +108,7 @@ def test_ambiguous_view_follows_the_previous_frame():
 
 
 # ------------------------------------------------------------------------------------------------
-# the anchor and the baked world, projected by hand from the .x3d numbers
-
-
-def floats(element, name):
-    return np.array(element.get(name).replace(",", " ").split(), float)
-
-
-def rot(sf):
-    axis = sf[:3] / np.linalg.norm(sf[:3])
-    return cv2.Rodrigues(axis * sf[3])[0]
-
-
-def project_baked(x3d_path, points_scene, photo_size):
-    """Photo pixels (of the undistorted backdrop) of scene points, from the baked file's numbers
-    only: Transform ANCHOR / Viewpoint VP_CAMERA (either form), then the ray onto BACKDROP."""
-    doc = etree.parse(str(x3d_path))
-    defs = {e.get("DEF"): e for e in doc.iter() if e.get("DEF")}
-    vp = defs["VP_CAMERA"]
-    if "ANCHOR" in defs:  # camera-fixed
-        a = defs["ANCHOR"]
-        world = (rot(floats(a, "rotation")) @ (floats(a, "scale")[0] * points_scene.T)).T + floats(a, "translation")
-        rig_R, rig_t, rig_s = np.eye(3), np.zeros(3), 1.0
-    else:  # marker-fixed: the backdrop rides in CAMERA_RIG
-        world = points_scene
-        rig = defs["CAMERA_RIG"]
-        rig_R, rig_t, rig_s = rot(floats(rig, "rotation")), floats(rig, "translation"), floats(rig, "scale")[0]
-    vp_R, vp_t = rot(floats(vp, "orientation")), floats(vp, "position")
-    view = (vp_R.T @ (world - vp_t).T).T
-    b = defs["BACKDROP"]
-    centre, size = floats(b, "translation"), floats(b, "scale")
-    # the backdrop in view coordinates: rig (scale) then its own translation; same frame as the viewpoint?
-    assert np.allclose(rig_R, vp_R, atol=1e-4) and np.allclose(rig_t, vp_t, atol=1e-3), "the backdrop rides with the camera"
-    centre, size = centre * rig_s, size[:2] * rig_s
-    hit = view * (centre[2] / view[:, 2:3])
-    w, h = photo_size
-    u = (hit[:, 0] - (centre[0] - size[0] / 2)) / size[0] * w - 0.5
-    v = (1 - (hit[:, 1] - (centre[1] - size[1] / 2)) / size[1]) * h - 0.5
-    return np.column_stack([u, v]), float(vp.get("fieldOfView"))
+# the anchor and the baked world, projected by hand from the .x3d numbers (tests/baked_files.py)
 
 
 def tiny_world(ground=None):
@@ -188,7 +152,7 @@ def test_baked_projection_matches_opencv(baked, case, form):
     scene = np.vstack([[0, 0, 0], rng.uniform([-1, 0, -1], [1, 0.6, 1], (20, 3))])  # scene metres, around the ground
     marker_points = (anchor_math.M @ (0.05 * scene.T)).T
     want, _ = cv2.projectPoints(marker_points, cv2.Rodrigues(R)[0], t, camera.matrix, None)
-    got, fov = project_baked(stem.with_suffix(".x3d"), scene, camera.image_size)
+    got, fov = project(x3d_fields(stem.with_suffix(".x3d")), scene, camera.image_size)
     assert np.abs(got - want.reshape(-1, 2)).max() < 0.5
     w, h = camera.image_size
     assert fov == pytest.approx(2 * math.atan(h / (2 * camera.fy)) if w >= h else 2 * math.atan(w / (2 * camera.fx)), abs=1e-5)
