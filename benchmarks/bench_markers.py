@@ -1,10 +1,15 @@
-"""Marker tool accuracy and speed on synthetic 1280x720 photos with known truth.
+"""Marker tool accuracy and speed on synthetic photos with known truth, and its detection speed
+beside OpenCV's own `ArucoDetector` (the peer) in the same run.
 
 Pose: a 0.1 m marker at 0.3-2.2 m, tilted 0-60 degrees about varied axes, rolled (upside down
-included), clean and with blur + noise; calibration: 18 ChArUco views. Prints the figures against
-the targets (median translation <= 1 mm, worst <= 5 mm; median rotation <= 0.1 deg, worst <= 1 deg;
-fx, fy, cx, cy within 0.5 px) and the time per frame, with the dictionary named and, side by side in
-the same frames, without one (the common families tried). Run: python benchmarks/bench_markers.py
+included), clean and with blur + noise, 1280x720; calibration: 18 ChArUco views. Prints the
+figures against the targets (median translation <= 1 mm, worst <= 5 mm; median rotation <= 0.1
+deg, worst <= 1 deg; fx, fy, cx, cy within 0.5 px) and the time per frame, with the dictionary
+named and, side by side in the same frames, without one (the common families tried).
+Speed: 80 AprilTag 36h11 tags in a 10-megapixel photo and the real tutorial photos of
+tests/data/markers, vrmlgen's whole detection (corners refined, poses) against OpenCV's
+detection with its default parameters on the same dictionaries, the two alternating run by run;
+medians and their ratio (target: within 3x). Run: python benchmarks/bench_markers.py
 """
 
 from __future__ import annotations
@@ -24,9 +29,13 @@ from tests import markers_synth as S  # noqa: E402
 from vrmlgen.markers.board import Board  # noqa: E402
 from vrmlgen.markers.calibration import calibrate  # noqa: E402
 from vrmlgen.markers.camera import Camera  # noqa: E402
+from vrmlgen.markers import dictionaries  # noqa: E402
+from vrmlgen.markers.camera import load_camera  # noqa: E402
 from vrmlgen.markers.detection import detect  # noqa: E402
 
 SIZE = 0.1
+PHOTOS = Path(__file__).resolve().parents[1] / "tests" / "data" / "markers"
+RUNS = 9
 
 
 def poses():
@@ -73,6 +82,57 @@ def calibration_accuracy():
     return np.array([c.fx - 1105.0, c.fy - 1098.0, c.cx - 631.0, c.cy - 372.0]), c.rms, elapsed, len(paths)
 
 
+def big_photo():
+    """(photo, camera): 80 AprilTag 36h11 tags of 5 cm at 1 m, 8 rows of 10, in 3872x2592 (10 MP), blurred and noisy."""
+    w, h = 3872, 2592
+    K = S.camera_matrix(fx=3000, fy=3000, cx=w / 2 - 0.5, cy=h / 2 - 0.5)
+    rng = np.random.default_rng(0)
+    tags = []
+    for k in range(80):
+        row, col = divmod(k, 10)
+        R, t = S.pose(1.0, rng.uniform(0, 30), rng.uniform(0, 360), rng.uniform(0, 360), offset=((col - 4.5) * 0.105, (row - 3.5) * 0.105))
+        tags.append(S.marker(k, 0.05, R, t, dictionary=cv2.aruco.DICT_APRILTAG_36H11))
+    return S.render(tags, K, size=(w, h), blur=0.8, noise=2.0), Camera((w, h), K, np.zeros(5))
+
+
+def opencv_detector(names):
+    """OpenCV's detector with its default parameters over the dictionaries."""
+    found = [dictionaries.dictionary(name) for name in names]
+    detector = cv2.aruco.ArucoDetector(found[0], cv2.aruco.DetectorParameters())
+    detector.setDictionaries(found)
+    return detector
+
+
+def side_by_side(label, image, camera, size, dictionary):
+    """vrmlgen's detection and OpenCV's on the same image, alternating, RUNS times each."""
+    names = (dictionaries.canonical(dictionary),) if dictionary else dictionaries.COMMON
+    peer = opencv_detector(names)
+    gray = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
+    ours, theirs, count = [], [], 0
+    for _ in range(RUNS):
+        start = time.perf_counter()
+        count = len(detect(gray, camera, size, dictionary))
+        ours.append(time.perf_counter() - start)
+        start = time.perf_counter()
+        peer_count = len(peer.detectMarkersMultiDict(gray)[0])
+        theirs.append(time.perf_counter() - start)
+    a, b = np.median(ours) * 1000, np.median(theirs) * 1000
+    print(f"  {label:44s} {'named' if dictionary else 'common families':15s} markers {count:3d} (OpenCV {peer_count:3d})  "
+          f"vrmlgen {a:7.1f} ms, OpenCV {b:7.1f} ms: {a / b:.2f}x")
+
+
+def speed():
+    print(f"detection speed beside OpenCV's ArucoDetector (default parameters, the same dictionaries; medians of {RUNS} alternating runs)")
+    image, camera = big_photo()
+    for dictionary in ("DICT_APRILTAG_36H11", None):
+        side_by_side("80 AprilTag 36h11 tags, 3872x2592", image, camera, 0.05, dictionary)
+    camera = load_camera(PHOTOS / "tutorial_camera_charuco.yml")
+    for name, dictionary in (("singlemarkersoriginal.jpg", "DICT_6X6_250"), ("choriginal.jpg", "DICT_6X6_250"),
+                             ("gboriginal.jpg", str(PHOTOS / "tutorial_dict.yml"))):
+        for named in (dictionary, None):
+            side_by_side(f"{name}, 640x480", cv2.imread(str(PHOTOS / name)), camera, 0.04, named)
+
+
 def main():
     argparse.ArgumentParser(description=__doc__.split("\n\n")[0]).parse_args()  # --help, and no stray arguments
     K = S.camera_matrix()
@@ -86,6 +146,7 @@ def main():
     errors, rms, elapsed, views = calibration_accuracy()
     print(f"calibration from {views} ChArUco views (target: within 0.5 px): fx {errors[0]:+.3f}, fy {errors[1]:+.3f}, "
           f"cx {errors[2]:+.3f}, cy {errors[3]:+.3f} px; RMS {rms:.4f} px; {elapsed:.2f} s")
+    speed()
 
 
 if __name__ == "__main__":

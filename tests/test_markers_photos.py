@@ -212,12 +212,14 @@ def test_real_markers_at_the_edge_of_a_cropped_photo(crop):
 def test_a_refinement_far_from_opencvs_corners_is_not_trusted():
     camera = Camera((640, 480), S.camera_matrix(fx=500, fy=500, cx=319.5, cy=239.5), np.zeros(5))
     seen = np.array([[100.0, 100], [200, 100], [200, 200], [100, 200]])
-    near, warning = _trusted(seen + 0.8, seen, camera, (480, 640))
-    assert np.allclose(near, seen + 0.8) and warning is None
-    far, warning = _trusted(seen + [[0, 0], [0, 0], [0, MOVED_PX + 1], [0, 0]], seen, camera, (480, 640))
-    assert np.allclose(far, seen) and f"moved a corner {MOVED_PX + 1:.1f} px from OpenCV's" in warning
-    outside, warning = _trusted(seen - [100.8, 0], seen - [100, 0], camera, (480, 640))
+    near, photo, warning = _trusted(seen + 0.8, seen, camera, (480, 640))
+    assert np.allclose(near, seen + 0.8) and np.allclose(photo, seen + 0.8) and warning is None
+    far, photo, warning = _trusted(seen + [[0, 0], [0, 0], [0, MOVED_PX + 1], [0, 0]], seen, camera, (480, 640))
+    assert np.allclose(far, seen) and np.allclose(photo, seen) and f"moved a corner {MOVED_PX + 1:.1f} px from OpenCV's" in warning
+    outside, _, warning = _trusted(seen - [100.8, 0], seen - [100, 0], camera, (480, 640))
     assert np.allclose(outside, seen - [100, 0]) and "OpenCV's corners kept" in warning
+    lost, photo, warning = _trusted(None, seen, camera, (480, 640))
+    assert np.allclose(lost, seen) and np.allclose(photo, seen) and "could not be measured" in warning
 
 
 # ------------------------------------------------------------------------------------------------

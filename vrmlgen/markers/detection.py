@@ -96,10 +96,10 @@ def survey(image, camera, size: float, dictionary: str | None = None, previous: 
     refined = refine_corners(gray, [seen for *_, seen in found.markers], camera, [_cells(name) for name, *_ in found.markers])
     detections = []
     for (name, marker_id, seen), ideal in zip(found.markers, refined):
-        ideal, warning = _trusted(ideal, seen, camera, gray.shape)
+        ideal, photo, warning = _trusted(ideal, seen, camera, gray.shape)
         pose = solve_pose(ideal, camera, size, (previous or {}).get((name, marker_id)))
         warnings = tuple(w for w in (warning, _ambiguity(pose, ideal)) if w)
-        detections.append(Detection(marker_id, name, camera.distort(ideal), pose.rotation, pose.translation, pose.error, pose.other_error, warnings))
+        detections.append(Detection(marker_id, name, photo, pose.rotation, pose.translation, pose.error, pose.other_error, warnings))
     return Survey(detections, found.note())
 
 
@@ -113,17 +113,18 @@ def _cells(name: str) -> int:
     return dictionaries.dictionary(name).markerSize + 2
 
 
-def _trusted(ideal: np.ndarray | None, seen: np.ndarray, camera, shape) -> tuple[np.ndarray, str | None]:
-    """Undistorted corners: the edge-refined ones, or OpenCV's where the refinement failed or moved
-    a corner far from them or out of the image (and then the warning that says so)."""
+def _trusted(ideal: np.ndarray | None, seen: np.ndarray, camera, shape) -> tuple[np.ndarray, np.ndarray, str | None]:
+    """(undistorted corners, the same in the photo's pixels, warning): the edge-refined corners, or
+    OpenCV's where the refinement failed or moved a corner far from them or out of the image (and
+    then the warning that says so)."""
     if ideal is None:
-        return camera.undistort(seen), "its edges could not be measured: OpenCV's corners kept"
+        return camera.undistort(seen), seen, "its edges could not be measured: OpenCV's corners kept"
     photo = camera.distort(ideal)
     moved = float(np.linalg.norm(photo - seen, axis=1).max())
     h, w = shape
     if moved > MOVED_PX or not ((photo >= -0.5) & (photo <= (w - 0.5, h - 0.5))).all():
-        return camera.undistort(seen), f"the edge refinement moved a corner {moved:.1f} px from OpenCV's: OpenCV's corners kept"
-    return ideal, None
+        return camera.undistort(seen), seen, f"the edge refinement moved a corner {moved:.1f} px from OpenCV's: OpenCV's corners kept"
+    return ideal, photo, None
 
 
 def _ambiguity(pose: Pose, ideal: np.ndarray) -> str | None:

@@ -55,10 +55,12 @@ def solve_pose(corners: np.ndarray, camera, size: float, previous: np.ndarray | 
 
 
 def _error(objects, corners, camera, rvec, tvec) -> float:
+    """RMS distance per point between the corners and their pinhole projection."""
     import cv2
 
-    projected, _ = cv2.projectPoints(objects, rvec, tvec, camera.matrix, None)
-    return float(np.sqrt(np.mean(np.sum((projected.reshape(-1, 2) - corners) ** 2, axis=1))))
+    seen = objects @ cv2.Rodrigues(rvec)[0].T + np.ravel(tvec)
+    projected = seen @ camera.matrix.T
+    return float(np.sqrt(np.mean(np.sum((projected[:, :2] / projected[:, 2:] - corners) ** 2, axis=1))))
 
 
 def _angle_between(a: np.ndarray, b: np.ndarray) -> float:

@@ -12,8 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
-ALONG = np.linspace(0.15, 0.85, 64)  # where a side is profiled, as a fraction of it (corners left out)
-SAMPLES = 49  # per profile; its step is a quarter pixel at a reach of 6 pixels, finer when shorter
+SPAN = (0.15, 0.85)  # the part of each side that is profiled (corners are left out)
+MOST_PROFILES = 64  # per side
+STEP, MOST_SAMPLES = 0.25, 49  # a profile's sampling step (pixels), coarser where that would take more samples
 MIN_REACH, MAX_REACH = 2.0, 12.0  # pixels a profile reaches to either side of the edge (enough for a blur of 4 px)
 MIN_POINTS = 4  # edge points a side needs
 
@@ -32,20 +33,24 @@ def refine_corners(gray: np.ndarray, quads, camera, cells) -> list[np.ndarray | 
     sides = np.roll(quads, -1, axis=1) - quads
     lengths = np.linalg.norm(sides, axis=2)
     normals = np.stack([sides[..., 1], -sides[..., 0]], axis=-1) / lengths[..., None]  # out of the marker (corners run clockwise)
-    bases = quads[:, :, None, :] + ALONG[:, None] * sides[:, :, None, :]  # (marker, side, profile, xy)
-    reach = np.clip(0.6 * lengths.min(axis=1) / np.asarray(cells, float), MIN_REACH, MAX_REACH)  # within the border band and the quiet zone
+    shortest = lengths.min(axis=1)
+    along = np.linspace(*SPAN, int(np.clip(0.7 * shortest.max(), 8, MOST_PROFILES)))  # the same for all: as the largest marker needs
+    bases = quads[:, :, None, :] + along[:, None] * sides[:, :, None, :]  # (marker, side, profile, xy)
+    reach = np.clip(0.6 * shortest / np.asarray(cells, float), MIN_REACH, MAX_REACH)  # within the border band and the quiet zone
     reaches = np.minimum(reach[:, None], _room(bases, normals, (w - 1, h - 1)))  # (marker, side)
-    offsets = np.linspace(-1.0, 1.0, SAMPLES) * reaches[..., None]  # (marker, side, sample)
-    points = (bases[:, :, :, None, :] + offsets[:, :, None, :, None] * normals[:, :, None, None, :]).astype(np.float32)
-    rows = points.reshape(-1, SAMPLES, 2)
+    samples = min(2 * int(np.ceil(reach.max() / STEP)) + 1, MOST_SAMPLES)
+    unit = np.linspace(-1.0, 1.0, samples, dtype=np.float32)
+    across = (reaches[:, :, None, None].astype(np.float32) * normals[:, :, None, :].astype(np.float32)) * unit[:, None]  # (marker, side, sample, xy)
+    points = bases.astype(np.float32)[:, :, :, None, :] + across[:, :, None]
+    rows = points.reshape(-1, samples, 2)
     profiles = cv2.remap(gray.astype(np.float32), rows[..., 0], rows[..., 1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-    row_offsets = np.broadcast_to(offsets[:, :, None, :], points.shape[:-1]).reshape(-1, SAMPLES)
-    crossing = _edge_position(profiles, row_offsets).reshape(bases.shape[:-1])
+    starts = np.repeat(-reaches.ravel(), len(along))  # each profile's first sample, then a step of 2 reach / (samples - 1)
+    crossing = _edge_position(profiles, starts, -2 * starts / (samples - 1)).reshape(bases.shape[:-1])
     good = np.isfinite(crossing) & (reaches >= MIN_REACH)[..., None]
     measured = (good.sum(axis=2) >= MIN_POINTS).all(axis=1)
     edges = camera.undistort(bases + np.where(good, crossing, 0.0)[..., None] * normals[:, :, None, :]).reshape(bases.shape)
     use = good | ~measured[:, None, None]  # a marker without enough edge points is fitted anyway, and dropped
-    normal, offset = _fit_lines(edges.reshape(-1, len(ALONG), 2), use.reshape(-1, len(ALONG)))
+    normal, offset = _fit_lines(edges.reshape(-1, len(along), 2), use.reshape(-1, len(along)))
     normal, offset = normal.reshape(-1, 4, 2), offset.reshape(-1, 4)
     previous = np.roll(np.arange(4), 1)  # each corner where the side before it meets its own
     corners = np.linalg.solve(np.stack([normal[:, previous], normal], axis=2), np.stack([offset[:, previous], offset], axis=2)[..., None])[..., 0]
@@ -65,18 +70,18 @@ def _room(bases: np.ndarray, normals: np.ndarray, top) -> np.ndarray:
     return room.min(axis=-1)
 
 
-def _edge_position(profile: np.ndarray, offsets: np.ndarray) -> np.ndarray:
-    """Per row, the step edge's position: the start plus the integral of the profile's darkness
-    (0 bright .. 1 dark), which is exact for area-sampled and symmetrically blurred edges.
-    `offsets`: each row's sample positions across the edge."""
-    end = max(offsets.shape[1] // 5, 1)
+def _edge_position(profile: np.ndarray, start: np.ndarray, step: np.ndarray) -> np.ndarray:
+    """Per row (sampled from `start` by `step` across the edge), the step edge's position: the start
+    plus the integral of the profile's darkness (0 bright .. 1 dark), which is exact for
+    area-sampled and symmetrically blurred edges."""
+    end = max(profile.shape[1] // 5, 1)
     every = np.ones((len(profile), 1), bool)
     dark = _median(profile[:, :end], every)
     bright = _median(profile[:, -end:], every)
     contrast = bright - dark
     darkness = np.clip((bright[:, None] - profile) / np.where(contrast > 0, contrast, 1)[:, None], 0, 1)
-    position = offsets[:, 0] + np.trapezoid(darkness, offsets, axis=1)
-    return np.where(contrast > 20, position, np.nan)
+    integral = step * (darkness.sum(axis=1) - (darkness[:, 0] + darkness[:, -1]) / 2)  # the trapezoid rule
+    return np.where(contrast > 20, start + integral, np.nan)
 
 
 def _fit_lines(points: np.ndarray, use: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
