@@ -9,7 +9,7 @@ from importlib import import_module
 _LAZY = {
     "aruco_marker": "generate", "preset_marker": "generate", "pattern_marker": "generate", "barcode_marker": "generate",
     "charuco_board": "generate", "Board": "board", "load_board": "board", "calibrate": "calibration", "Camera": "camera",
-    "load_camera": "camera", "detect": "detection", "Detection": "detection", "Anchor": "anchor", "bake": "baking", "fit_scale": "baking",
+    "load_camera": "camera", "detect": "detection", "survey": "detection", "Detection": "detection", "Anchor": "anchor", "bake": "baking", "fit_scale": "baking",
     "Track": "video", "bake_photo": "pipeline", "bake_video": "pipeline", "detect_source": "pipeline", "PRESETS": "presets",
 }
 __all__ = list(_LAZY)
