@@ -52,6 +52,7 @@ def refine_corners(gray: np.ndarray, quads, camera, cells) -> list[np.ndarray | 
     use = good | ~measured[:, None, None]  # a marker without enough edge points is fitted anyway, and dropped
     normal, offset = _fit_lines(edges.reshape(-1, len(along), 2), use.reshape(-1, len(along)))
     normal, offset = normal.reshape(-1, 4, 2), offset.reshape(-1, 4)
+    normal[~measured] = np.eye(2)[[0, 1, 0, 1]]  # dropped anyway: never a singular system
     previous = np.roll(np.arange(4), 1)  # each corner where the side before it meets its own
     corners = np.linalg.solve(np.stack([normal[:, previous], normal], axis=2), np.stack([offset[:, previous], offset], axis=2)[..., None])[..., 0]
     return [c if ok else None for c, ok in zip(corners, measured)]

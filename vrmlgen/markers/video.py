@@ -139,7 +139,6 @@ def track(detections: list, times, marker: tuple[str, int], scale: float, smooth
     found = np.array([marker in d for d in detections])
     if not found.any():
         raise MarkerError(f"marker {marker[0]} id {marker[1]} is not in any frame")
-    F = len(detections)
     R = np.array([d[marker].rotation if marker in d else np.eye(3) for d in detections])
     t = np.array([d[marker].translation if marker in d else np.zeros(3) for d in detections])
     R, t = _fill(R, t, found, np.asarray(times, float))
