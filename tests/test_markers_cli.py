@@ -193,7 +193,7 @@ def test_bad_input_is_refused_cleanly(setup, tmp_path, case):
         cv2.imwrite(str(empty), S.background((1280, 720)))
         done, words = run_cli(*bake, "--photo", empty), (str(empty), "marker DICT_4X4_50 id 2 (the scenario's preset ssd", "no marker of DICT_4X4_50 found")
     elif case == "absent-id":
-        done, words = run_cli(*bake, "--photo", photo, "--marker", 4), ("marker id 4 not found", "found DICT_4X4_50 id 1, DICT_4X4_50 id 9")
+        done, words = run_cli(*bake, "--photo", photo, "--marker", 4), ("marker DICT_4X4_50 id 4 (the family of the scenario's preset ssd", "found DICT_4X4_50 id 1, DICT_4X4_50 id 9")
     elif case == "no-camera":
         bake[bake.index(camera)] = tmp_path / "missing.json"
         done, words = run_cli(*bake, "--photo", photo), ("missing.json", "cannot read the camera file")

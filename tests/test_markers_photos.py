@@ -281,6 +281,7 @@ def test_bake_refuses_a_photo_without_the_scenarios_marker_family(tmp_path):
     assert_refused(run_cli(*bake), str(CHARUCO), "marker DICT_4X4_50 id 1", "preset spd", "no marker of DICT_4X4_50 found")
     assert files_in(out) == []
     assert_refused(run_cli(*bake, "--marker", "spd"), "marker DICT_4X4_50 id 1 (preset spd) not found")
+    assert_refused(run_cli(*bake, "--marker", 1), "marker DICT_4X4_50 id 1 (the family of the scenario's preset spd; --dictionary names another)")
     done = run_cli(*bake, "--marker", 1, "--dictionary", "6x6_250")
     assert done.returncode == 0, done.stderr
     assert "marker DICT_6X6_250 id 1 at" in done.stdout

@@ -65,7 +65,8 @@ def add_command(subparsers) -> None:
     seen.add_argument("--photo", type=Path, metavar="IMAGE", help="a photo with the marker: a still AR scene")
     seen.add_argument("--video", type=Path, metavar="VIDEO|FOLDER", help="a video (or folder of frames) with the marker: the anchor follows it")
     _camera_options(bake)
-    bake.add_argument("--marker", metavar="ID|PRESET", help="the marker to anchor on (default: the scenario's preset, or the only one seen)")
+    bake.add_argument("--marker", metavar="ID|PRESET", help="the marker to anchor on (default: the scenario's preset, or the only one seen); "
+                                                           "an id is in --dictionary, else in the family of the scenario's preset")
     bake.add_argument("--scale", type=float, help="world metres per marker metre (default: the ground spans the marker)")
     bake.add_argument("--form", choices=("camera", "marker"), default="camera", help="camera-fixed (default) or marker-fixed")
     bake.add_argument("--result", type=Path, metavar="NPZ", help="a result saved by `vrmlgen simulate` instead of simulating")
@@ -257,7 +258,8 @@ def _bake(args) -> int:
 
 def _target(args, presets, scenario_preset) -> dict:
     """The marker to anchor on: {marker: id or None, dictionary: family or None, why}. A preset
-    (named, or the scenario's own when no marker or another family is named) is its family and id."""
+    (named, or the scenario's own when no marker or another family is named) is its family and id;
+    an id alone is in `--dictionary`, else in the family of the scenario's preset, else in any."""
     from ..markers.dictionaries import canonical
 
     dictionary = canonical(args.dictionary) if args.dictionary else None
@@ -265,12 +267,15 @@ def _target(args, presets, scenario_preset) -> dict:
     if name in presets:
         p = presets[name]
         return {"marker": p.marker_id, "dictionary": dictionary or p.dictionary, "why": f" (preset {p.name})"}
+    p = scenario_preset
     if args.marker is not None:
         try:
-            return {"marker": int(args.marker), "dictionary": dictionary, "why": ""}
+            marker = int(args.marker)
         except ValueError:
             raise MarkerError(f"--marker: expected a marker id or one of {', '.join(presets)}, got {args.marker!r}") from None
-    p = scenario_preset
+        if dictionary is None and p is not None:  # in the family of the scenario's marker
+            return {"marker": marker, "dictionary": p.dictionary, "why": f" (the family of the scenario's preset {p.name}; --dictionary names another)"}
+        return {"marker": marker, "dictionary": dictionary, "why": ""}
     if p is not None and dictionary in (None, p.dictionary):
         return {"marker": p.marker_id, "dictionary": p.dictionary, "why": f" (the scenario's preset {p.name}; --marker names another)"}
     return {"marker": None, "dictionary": dictionary, "why": ""}

@@ -43,7 +43,7 @@ def refine_corners(gray: np.ndarray, quads, camera, cells) -> list[np.ndarray | 
     across = (reaches[:, :, None, None].astype(np.float32) * normals[:, :, None, :].astype(np.float32)) * unit[:, None]  # (marker, side, sample, xy)
     points = bases.astype(np.float32)[:, :, :, None, :] + across[:, :, None]
     rows = points.reshape(-1, samples, 2)
-    profiles = cv2.remap(gray.astype(np.float32), rows[..., 0], rows[..., 1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    profiles = cv2.remap(gray.astype(np.float32), rows, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)  # rows: one (x, y) map
     starts = np.repeat(-reaches.ravel(), len(along))  # each profile's first sample, then a step of 2 reach / (samples - 1)
     crossing = _edge_position(profiles, starts, -2 * starts / (samples - 1)).reshape(bases.shape[:-1])
     good = np.isfinite(crossing) & (reaches >= MIN_REACH)[..., None]
