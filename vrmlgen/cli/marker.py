@@ -228,13 +228,19 @@ def _bake(args) -> int:
     from ..world import build_world
     from ..world.build import file_world
     from ..markers.camera import load_camera
-    from ..markers.pipeline import bake_photo, bake_video
+    from ..markers.pipeline import bake_sighting, bake_video, sight
     from ..markers.presets import PRESETS, preset_for
 
     with stage(args, "read the camera"):
         camera = load_camera(args.camera)
     target = _target(args, PRESETS, preset_for(args.scenario))
-    if args.scenario.suffix.lower() in PARSERS:
+    simulated = args.scenario.suffix.lower() in PARSERS
+    if args.result and not simulated:
+        raise MarkerError(f"--result: a world file ({args.scenario.name}) is not simulated; leave --result out")
+    if args.photo:  # the marker first: a photo without it is refused before any simulation
+        with stage(args, "find the marker"):
+            sighting = sight(args.photo, camera, args.size, **target)
+    if simulated:
         with stage(args, "load"):
             scenario = load_scenario(args.scenario)
         with stage(args, "simulate"):
@@ -242,16 +248,14 @@ def _bake(args) -> int:
         with stage(args, "build world"):
             world = build_world(scenario, result)
     else:  # an existing world, wrapped as it is
-        if args.result:
-            raise MarkerError(f"--result: a world file ({args.scenario.name}) is not simulated; leave --result out")
         with stage(args, "load"):
             world = file_world(args.scenario)
-    options = dict(stem=safe_stem(world.title), scale=args.scale, form=args.form, **target)
-    with stage(args, "find the marker and bake"):
+    options = dict(stem=safe_stem(world.title), scale=args.scale, form=args.form)
+    with stage(args, "bake"):
         if args.photo:
-            files, report = bake_photo(world, args.photo, camera, args.size, **options)
+            files, report = bake_sighting(world, sighting, args.size, **options)
         else:
-            files, report = bake_video(world, args.video, camera, args.size, fps=args.fps, smooth=args.smooth, **options)
+            files, report = bake_video(world, args.video, camera, args.size, fps=args.fps, smooth=args.smooth, **options, **target)
     say(args, "\n".join(report))
     return _write(args, files)
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -58,25 +59,41 @@ def _worlds(world, stem: str, camera) -> dict:
             for name, data in world_files(world, fmt, f"{stem}{FORMATS[fmt]}", **({"width": w, "height": h, "max_width": w, "self_contained": True} if fmt == "html" else {})).items()}
 
 
-def bake_photo(world, photo, camera, size: float, *, stem: str, marker: int | None = None, dictionary: str | None = None,
-               why: str = "", scale: float | None = None, form: str = "camera"):
-    """({file name: content}, report lines): the world anchored on `dictionary` id `marker` (None:
-    any, when only one is seen) in `photo`; `why` names where the wanted marker comes from."""
+@dataclass(frozen=True)
+class Sighting:
+    """The marker to anchor on, found in a photo: before any world is built, so that a photo
+    without it is refused at once."""
+
+    photo: Path
+    image: np.ndarray
+    camera: object  # the Camera at the photo's size
+    chosen: object  # the Detection
+
+
+def sight(photo, camera, size: float, *, marker: int | None = None, dictionary: str | None = None, why: str = "") -> Sighting:
+    """`dictionary` id `marker` (None: any, when only one is seen) in `photo`; `why` names where
+    the wanted marker comes from."""
     image = read_image(photo)
     camera = camera.for_image(image.shape[1::-1], photo)
-    seen = survey(image, camera, size, dictionary)
-    chosen = choose(seen.detections, photo, marker, dictionary, why)
+    return Sighting(Path(photo), image, camera, choose(survey(image, camera, size, dictionary).detections, photo, marker, dictionary, why))
+
+
+def bake_sighting(world, sighting: Sighting, size: float, *, stem: str, scale: float | None = None, form: str = "camera"):
+    """({file name: content}, report lines): the world anchored on the sighted marker."""
+    photo, camera, chosen = sighting.photo, sighting.camera, sighting.chosen
     scale = fit_scale(world, size) if scale is None else _check_scale(scale)
-    anchor = chosen.anchor(scale)
     texture = f"{stem}.backdrop.png"
-    baked = bake(world, anchor, camera, texture, form=form)
-    files = _worlds(baked, stem, camera)
-    files[texture] = png_bytes(_undistorted(image, camera))
+    files = _worlds(bake(world, chosen.anchor(scale), camera, texture, form=form), stem, camera)
+    files[texture] = png_bytes(_undistorted(sighting.image, camera))
     files[f"{stem}.anchor.json"] = json.dumps({"source": str(photo), "form": form, "marker": chosen.to_json(camera, scale)}, indent=2) + "\n"
-    t = chosen.translation
-    report = [f"{photo}: marker {chosen.name} at {np.linalg.norm(t):.3f} m, reprojection error {chosen.error:.3f} px, scale {scale:g}"]
-    report += [f"{photo}: warning: {w}" for d in seen.detections if d is chosen for w in d.warnings]
-    return files, report
+    report = [f"{photo}: marker {chosen.name} at {np.linalg.norm(chosen.translation):.3f} m, reprojection error {chosen.error:.3f} px, scale {scale:g}"]
+    return files, report + [f"{photo}: warning: {w}" for w in chosen.warnings]
+
+
+def bake_photo(world, photo, camera, size: float, *, stem: str, marker: int | None = None, dictionary: str | None = None,
+               why: str = "", scale: float | None = None, form: str = "camera"):
+    """({file name: content}, report lines): `sight`, then `bake_sighting`."""
+    return bake_sighting(world, sight(photo, camera, size, marker=marker, dictionary=dictionary, why=why), size, stem=stem, scale=scale, form=form)
 
 
 def bake_video(world, source, camera, size: float, *, stem: str, marker: int | None = None, dictionary: str | None = None,
