@@ -6,6 +6,8 @@ included), clean and with blur + noise, 1280x720; calibration: 18 ChArUco views.
 figures against the targets (median translation <= 1 mm, worst <= 5 mm; median rotation <= 0.1
 deg, worst <= 1 deg; fx, fy, cx, cy within 0.5 px) and the time per frame, with the dictionary
 named and, side by side in the same frames, without one (the common families tried).
+Real photos: the marker corners on the four ChArUco views of tests/data/markers against where the
+board's pose, from its chessboard corners, puts them, beside OpenCV's default corners.
 Speed: 80 AprilTag 36h11 tags in a 10-megapixel photo and the real tutorial photos of
 tests/data/markers, vrmlgen's whole detection (corners refined, poses) against OpenCV's
 detection with its default parameters on the same dictionaries, the two alternating run by run;
@@ -121,6 +123,21 @@ def side_by_side(label, image, camera, size, dictionary):
           f"vrmlgen {a:7.1f} ms, OpenCV {b:7.1f} ms: {a / b:.2f}x")
 
 
+def real_accuracy():
+    """Marker corners on the tutorial's four ChArUco views against where the board's pose (from its
+    chessboard corners) puts them: vrmlgen's and OpenCV's default ones, median distances."""
+    from tests.test_markers_photos import VIEWS, board_reference, median_error, opencv_markers
+
+    camera = load_camera(PHOTOS / "tutorial_camera_charuco.yml")
+    print("marker corners on the 4 real ChArUco views against the board's pose (medians, px; OpenCV: ArucoDetector defaults)")
+    for view in VIEWS:
+        image = cv2.imread(str(view))
+        reference = board_reference(image, camera)
+        ours = {d.marker_id: d.corners for d in detect(image, camera, 0.02, "DICT_6X6_250")}
+        theirs = opencv_markers(image, dictionaries.dictionary("DICT_6X6_250"))
+        print(f"  {view.name:16s} {len(ours)} markers: vrmlgen {median_error(ours, reference):.3f}, OpenCV {median_error(theirs, reference):.3f}")
+
+
 def speed():
     print(f"detection speed beside OpenCV's ArucoDetector (default parameters, the same dictionaries; medians of {RUNS} alternating runs)")
     image, camera = big_photo()
@@ -146,6 +163,7 @@ def main():
     errors, rms, elapsed, views = calibration_accuracy()
     print(f"calibration from {views} ChArUco views (target: within 0.5 px): fx {errors[0]:+.3f}, fy {errors[1]:+.3f}, "
           f"cx {errors[2]:+.3f}, cy {errors[3]:+.3f} px; RMS {rms:.4f} px; {elapsed:.2f} s")
+    real_accuracy()
     speed()
 
 

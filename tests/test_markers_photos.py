@@ -86,6 +86,35 @@ def test_detect_reports_the_ignored_code_and_every_pose(tmp_path):
     assert len(frame["markers"]) == 6 and any("DICT_4X4_50 id 17" in n for n in frame["notes"])
 
 
+VIEWS = [DATA / name for name in ("img_00.jpg", "choriginal.jpg", "img_02.jpg", "img_03.jpg")]  # the tutorial's ChArUco views
+
+
+def board_reference(image, camera) -> dict:
+    """{id: corners (4, 2)} of the board's markers where its pose puts them: the pose from the
+    chessboard corners (OpenCV's CharucoDetector and solvePnP), which no marker corner enters."""
+    board = cv2.aruco.CharucoBoard((5, 7), 0.04, 0.02, predefined("DICT_6X6_250"))
+    corners, ids, _, _ = cv2.aruco.CharucoDetector(board).detectBoard(cv2.cvtColor(image, cv2.COLOR_BGR2GRAY))
+    objects, points = board.matchImagePoints(corners, ids)
+    _, rvec, tvec = cv2.solvePnP(objects, points, camera.matrix, camera.dist)
+    return {int(i): cv2.projectPoints(np.asarray(square), rvec, tvec, camera.matrix, camera.dist)[0].reshape(4, 2)
+            for i, square in zip(board.getIds().ravel(), board.getObjPoints())}
+
+
+def median_error(found: dict, reference: dict) -> float:
+    return float(np.median([np.linalg.norm(found[k] - reference[k], axis=1) for k in found]))
+
+
+@pytest.mark.parametrize("view", VIEWS, ids=[v.stem for v in VIEWS])
+def test_corners_on_the_charuco_board_are_where_its_pose_puts_them(view):
+    """Corners against the board's own pose: nearer than OpenCV's default corners, under half a pixel."""
+    image, camera = cv2.imread(str(view)), load_camera(CAMERA)
+    reference = board_reference(image, camera)
+    ours = {d.marker_id: d.corners for d in survey(image, camera, 0.02, "6x6_250").detections}
+    theirs = opencv_markers(image, predefined("DICT_6X6_250"))
+    assert sorted(ours) == sorted(theirs) == list(range(17))
+    assert median_error(ours, reference) < 0.6 and median_error(ours, reference) < 0.75 * median_error(theirs, reference)
+
+
 # ------------------------------------------------------------------------------------------------
 # OpenCV's files: a custom dictionary, camera files in YAML and XML
 
