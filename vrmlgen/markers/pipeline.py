@@ -11,7 +11,8 @@ import numpy as np
 
 from ..errors import MarkerError
 from .baking import bake, fit_scale
-from .detection import choose, detect, survey
+from .camera import Camera
+from .detection import Detection, choose, detect, survey
 from .images import image_paths, png_bytes, read_image
 from .video import frame_rate, frames, is_video, track, webm_writer
 
@@ -66,8 +67,8 @@ class Sighting:
 
     photo: Path
     image: np.ndarray
-    camera: object  # the Camera at the photo's size
-    chosen: object  # the Detection
+    camera: Camera  # at the photo's size
+    chosen: Detection
 
 
 def sight(photo, camera, size: float, *, marker: int | None = None, dictionary: str | None = None, why: str = "") -> Sighting:
