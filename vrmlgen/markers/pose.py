@@ -43,8 +43,8 @@ def solve_pose(corners: np.ndarray, camera, size: float, previous: np.ndarray | 
     import cv2
 
     objects = object_points(size)
-    _, rvecs, tvecs, _ = cv2.solvePnPGeneric(objects, corners, camera.matrix, None, flags=cv2.SOLVEPNP_IPPE_SQUARE)
-    errors = [_error(objects, corners, camera, r, t) for r, t in zip(rvecs, tvecs)]
+    _, rvecs, tvecs, per_coordinate = cv2.solvePnPGeneric(objects, corners, camera.matrix, None, flags=cv2.SOLVEPNP_IPPE_SQUARE)
+    errors = list(np.sqrt(2) * np.ravel(per_coordinate))  # OpenCV's RMS over the 2N coordinates, made per point
     order = list(np.argsort(errors))
     best = order[0]
     if previous is not None and len(order) > 1 and _contender(errors[best], errors[order[1]]):

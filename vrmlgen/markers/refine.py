@@ -37,7 +37,7 @@ def refine_corners(gray: np.ndarray, quads, camera, cells) -> list[np.ndarray | 
     along = np.linspace(*SPAN, int(np.clip(0.7 * shortest.max(), 8, MOST_PROFILES)))  # the same for all: as the largest marker needs
     bases = quads[:, :, None, :] + along[:, None] * sides[:, :, None, :]  # (marker, side, profile, xy)
     reach = np.clip(0.6 * shortest / np.asarray(cells, float), MIN_REACH, MAX_REACH)  # within the border band and the quiet zone
-    reaches = np.minimum(reach[:, None], _room(bases, normals, (w - 1, h - 1)))  # (marker, side)
+    reaches = np.minimum(reach[:, None], _room(bases[:, :, [0, -1]], normals, (w - 1, h - 1)))  # (marker, side): a side's ends bound it
     samples = min(2 * int(np.ceil(reach.max() / STEP)) + 1, MOST_SAMPLES)
     unit = np.linspace(-1.0, 1.0, samples, dtype=np.float32)
     across = (reaches[:, :, None, None].astype(np.float32) * normals[:, :, None, :].astype(np.float32)) * unit[:, None]  # (marker, side, sample, xy)
@@ -58,15 +58,16 @@ def refine_corners(gray: np.ndarray, quads, camera, cells) -> list[np.ndarray | 
     return [c if ok else None for c, ok in zip(corners, measured)]
 
 
-def _room(bases: np.ndarray, normals: np.ndarray, top) -> np.ndarray:
-    """Per side, how far its profiles can reach along the normal, both ways, and stay within
-    [0, top] (negative where a profile's base is outside)."""
+def _room(ends: np.ndarray, normals: np.ndarray, top) -> np.ndarray:
+    """Per side, how far profiles along it can reach along the normal, both ways, and stay within
+    [0, top] (negative where one is outside): the least of that at its two ends (the distances to
+    the borders change linearly along a straight side)."""
     top = np.asarray(top, float)
-    room = np.full(bases.shape[:-1], np.inf)
+    room = np.full(ends.shape[:-1], np.inf)
     for direction in (normals, -normals):
         n = direction[..., None, :]  # (marker, side, 1, xy)
         with np.errstate(divide="ignore", invalid="ignore"):
-            steps = np.where(n > 0, (top - bases) / n, np.where(n < 0, -bases / n, np.inf))
+            steps = np.where(n > 0, (top - ends) / n, np.where(n < 0, -ends / n, np.inf))
         room = np.minimum(room, steps.min(axis=-1))
     return room.min(axis=-1)
 
@@ -93,8 +94,9 @@ def _fit_lines(points: np.ndarray, use: np.ndarray) -> tuple[np.ndarray, np.ndar
         weight = keep[..., None].astype(float)
         centre = (points * weight).sum(axis=1) / weight.sum(axis=1)
         spread = (points - centre[:, None]) * weight
-        _, vectors = np.linalg.eigh(np.einsum("rni,rnj->rij", spread, spread))
-        normal = vectors[:, :, 0]  # across the line: the direction of least spread
+        xx, xy, yy = (np.einsum("rn,rn->r", spread[..., i], spread[..., j]) for i, j in ((0, 0), (0, 1), (1, 1)))
+        along = 0.5 * np.arctan2(2 * xy, xx - yy)  # the direction of most spread (the 2x2 scatter's eigenvector)
+        normal = np.column_stack([-np.sin(along), np.cos(along)])  # across the line
         residual = np.abs(np.einsum("rni,ri->rn", points - centre[:, None], normal))
         sigma = 1.4826 * _median(residual, keep) + 1e-6
         trimmed = keep & (residual <= 3 * sigma[:, None])
