@@ -26,9 +26,10 @@ class ExportOptions:
     self_contained: bool = False
     embed_environment: bool = False  # draw an environment's shapes in the files too, instead of Inlining its file
 
-    def world(self, scenario: Scenario, result: SimResult):
+    def world(self, scenario: Scenario, result: SimResult, floor=None):
+        """The World of a result (`floor`: a walkable area drawn as the ground, see `build_world`)."""
         return build_world(scenario, result, colors=self.colors, loop=self.loop, sensors=self.sensors, paths=self.paths,
-                           position_tolerance=self.position_tolerance, heading_tolerance=self.heading_tolerance)
+                           position_tolerance=self.position_tolerance, heading_tolerance=self.heading_tolerance, floor=floor)
 
     def render(self, world, stem: str) -> dict[str, str | bytes]:
         """`{file name: text}` of every format, and `{path: bytes}` of what the pages need beside

@@ -1,23 +1,34 @@
-"""`vrmlgen export`: simulate (or load a saved result) and write animated worlds; the world options
-it shares with `batch` and `sweep`."""
+"""`vrmlgen export`: simulate (or load a saved result, or read a trajectory file) and write animated
+worlds; the world options it shares with `batch` and `sweep`."""
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 from pathlib import Path
 
 from ..errors import ExportError
-from ..world.model import CROWD_AGENTS
 from ..scenario.examples import locate
+from ..trajectories import DEFAULT_RADIUS, DEFAULT_WALL_HEIGHT, KINDS
+from ..world.model import CROWD_AGENTS
 from .output import progress_bar, say, stage
 
 
 def add_command(commands) -> None:
-    export = commands.add_parser("export", help="simulate (or load a saved result) and write animated worlds")
-    export.add_argument("scenario", type=locate, help="a scenario file (.toml, .json, .yaml) or a bundled example's name")
+    export = commands.add_parser("export", help="simulate (or load a saved result, or read a trajectory file) and write animated worlds")
+    export.add_argument("scenario", type=locate, metavar="SCENARIO|TRAJECTORIES",
+                        help="a scenario file (.toml, .json, .yaml), a bundled example's name, or a trajectory file: JuPedSim SQLite, "
+                             "PedPy / Jülich text (.txt), the .csv or .npz of `vrmlgen simulate`, Vadere (.traj), Viswalk (.pp), Pathfinder (.csv, .json)")
     export.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
     export.add_argument("--result", type=Path, metavar="NPZ", help="use a result saved by `vrmlgen simulate` instead of simulating")
     add_export_options(export)
+    trajectories = export.add_argument_group("trajectory files")
+    trajectories.add_argument("--trajectory-format", choices=KINDS, help="the kind of trajectory file (default: by its content and ending)")
+    trajectories.add_argument("--fps", type=float, metavar="HZ", help="frame rate of a file that gives none (PedPy text without a header, Vadere)")
+    trajectories.add_argument("--radius", type=float, metavar="M", help=f"radius of the bodies drawn (default {DEFAULT_RADIUS} m; a .npz: the simulated radii)")
+    trajectories.add_argument("--wall-height", type=float, default=DEFAULT_WALL_HEIGHT, metavar="M",
+                              help=f"height of the walls round the walkable area (default {DEFAULT_WALL_HEIGHT:g} m)")
+    trajectories.add_argument("--environment", type=Path, metavar="WORLD", help="an existing world (.wrl, .x3d, ...) placed in place of the floor and walls")
     export.set_defaults(run=run)
 
 
@@ -63,20 +74,15 @@ def export_options(args):
 
 def run(args) -> int:
     from ..atomic import safe_stem, write_files
-    from ..scenario import load_scenario
-    from ..sim import SimResult, simulate
+    from ..trajectories import is_trajectory_file
 
     options = export_options(args)
-    with stage(args, "load"):
-        scenario = load_scenario(args.scenario)
-    if args.result:
-        with stage(args, "load result"):
-            result = SimResult.load_npz(args.result, scenario)
-    else:
-        with stage(args, "simulate"), progress_bar(args, "simulate") as progress:
-            result = simulate(scenario, progress=progress)
+    imported = is_trajectory_file(args.scenario)
+    scenario, result, floor = (_read_trajectories if imported else _simulate)(args)
+    if imported and options.sensors is None:  # a file's people sensed nothing
+        options = dataclasses.replace(options, sensors=False)
     with stage(args, "build world"):
-        world = options.world(scenario, result)
+        world = options.world(scenario, result, floor)
     with stage(args, "render"):
         made = options.render(world, safe_stem(scenario.name))
     with stage(args, "write"):
@@ -90,3 +96,36 @@ def run(args) -> int:
     for what, (before, after) in world.stats.items():
         say(args, f"{what.replace('_', ' ')}: {before} -> {after}")
     return 0
+
+
+def _simulate(args) -> tuple:
+    """A scenario and its run (or its saved result): (scenario, result, no floor)."""
+    from ..scenario import load_scenario
+    from ..sim import SimResult, simulate
+
+    given = [f"--{name.replace('_', '-')}" for name in ("trajectory_format", "fps", "radius", "environment") if getattr(args, name) is not None]
+    if given:
+        raise ExportError(f"{given[0]}: for a trajectory file, not a scenario ({args.scenario})")
+    with stage(args, "load"):
+        scenario = load_scenario(args.scenario)
+    if args.result:
+        with stage(args, "load result"):
+            return scenario, SimResult.load_npz(args.result, scenario), None
+    with stage(args, "simulate"), progress_bar(args, "simulate") as progress:
+        return scenario, simulate(scenario, progress=progress), None
+
+
+def _read_trajectories(args) -> tuple:
+    """A trajectory file as (scenario, result, floor): its people, walls and floor."""
+    from ..trajectories import read_trajectories
+    from ..trajectories.scene import floor_of, scenario_of
+
+    if args.result:
+        raise ExportError(f"--result: for a scenario, not a trajectory file ({args.scenario})")
+    for flag, value in (("--fps", args.fps), ("--radius", args.radius), ("--wall-height", args.wall_height)):
+        if value is not None and not (0 < value < float("inf")):
+            raise ExportError(f"{flag}: expected a positive number, got {value:g}")
+    with stage(args, "read trajectories"):
+        imported = read_trajectories(args.scenario, args.trajectory_format, args.fps, args.radius)
+    with stage(args, "load"):
+        return scenario_of(imported, args.wall_height, args.environment), imported.result, floor_of(imported, args.environment)

@@ -1,4 +1,4 @@
-"""`vrmlgen simulate`: trajectories (CSV, NPZ) and metrics (JSON) of a scenario."""
+"""`vrmlgen simulate`: trajectories (CSV, NPZ, JuPedSim SQLite, PedPy text) and metrics (JSON) of a scenario."""
 
 from __future__ import annotations
 
@@ -12,6 +12,9 @@ def add_command(commands) -> None:
     simulate = commands.add_parser("simulate", help="simulate a scenario: trajectories (CSV, NPZ) and metrics (JSON)")
     simulate.add_argument("scenario", type=locate, help="a scenario file (.toml, .json, .yaml) or a bundled example's name")
     simulate.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    simulate.add_argument("--format", default="csv,npz", help="comma-separated trajectory files: csv, npz, sqlite (JuPedSim's, schema version 2, "
+                                                               "for PedPy and JuPedSim's viewer), pedpy-txt (the PedPy / Jülich archive text); "
+                                                               "the metrics (.metrics.json) always (default csv,npz)")
     simulate.set_defaults(run=run)
 
 
@@ -19,13 +22,15 @@ def run(args) -> int:
     from ..atomic import safe_stem, write_files
     from ..scenario import load_scenario
     from ..sim import simulate
+    from ..trajectories import write
 
+    formats = write.formats_of(args.format)
     with stage(args, "load"):
         scenario = load_scenario(args.scenario)
     with stage(args, "simulate"), progress_bar(args, "simulate") as progress:
         result = simulate(scenario, progress=progress)
     with stage(args, "write"):
-        write_files(result.files(args.out, safe_stem(scenario.name)))  # streamed: CSV and NPZ are not held whole
+        write_files(write.files(result, scenario, args.out, safe_stem(scenario.name), formats))  # streamed: CSV and NPZ are not held whole
     say(args, metrics_table(result))
     return 0
 

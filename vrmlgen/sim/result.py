@@ -67,6 +67,15 @@ class SimResult:
     ssd_detect: np.ndarray  # (T, N) bool: the sensor detects a sphere-like object or agent
     events: tuple[Event, ...] = ()
     metrics: tuple[AgentMetrics, ...] = field(default=())
+    frames: np.ndarray | None = None  # (N, 2) each agent's first and last frame (it appears, it leaves); None: every frame.
+    # Outside its frames an agent's position holds its first or last one, and its flags are off.
+
+    def present(self) -> np.ndarray | None:
+        """(T, N) bool: whether each agent is in the world in each frame (None: all are, always)."""
+        if self.frames is None:
+            return None
+        index = np.arange(len(self.times))[:, None]
+        return (index >= self.frames[:, 0]) & (index <= self.frames[:, 1])
 
     def __repr__(self) -> str:
         return (f"SimResult({self.name!r}: {len(self.agent_names)} agents, {len(self.times)} frames over {float(self.times[-1]):g} s, "
@@ -80,7 +89,7 @@ class SimResult:
         return json.dumps({"agents": [_fields(m) for m in self.metrics]}, indent=2, allow_nan=False) + "\n"
 
     def to_csv(self) -> str:
-        """`t,name,x,y,z` rows, time-major, to the micrometre (numbers formatted in bulk); names
+        """`t,name,x,y,z` rows, time-major, of the agents present, to the micrometre (numbers formatted in bulk); names
         quoted as RFC 4180 says, and a name a spreadsheet would take for a formula behind a `'`."""
         return b"".join(self.csv_chunks()).decode("utf-8")
 
@@ -97,7 +106,7 @@ class SimResult:
         names = [f",{csv_cell(name)},".encode("utf-8") for name in self.agent_names]
         name_width = max(map(len, names))
         name_cells = np.frombuffer(b"".join(name.ljust(name_width, b"\0") for name in names), np.uint8).reshape(n, name_width)
-        frames = max(1, rows // n)
+        frames, present = max(1, rows // n), self.present()
         for first in range(0, count, frames):
             last = min(first + frames, count)
             time_cells = cells(self.times[first:last], 6)
@@ -109,6 +118,8 @@ class SimResult:
             matrix[:, :, :t_width] = time_cells[:, None]
             matrix[:, :, t_width : t_width + name_width] = name_cells
             matrix[:, :, t_width + name_width :] = xyz.reshape(last - first, n, xyz_width)
+            if present is not None:
+                matrix = matrix[present[first:last]]  # the rows of the agents present, still time-major
             yield matrix.tobytes().translate(None, b"\0")
 
     def write_csv(self, file) -> None:
@@ -135,7 +146,8 @@ class SimResult:
 
     def write_npz(self, file) -> None:
         """`to_npz()` into a binary file (seekable), array by array."""
-        _write_npz(file, {k: getattr(self, k) for k in _ARRAYS}, self.meta_text())
+        optional = {} if self.frames is None else {"frames": self.frames}
+        _write_npz(file, {k: getattr(self, k) for k in _ARRAYS} | optional, self.meta_text())
 
     def meta_text(self) -> str:
         """The archive's `meta`: the names, events and metrics as `json.dumps(..., sort_keys=True)`
@@ -155,7 +167,7 @@ class SimResult:
         try:
             with np.load(Path(path), allow_pickle=False) as data:
                 meta = json.loads(data["meta"].item())  # a 0-d text array
-                arrays = {k: data[k] for k in _ARRAYS}
+                arrays = {k: data[k] for k in _ARRAYS + (("frames",) if "frames" in data else ())}
             result = cls(name=meta["name"], agent_names=tuple(meta["agent_names"]), obstacle_names=tuple(meta["obstacle_names"]),
                          dynamic_names=tuple(meta["dynamic_names"]), events=tuple(Event(**e) for e in meta["events"]),
                          metrics=tuple(AgentMetrics(**m) for m in meta["metrics"]), **arrays)
@@ -193,6 +205,11 @@ class SimResult:
                 raise ResultError(f"{path}: not a result saved by `vrmlgen simulate` ({key}: expected finite {shape}, got {array.dtype} {array.shape})")
         if t < 2:
             raise ResultError(f"{path}: not a result saved by `vrmlgen simulate` (expected at least 2 frames, got {t})")
+        if self.frames is not None:
+            f = self.frames
+            if f.shape != (n, 2) or f.dtype.kind not in "iu" or not ((0 <= f[:, 0]) & (f[:, 0] <= f[:, 1]) & (f[:, 1] < t)).all():
+                raise ResultError(f"{path}: not a result saved by `vrmlgen simulate` (frames: expected ({n}, 2) first and last frames "
+                                  f"within 0..{t - 1}, got {f.dtype} {f.shape})")
 
 
 def csv_cell(text: str) -> str:

@@ -91,3 +91,21 @@ def step_keys(times, states, palette) -> Keys:
     key = np.concatenate([[0.0], np.repeat(times[change] / times[-1], 2), [1.0]])
     index = np.concatenate([[0], np.column_stack([change - 1, change]).ravel(), [len(states) - 1]])
     return Keys(key, np.asarray(palette, float)[states[index]])
+
+
+def visibility_keys(times, first: int, last: int) -> Keys:
+    """Keys for a PositionInterpolator of a Transform's scale: 1 1 1 while an agent is in the world
+    (frames `first` to `last`), 0 0 0 before and after. Each switch is a pair of keys at the same
+    time, halfway between the frames either side, so that every frame's own time shows it
+    unambiguously (at a pair's exact time, players may take either value)."""
+    times = np.asarray(times, float)
+    key, value = [0.0], [float(first == 0)]
+    if first > 0:
+        key += [(times[first - 1] + times[first]) / 2] * 2
+        value += [0.0, 1.0]
+    if last < len(times) - 1:
+        key += [(times[last] + times[last + 1]) / 2] * 2
+        value += [1.0, 0.0]
+    key.append(float(times[-1]))
+    value.append(float(last == len(times) - 1))
+    return Keys(np.array(key) / times[-1], np.repeat(np.array(value)[:, None], 3, axis=1))

@@ -32,6 +32,7 @@ SKY_LIGHT = {"direction": (0.45, -0.35, 0.6), "intensity": 0.35, "ambientIntensi
 BACKGROUND = {"skyColor": [(0.33, 0.53, 0.82), (0.78, 0.86, 0.95)], "skyAngle": [math.pi / 2],
               "groundColor": [(0.6, 0.66, 0.72), (0.78, 0.86, 0.95)], "groundAngle": [1.5]}
 CREASE_ANGLE = 0.5  # rad (29 degrees)
+FLOOR_COLOR = (0.82, 0.8, 0.76)  # a walkable area drawn as the ground
 POSITION_TOLERANCE, CROWD_POSITION_TOLERANCE = 1e-3, 1e-2  # m: keyframe tolerance of small worlds and of crowds
 CROWD_BODY = {"subdivisions": 1, "sections": 12}  # a crowd's spheres: icospheres of 80 faces; cylinders: 12-sided prisms
 PATH_LIFT = 0.02  # m: trajectories drawn at least this far above the ground's top face
@@ -40,14 +41,16 @@ INLINE_FORMATS = {".wrl": ("wrl", "x3dv"), ".x3dv": ("x3dv",), ".x3d": ("x3d",)}
 
 def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = None, loop: bool = True,
                 sensors: bool | None = None, paths: bool | None = None, position_tolerance: float | None = None,
-                heading_tolerance: float = 0.5, follow: str | None = None) -> World:
-    """The World of a simulated scenario.
+                heading_tolerance: float = 0.5, follow: str | None = None, floor=None) -> World:
+    """The World of a simulated scenario (or of imported trajectories: `vrmlgen.trajectories`).
 
     colors: "baked" (step ColorInterpolators, every viewer) or "live" (a sphere-sensor Script per
     agent, viewers that run scripts); default the scenario's `response.mode`.
     position_tolerance (m) and heading_tolerance (degrees) bound the keyframe reduction (0 keeps
     every frame; default POSITION_TOLERANCE); sensors and paths draw the sensor spheres and the
-    trajectories (default: below CROWD_AGENTS agents).
+    trajectories (default: below CROWD_AGENTS agents). `floor`: (vertices (V, 3), faces (F, 3)) of
+    a walkable area drawn as the ground instead of the ground box. An agent with frames
+    (`result.frames`) is in the world only within them: its Transform's scale is 0 before and after.
 
     A crowd (CROWD_AGENTS or more) is drawn for software-rendered pages: keyframes within
     CROWD_POSITION_TOLERANCE, low-polygon bodies, and spheres that do not turn (only the followed
@@ -68,14 +71,14 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
 
     def animate_field(interpolator: str, def_: str, keys: animate.Keys, target: str | None, target_field: str, stat: str, into=routes):
         """The interpolator `def_` driven by CLOCK and routed to `target` (if any)."""
-        stats[stat][0] += len(times)
+        stats.setdefault(stat, [0, 0])[0] += len(times)
         stats[stat][1] += len(keys.key)
         into.append(Route("CLOCK", "fraction_changed", def_, "set_fraction"))
         if target:
             into.append(Route(def_, "value_changed", target, target_field))
         return Node(interpolator, def_, key=keys.key, keyValue=keys.value)
 
-    nodes = _environment(scenario, result)
+    nodes = _environment(scenario, result, floor)
     scene: list = []
     stand_in_nodes, stand_in_routes = [], []  # baked colours where live scripts cannot run
     dynamic = {name: k for k, name in enumerate(result.dynamic_names)}
@@ -94,14 +97,20 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
     all_pos_keys = animate.position_keys(times, result.positions, position_tolerance)
     all_rot_keys = animate.heading_keys(times, result.headings, math.radians(heading_tolerance))
     followed = [a.name for a in scenario.agents].index(follow) if follow else 0
+    frames = result.frames if result.frames is not None else np.tile([0, len(times) - 1], (len(agent_defs), 1))
     for a, (agent, def_) in enumerate(zip(scenario.agents, agent_defs)):
         pos_keys, rot = all_pos_keys[a], all_rot_keys[a]
         turns = not (crowd and agent.shape == "sphere")  # a sphere's turning is not seen
         changes = bool(np.any(states[:, a] != states[0, a]))
         own = changes or colors == "live" or not crowd  # a Material of its own: for interpolators, scripts, or a user's routes
         body = _body(agent, def_, scenario.world.ground_level, shared, crowd, colours[states[0, a], a], own)
-        scene.append(_agent_node(agent, def_, body, turns, sensors, shared))
+        first, last = map(int, frames[a])
+        always = first == 0 and last == len(times) - 1
+        scene.append(_agent_node(agent, def_, body, turns, sensors, shared, None if always or first == 0 else (0.0, 0.0, 0.0)))
         scene.append(animate_field("PositionInterpolator", f"{def_}_POS", pos_keys, def_, "set_translation", "position_keys"))
+        if not always:  # in the world only within its frames: its scale 0 before and after
+            vis = animate.visibility_keys(times, first, last)
+            scene.append(animate_field("PositionInterpolator", f"{def_}_VIS", vis, def_, "set_scale", "visibility_keys"))
         if turns or a == followed:
             rot = animate.Keys(rot.key, np.column_stack([np.zeros_like(rot.value), np.ones_like(rot.value), np.zeros_like(rot.value), rot.value]))
             scene.append(animate_field("OrientationInterpolator", f"{def_}_ROT", rot, f"{def_}_BODY" if turns else None, "set_rotation", "heading_keys"))
@@ -216,9 +225,8 @@ def _occluders(scenario: Scenario) -> np.ndarray:
     return np.array(boxes, float).reshape(-1, 2, 3)
 
 
-def _environment(scenario: Scenario, result: SimResult) -> list:
+def _environment(scenario: Scenario, result: SimResult, floor=None) -> list:
     world = scenario.world
-    w, d = world.ground
     low, high = _scene_box(scenario, result)
     over_position, over_orientation = framing.overview(low, high, result.positions, _occluders(scenario))
     top_position, top_orientation = framing.top(low, high)
@@ -231,9 +239,19 @@ def _environment(scenario: Scenario, result: SimResult) -> list:
         Node("DirectionalLight", "SKY_LIGHT", **_light(SKY_LIGHT)),
         Node("Viewpoint", "VP_OVERVIEW", description="Overview", position=over_position, orientation=over_orientation, fieldOfView=framing.FIELD_OF_VIEW),
         Node("Viewpoint", "VP_TOP", description="Top", position=top_position, orientation=top_orientation, fieldOfView=framing.FIELD_OF_VIEW),
-    ] + ([] if grounded else [  # an environment's own ground stands in for it
-        Node("Transform", "GROUND", translation=(0.0, world.ground_level - 0.005, 0.0), children=[
-            Node("Shape", appearance=_appearance(None, world.ground_color), geometry=Node("Box", size=(w, 0.01, d)))])])
+    ] + ([] if grounded else [_ground(world, floor)])  # an environment's own ground stands in for it
+
+
+def _ground(world, floor) -> Node:
+    """The ground box (its top at `world.ground_level`), or the `floor` (a walkable area) in its place."""
+    if floor is None:
+        w, d = world.ground
+        return Node("Transform", "GROUND", translation=(0.0, world.ground_level - 0.005, 0.0), children=[
+            Node("Shape", appearance=_appearance(None, world.ground_color), geometry=Node("Box", size=(w, 0.01, d)))])
+    vertices, faces = floor
+    return Node("Transform", "GROUND", translation=(0.0, world.ground_level, 0.0), children=[
+        Node("Shape", appearance=_appearance(None, FLOOR_COLOR), geometry=Node(
+            "IndexedFaceSet", coordIndex=_face_index(faces), solid=False, coord=Node("Coordinate", point=vertices)))])
 
 
 def _light(light: dict) -> dict:
@@ -281,13 +299,14 @@ def _body(agent: Agent, def_: str, ground_level: float, shared: Shared, crowd: b
     return Node("Transform", translation=(0.0, foot, 0.0), scale=(s, s, s), children=[shape])
 
 
-def _agent_node(agent: Agent, def_: str, body: Node, turns: bool, sensors: bool, shared: Shared) -> Node:
-    """The agent's Transform: its body (in a Transform that turns it, if it turns) and sensor."""
+def _agent_node(agent: Agent, def_: str, body: Node, turns: bool, sensors: bool, shared: Shared, scale=None) -> Node:
+    """The agent's Transform: its body (in a Transform that turns it, if it turns) and sensor; `scale`
+    0 0 0 for an agent not yet in the world at the start."""
     children = [Node("Transform", f"{def_}_BODY", children=[body]) if turns else body]
     if sensors:  # one Shape for every sensor of the same size and colour
         children.append(shared.get(("sensor", agent.sensor_radius, tuple(agent.color)), "SENSOR", lambda d: Node(
             "Shape", d, appearance=_appearance(None, agent.color, transparency=0.85), geometry=Node("Sphere", radius=agent.sensor_radius))))
-    return Node("Transform", def_, translation=agent.start, children=children)
+    return Node("Transform", def_, translation=agent.start, scale=scale, children=children)
 
 
 def _obstacle_node(obstacle, def_: str) -> Node:

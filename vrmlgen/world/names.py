@@ -17,7 +17,7 @@ KEYWORDS = frozenset({
     "exposedField", "initializeOnly", "inputOnly", "outputOnly", "inputOutput", "COMPONENT", "EXPORT", "IMPORT", "META",
     "PROFILE", "UNIT", "AS", "Script", "X3D", "head", "Scene",
 })
-SUFFIXES = ("BODY", "SHAPE", "MAT", "POS", "ROT", "COL", "SENSOR", "PATH", "SCRIPT", "FOLLOW")
+SUFFIXES = ("BODY", "SHAPE", "MAT", "POS", "ROT", "COL", "SENSOR", "PATH", "SCRIPT", "FOLLOW", "VIS")
 
 
 def identifier(name: str) -> str:

@@ -1,0 +1,245 @@
+"""Trajectories in and out: JuPedSim SQLite (versions 1-3), PedPy text and our CSV/NPZ become worlds
+whose interpolators replay every frame and hide each person outside its frames; `simulate
+--format sqlite,pedpy-txt` files that PedPy reads.
+
+The files are written here from the published schemas (JuPedSim's sqlite_serialization.py,
+PedPy's ped_data_archive_loader.py); JuPedSim and PedPy themselves where installed. The worlds
+are read back by independent parsers: lxml for .x3d, Castle's tovrmlx3d (to XML, then lxml) for .wrl.
+"""
+
+import math
+import sqlite3
+import subprocess
+
+import numpy as np
+import pytest
+from lxml import etree
+
+from tests.validators import require_tool, xsd_errors
+from vrmlgen.cli import main
+
+FPS = 10.0
+FRAMES = 30
+RADIUS = 0.2
+AREA = "GEOMETRYCOLLECTION (POLYGON ((0 0, 10 0, 10 6, 0 6, 0 0), (4 2, 6 2, 6 4, 4 4, 4 2)))"
+
+
+def known_paths():
+    """{id: {frame: (x, y)}}: person 1 walks +x all along, 5 walks +y in frames 10-20 only, 7 circles from frame 5."""
+    paths = {1: {f: (1 + 0.1 * f, 1.0) for f in range(FRAMES)},
+             5: {f: (8.0, 1 + 0.2 * (f - 10)) for f in range(10, 21)},
+             7: {f: (2 + math.cos(f / 5), 5 + math.sin(f / 5)) for f in range(5, FRAMES)}}
+    return paths
+
+
+def write_jupedsim(path, version=2, paths=None, wkt=AREA, fps=FPS, frame_offset=0):
+    """A JuPedSim trajectory file of schema `version`, as JuPedSim writes it (1: geometry(wkt);
+    2: geometry(hash, wkt) + frame_data; 3: as 2 without ori_x, ori_y)."""
+    paths = known_paths() if paths is None else paths
+    db = sqlite3.connect(path)
+    db.execute("CREATE TABLE metadata(key TEXT NOT NULL UNIQUE PRIMARY KEY, value TEXT NOT NULL)")
+    db.executemany("INSERT INTO metadata VALUES(?, ?)", (("version", str(version)), ("fps", str(fps))))
+    orientation = version < 3
+    db.execute("CREATE TABLE trajectory_data (frame INTEGER NOT NULL, id INTEGER NOT NULL, pos_x REAL NOT NULL, pos_y REAL NOT NULL"
+               + (", ori_x REAL NOT NULL, ori_y REAL NOT NULL)" if orientation else ")"))
+    if version == 1:
+        db.execute("CREATE TABLE geometry(wkt TEXT NOT NULL)")
+        db.execute("INSERT INTO geometry VALUES(?)", (wkt,))
+    else:
+        db.execute("CREATE TABLE geometry(hash INTEGER NOT NULL, wkt TEXT NOT NULL)")
+        db.execute("INSERT INTO geometry VALUES(?, ?)", (12345, wkt))
+        db.execute("CREATE TABLE frame_data(frame INTEGER NOT NULL, geometry_hash INTEGER NOT NULL)")
+        db.executemany("INSERT INTO frame_data VALUES(?, ?)", ((f + frame_offset, 12345) for f in range(FRAMES)))
+    rows = [(f + frame_offset, pid, x, y, 0.0, 1.0) for pid, track in paths.items() for f, (x, y) in track.items()]
+    db.executemany(f"INSERT INTO trajectory_data VALUES({', '.join('?' * (6 if orientation else 4))})", [r if orientation else r[:4] for r in rows])
+    db.commit()
+    db.close()
+    return path
+
+
+def run(*args) -> int:
+    """`vrmlgen ARGS` in this process (the imports paid once): its exit code."""
+    return main([str(a) for a in args])
+
+
+# --- reading worlds back, by parsers that are not ours ---
+
+def x3d_tree(path):
+    return etree.parse(str(path), etree.XMLParser(no_network=True, load_dtd=False, resolve_entities=False))
+
+
+def wrl_tree(path):
+    """A .wrl as Castle's tovrmlx3d re-encodes it in X3D XML (it keeps DEF names, keys and ROUTEs)."""
+    tool = require_tool("tovrmlx3d")
+    done = subprocess.run([tool, "--encoding", "xml", str(path)], capture_output=True, timeout=120)
+    assert done.returncode == 0 and not done.stderr, done.stderr
+    return etree.fromstring(done.stdout, etree.XMLParser(no_network=True, load_dtd=False, resolve_entities=False)).getroottree()
+
+
+def numbers(text):
+    return np.array(text.replace(",", " ").split(), float)
+
+
+def interpolator(tree, name):
+    """(key, keyValue (K, 3)) of the PositionInterpolator DEF'd `name`, or None."""
+    found = tree.xpath(f"//PositionInterpolator[@DEF='{name}']")
+    if not found:
+        return None
+    return numbers(found[0].get("key")), numbers(found[0].get("keyValue")).reshape(-1, 3)
+
+
+def routed(tree, from_node, to_node, to_field):
+    return bool(tree.xpath(f"//ROUTE[@fromNode='{from_node}'][@toNode='{to_node}'][@toField='{to_field}']"))
+
+
+def played(keys, values, fraction):
+    """What a PositionInterpolator gives at `fraction` (linear between the keys about it)."""
+    return np.array([np.interp(fraction, keys, values[:, d]) for d in range(3)])
+
+
+def check_world(tree, paths, duration, within=0.02):
+    """Every person's interpolators replay each of its frames within `within` m (plan (x, y) is
+    (x, radius, -y)) and hide it (scale 0) in every other frame; the routes drive them."""
+    for pid, track in paths.items():
+        name = f"P{pid}"
+        keys, values = interpolator(tree, f"{name}_POS")
+        assert routed(tree, f"{name}_POS", name, "set_translation")
+        visibility = interpolator(tree, f"{name}_VIS")
+        always = len(track) == FRAMES
+        assert (visibility is None) == always
+        if not always:
+            assert routed(tree, f"{name}_VIS", name, "set_scale") and routed(tree, "CLOCK", f"{name}_VIS", "set_fraction")
+        for frame in range(FRAMES):
+            fraction = frame / FPS / duration
+            scale = np.ones(3) if visibility is None else played(*visibility, fraction)
+            if frame in track:
+                x, y = track[frame]
+                assert np.linalg.norm(played(keys, values, fraction) - (x, RADIUS, -y)) <= within, (name, frame)
+                assert np.array_equal(scale, [1, 1, 1]), (name, frame)
+            else:
+                assert np.array_equal(scale, [0, 0, 0]), (name, frame)
+        transform = tree.xpath(f"//Transform[@DEF='{name}']")[0]
+        hidden_at_start = 0 not in track
+        assert (transform.get("scale") is not None and np.array_equal(numbers(transform.get("scale")), [0, 0, 0])) == hidden_at_start
+
+
+@pytest.mark.parametrize("version", [1, 2, 3])
+def test_a_jupedsim_file_of_each_version_becomes_worlds_that_replay_every_frame_and_hide_absent_people(tmp_path, version):
+    source = write_jupedsim(tmp_path / "walk.sqlite", version)
+    assert run("export", source, "--out", tmp_path / "out", "--format", "x3d,wrl", "--tolerance", "0.01", "-q") == 0
+    duration = (FRAMES - 1) / FPS
+    x3d = x3d_tree(tmp_path / "out" / "walk.x3d")
+    assert xsd_errors(tmp_path / "out" / "walk.x3d") == []
+    check_world(x3d, known_paths(), duration)
+    assert float(x3d.xpath("//TimeSensor[@DEF='CLOCK']")[0].get("cycleInterval")) == pytest.approx(duration)
+    check_world(wrl_tree(tmp_path / "out" / "walk.wrl"), known_paths(), duration)
+    # the walkable area: a floor of its 56 m2 (a 10 x 6 hall less a 2 x 2 pillar) and a wall along each of its 8 edges
+    floor = x3d.xpath("//Transform[@DEF='GROUND']//IndexedFaceSet")[0]
+    points = numbers(floor.xpath("Coordinate")[0].get("point")).reshape(-1, 3)
+    faces = numbers(floor.get("coordIndex")).astype(int).reshape(-1, 4)[:, :3]
+    (u, v), (s, t) = (points[faces[:, 1]] - points[faces[:, 0]])[:, [0, 2]].T, (points[faces[:, 2]] - points[faces[:, 0]])[:, [0, 2]].T
+    assert np.sum(np.abs(u * t - v * s)) / 2 == pytest.approx(56.0)
+    walls = x3d.xpath("//Transform[starts-with(@DEF, 'WALL')]/Shape/Box")
+    assert len(walls) == 8 and {float(numbers(w.get("size"))[1]) for w in walls} == {2.0}
+
+
+def test_the_wall_height_and_a_frame_offset_are_honoured(tmp_path):
+    """Frames counted from 100 play from t = 0; --wall-height sets the walls' height."""
+    source = write_jupedsim(tmp_path / "late.sqlite", 2, frame_offset=100)
+    assert run("export", source, "--out", tmp_path, "--format", "x3d", "--wall-height", "3.5", "--radius", "0.25", "-q") == 0
+    tree = x3d_tree(tmp_path / "late.x3d")
+    keys, values = interpolator(tree, "P1_POS")
+    assert keys[0] == 0 and np.allclose(values[0], (1.0, 0.25, -1.0))
+    assert {float(numbers(w.get("size"))[1]) for w in tree.xpath("//Transform[starts-with(@DEF, 'WALL')]/Shape/Box")} == {3.5}
+
+
+def test_the_reader_gives_the_rows_positions_headings_and_frames(tmp_path):
+    from vrmlgen.trajectories import read_trajectories
+
+    imported = read_trajectories(write_jupedsim(tmp_path / "walk.sqlite", 2))
+    result = imported.result
+    assert result.agent_names == ("P1", "P5", "P7")
+    assert result.frames.tolist() == [[0, 29], [10, 20], [5, 29]]
+    assert np.allclose(result.times, np.arange(FRAMES) / FPS)
+    assert np.allclose(result.positions[12, 1], (8.0, RADIUS, -1.4))  # (x, radius, -y) of person 5 at frame 12
+    assert np.allclose(result.positions[0, 1], (8.0, RADIUS, -1.0)) and np.allclose(result.positions[29, 1], (8.0, RADIUS, -3.0))  # held
+    assert np.allclose(result.headings[:, 0], math.pi / 2)  # ori (0, 1) faces the plan's +y
+    version3 = read_trajectories(write_jupedsim(tmp_path / "v3.sqlite", 3)).result
+    assert np.allclose(version3.headings[:, 0], 0.0) and np.allclose(version3.headings[12, 1], math.pi / 2)  # facing where they walk
+    assert imported.geometry.area == pytest.approx(56.0)
+
+
+def test_a_gap_in_a_persons_frames_is_interpolated(tmp_path):
+    from vrmlgen.trajectories import read_trajectories
+
+    paths = {1: {0: (0.0, 0.0), 1: (1.0, 0.0), 4: (4.0, 3.0)}, 2: {f: (0.0, 5.0) for f in range(5)}}
+    result = read_trajectories(write_jupedsim(tmp_path / "gap.sqlite", 2, paths)).result
+    assert np.allclose(result.positions[2:4, 0, [0, 2]], [[2.0, -1.0], [3.0, -2.0]])
+    assert result.frames.tolist() == [[0, 4], [0, 4]]
+
+
+def test_pedpy_text_with_its_header_and_with_fps(tmp_path):
+    from vrmlgen.trajectories import read_trajectories
+
+    lines = ["#description: bottleneck", "#framerate: 16", "#x/cm y/cm z/cm", "#ID\tFR\tX\tY\tZ"]
+    lines += [f"{pid}\t{f}\t{100 * x:.4f}\t{100 * y:.4f}\t170.0" for pid, track in known_paths().items() for f, (x, y) in track.items()]
+    text = tmp_path / "archive.txt"
+    text.write_text("\n".join(lines) + "\n")
+    result = read_trajectories(text).result
+    assert np.allclose(result.times[:2], [0, 1 / 16]) and result.frames.tolist() == [[0, 29], [10, 20], [5, 29]]
+    assert np.allclose(result.positions[12, 1], (8.0, RADIUS, -1.4))
+    text.write_text("\n".join(lines[3:]) + "\n")
+    assert run("export", text, "--out", tmp_path / "none", "--format", "x3d") == 2 and not (tmp_path / "none").exists()
+    assert run("export", text, "--out", tmp_path / "out", "--format", "x3d", "--fps", "10", "-q") == 0
+    check_world(x3d_tree(tmp_path / "out" / "archive.x3d"), {k: {f: (100 * x, 100 * y) for f, (x, y) in t.items()} for k, t in known_paths().items()},
+                (FRAMES - 1) / 10, within=0.01)  # metres without the header's unit line: the cm numbers as metres
+
+
+def test_pedpy_reads_the_text_file_as_we_do(tmp_path):
+    pedpy = pytest.importorskip("pedpy")
+    lines = ["#framerate: 10", "# x/m"] + [f"{pid} {f} {x:.6f} {y:.6f} 0" for pid, t in known_paths().items() for f, (x, y) in t.items()]
+    text = tmp_path / "a.txt"
+    text.write_text("\n".join(lines) + "\n")
+    theirs = pedpy.load_trajectory_from_txt(trajectory_file=text).data.sort_values(["frame", "id"])
+    from vrmlgen.trajectories import read_trajectories
+
+    ours = read_trajectories(text).result
+    column = {name: k for k, name in enumerate(ours.agent_names)}
+    rows = ours.positions[theirs.frame.to_numpy(), [column[f"P{i}"] for i in theirs.id]]
+    assert np.allclose(rows[:, 0], theirs.x) and np.allclose(-rows[:, 2], theirs.y)
+    assert len(theirs) == ours.present().sum()
+
+
+def test_a_real_jupedsim_run_with_an_exit_exports_each_person_within_its_frames(tmp_path):
+    """JuPedSim's own simulation and SqliteTrajectoryWriter: people leave by an exit (their rows
+    end), the world replays the rows and hides each after its last."""
+    jps = pytest.importorskip("jupedsim")
+    from shapely import Polygon
+
+    area = Polygon([(0, 0), (12, 0), (12, 4), (0, 4)])
+    output = tmp_path / "jps.sqlite"
+    simulation = jps.Simulation(model=jps.CollisionFreeSpeedModel(), geometry=area,
+                                trajectory_writer=jps.SqliteTrajectoryWriter(output_file=output, every_nth_frame=5))
+    exit_ = simulation.add_exit_stage([(11, 1), (12, 1), (12, 3), (11, 3)])
+    journey = simulation.add_journey(jps.JourneyDescription([exit_]))
+    for start, speed in (((1.0, 2.0), 1.2), ((3.0, 1.0), 0.8), ((5.0, 3.0), 1.0)):
+        simulation.add_agent(jps.CollisionFreeSpeedModelAgentParameters(journey_id=journey, stage_id=exit_, position=start, desired_speed=speed))
+    while simulation.agent_count() > 0 and simulation.iteration_count() < 3000:
+        simulation.iterate()
+    del simulation  # the writer commits its rows
+    with sqlite3.connect(output) as db:
+        rows = db.execute("SELECT frame, id, pos_x, pos_y FROM trajectory_data").fetchall()
+        frames = db.execute("SELECT MAX(frame) FROM trajectory_data").fetchone()[0] + 1
+    paths = {}
+    for frame, pid, x, y in rows:
+        paths.setdefault(pid, {})[int(frame)] = (x, y)
+    assert len(paths) == 3 and len({max(t) for t in paths.values()}) == 3  # each left at its own frame
+    assert run("export", output, "--out", tmp_path / "out", "--format", "x3d", "-q") == 0
+    tree = x3d_tree(tmp_path / "out" / "jps.x3d")
+    global FRAMES, FPS
+    saved = FRAMES, FPS
+    FRAMES, FPS = frames, 100 / 5  # JuPedSim steps 0.01 s; every 5th frame is written
+    try:
+        check_world(tree, paths, (frames - 1) / FPS)
+    finally:
+        FRAMES, FPS = saved

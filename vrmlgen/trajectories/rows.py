@@ -1,0 +1,110 @@
+"""Rows of trajectory files, (frame, id, x, y) in the plan, checked and made the model the worlds
+take: a SimResult whose agents `P<id>` are in the world from their first frame to their last.
+
+The plan's (x, y) is the world's (x, height, -y), so a view from above shows the plan as drawn;
+the height is the body's radius (its centre, standing on the floor at 0). A frame missing between
+a person's first and last is interpolated linearly; outside them the position holds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ResultError
+from ..sim.result import SimResult
+from . import DEFAULT_RADIUS
+STILL = 1e-6  # m: a step shorter than this leaves the heading as it was
+
+
+@dataclass(frozen=True, eq=False)
+class Imported:
+    """A trajectory file read: the people as a SimResult (with `frames`), their radii (N,) and the
+    walkable area of the plan (a shapely geometry) if the file has one."""
+
+    result: SimResult
+    radius: np.ndarray
+    geometry: object | None = None
+
+
+def from_rows(name: str, fps: float, frame, ids, x, y, where, *, radius=DEFAULT_RADIUS, orientation=None, agent_names=None,
+              height=None) -> SimResult:
+    """The SimResult of rows (frame, id, x, y) in the plan, each row `where(k)` for a message (the
+    file and its line or table); ResultError naming the first bad row: a NaN position, a frame
+    before one of the same person's earlier rows (out of order), an id twice in a frame.
+
+    `orientation`: (rows, 2) the plan direction each person faces (JuPedSim's ori_x, ori_y); else
+    the direction of motion. `agent_names`: {id: name}, default `P<id>`. `height`: each row's
+    height of the centre (the world's y), default the radius."""
+    frame, ids = np.asarray(frame, np.int64), np.asarray(ids, np.int64)
+    who = (lambda i: repr(agent_names[i])) if agent_names else (lambda i: f"person {i}")
+    xy = np.column_stack([np.asarray(x, float), np.asarray(y, float)])
+    if not len(frame):
+        raise ResultError(f"{where(None)}: no trajectory rows")
+    if not (np.isfinite(fps) and fps > 0):
+        raise ResultError(f"{where(None)}: the frame rate must be a positive number, got {fps!r}")
+    bad = np.flatnonzero(~np.isfinite(xy).all(axis=1))
+    if len(bad):
+        raise ResultError(f"{where(bad[0])}: the position of {who(ids[bad[0]])} in frame {frame[bad[0]]} is not a number ({xy[bad[0], 0]}, {xy[bad[0], 1]})")
+    by_person = np.lexsort((np.arange(len(frame)), ids))  # each person's rows in file order
+    same = ids[by_person][1:] == ids[by_person][:-1]
+    step = np.diff(frame[by_person])
+    wrong = np.flatnonzero(same & (step <= 0))
+    if len(wrong):
+        k = by_person[wrong[0] + 1]
+        if step[wrong[0]] == 0:
+            raise ResultError(f"{where(k)}: {who(ids[k])} appears twice in frame {frame[k]}")
+        raise ResultError(f"{where(k)}: frames out of order: {who(ids[k])}'s frame {frame[k]} comes after its frame {frame[by_person[wrong[0]]]}")
+    first_frame = int(frame.min())
+    count = int(frame.max()) - first_frame + 1
+    if count < 2:
+        raise ResultError(f"{where(None)}: the trajectories span one frame; a world needs at least two")
+    people, column = np.unique(ids, return_inverse=True)
+    row = frame - first_frame
+    plan = _dense(row, column, xy, count, len(people))
+    frames = np.column_stack([np.full(len(people), count), np.zeros(len(people), np.int64)])
+    np.minimum.at(frames[:, 0], column, row)
+    np.maximum.at(frames[:, 1], column, row)
+    if orientation is not None:
+        facing = _dense(row, column, np.asarray(orientation, float), count, len(people))
+        headings = np.arctan2(facing[..., 1], facing[..., 0])
+    else:
+        headings = _motion_headings(plan)
+    radius = np.broadcast_to(np.asarray(radius, float), (len(people),))
+    up = np.broadcast_to(radius, plan.shape[:2]) if height is None else _dense(row, column, np.asarray(height, float)[:, None], count, len(people))[..., 0]
+    positions = np.stack([plan[..., 0], up, -plan[..., 1]], axis=-1)  # the plan's y is the world's -z
+    names = tuple(agent_names[p] if agent_names else f"P{p}" for p in people.tolist())
+    flags = np.zeros((count, len(people)), bool)
+    return SimResult(name=name, times=np.arange(count) / fps, positions=positions, headings=headings, agent_names=names, obstacle_names=(),
+                     dynamic_names=(), obstacle_positions=np.zeros((count, 0, 3)), spd_detect=flags, ssd_detect=flags.copy(), frames=frames)
+
+
+def _dense(row, column, values, count: int, people: int) -> np.ndarray:
+    """(count, people, D) of `values` at (row, column); each person's missing frames interpolated
+    linearly between its rows and held before its first and after its last."""
+    dense = np.full((count, people, values.shape[1]), np.nan)
+    dense[row, column] = values
+    frames = np.arange(count)
+    for p in range(people):
+        known = np.flatnonzero(~np.isnan(dense[:, p, 0]))
+        if len(known) < count:
+            for d in range(values.shape[1]):
+                dense[:, p, d] = np.interp(frames, known, dense[known, p, d])
+    return dense
+
+
+def _motion_headings(plan) -> np.ndarray:
+    """(T, N) the plan direction of each person's next step (its last frame: its last step's); held
+    through standstills, and the first direction it moves in before it first moves."""
+    step = np.diff(plan, axis=0, append=plan[-1:])
+    step[-1] = step[-2]
+    moving = np.hypot(step[..., 0], step[..., 1]) > STILL
+    angles = np.arctan2(step[..., 1], step[..., 0])
+    frames = np.arange(len(plan))
+    headings = np.zeros(angles.shape)
+    for p in range(plan.shape[1]):
+        index = np.flatnonzero(moving[:, p])
+        if len(index):
+            headings[:, p] = angles[index[np.clip(np.searchsorted(index, frames, side="right") - 1, 0, None)], p]
+    return headings

@@ -1,0 +1,39 @@
+"""A run's trajectory files in the formats `vrmlgen simulate --format` names."""
+
+from __future__ import annotations
+
+from functools import partial
+from pathlib import Path
+
+from ..errors import ExportError
+
+ENDINGS = {"csv": ".csv", "npz": ".npz", "sqlite": ".sqlite", "pedpy-txt": ".txt"}
+DEFAULT_FORMATS = ("csv", "npz")
+
+
+def formats_of(text: str) -> tuple[str, ...]:
+    """The formats a comma-separated `--format` names; ExportError for an unknown one."""
+    formats = tuple(dict.fromkeys(f.strip() for f in text.split(",") if f.strip()))
+    if not formats or any(f not in ENDINGS for f in formats):
+        raise ExportError(f"--format: expected some of {', '.join(ENDINGS)}, got {text!r}")
+    return formats
+
+
+def files(result, scenario, folder, stem: str, formats=DEFAULT_FORMATS) -> dict:
+    """`{path: writer}` for `atomic.write_files`: the trajectories in `formats` and the metrics
+    (`<stem>.metrics.json`, always). The SQLite file's walkable area is the scenario's."""
+    folder = Path(folder)
+    made = {folder / f"{stem}{ENDINGS[f]}": _writer(f, result, scenario) for f in formats}
+    return made | {folder / f"{stem}.metrics.json": result.write_metrics}
+
+
+def _writer(fmt: str, result, scenario):
+    """The function that writes `result` in `fmt` into a binary file."""
+    from . import jupedsim, text
+    from .geometry import walkable_area
+
+    if fmt == "sqlite":
+        return partial(jupedsim.write_sqlite, result, walkable_area(scenario))
+    if fmt == "pedpy-txt":
+        return partial(text.write_text, result, comment=f"vrmlgen simulate: {scenario.name}")
+    return {"csv": result.write_csv, "npz": result.write_npz}[fmt]
