@@ -243,3 +243,159 @@ def test_a_real_jupedsim_run_with_an_exit_exports_each_person_within_its_frames(
         check_world(tree, paths, (frames - 1) / FPS)
     finally:
         FRAMES, FPS = saved
+
+
+# --- out: simulate --format sqlite,pedpy-txt ---
+
+def csv_rows(path):
+    """{(time index, name): (x, z)} of a `vrmlgen simulate` CSV, and its names in order."""
+    import csv
+
+    with open(path, newline="") as file:
+        rows = list(csv.reader(file))[1:]
+    times = sorted({float(r[0]) for r in rows})
+    names = list(dict.fromkeys(r[1] for r in rows))
+    return {(times.index(float(t)), name): (float(x), float(z)) for t, name, x, _, z in rows}, names, times
+
+
+@pytest.fixture(scope="module")
+def simulated(tmp_path_factory):
+    """The bundled doorway example simulated into every trajectory format."""
+    out = tmp_path_factory.mktemp("doorway")
+    assert run("simulate", "doorway", "--out", out, "--format", "csv,npz,sqlite,pedpy-txt", "-q") == 0
+    return out
+
+
+def test_the_sqlite_file_has_jupedsims_version_2_schema_and_the_csvs_rows(simulated):
+    rows, names, times = csv_rows(simulated / "doorway.csv")
+    with sqlite3.connect(simulated / "doorway.sqlite") as db:
+        tables = {name: [c[1] for c in db.execute(f"PRAGMA table_info({name})")] for (name,) in db.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+        meta = dict(db.execute("SELECT key, value FROM metadata"))
+        data = db.execute("SELECT frame, id, pos_x, pos_y FROM trajectory_data").fetchall()
+        frame_data = db.execute("SELECT COUNT(*), MIN(frame), MAX(frame) FROM frame_data").fetchone()
+    assert tables["trajectory_data"] == ["frame", "id", "pos_x", "pos_y", "ori_x", "ori_y"]
+    assert tables["geometry"] == ["hash", "wkt"] and tables["frame_data"] == ["frame", "geometry_hash"]
+    assert meta["version"] == "2" and float(meta["fps"]) == pytest.approx(1 / (times[1] - times[0]))
+    assert frame_data == (len(times), 0, len(times) - 1)
+    assert len(data) == len(rows)
+    for frame, pid, x, y in data:
+        assert rows[frame, names[pid - 1]] == pytest.approx((x, -y), abs=1e-6)
+
+
+def test_pedpy_and_jupedsim_read_the_sqlite_file_with_the_csvs_agents_and_frames(simulated):
+    pedpy = pytest.importorskip("pedpy")
+    rows, names, times = csv_rows(simulated / "doorway.csv")
+    data = pedpy.load_trajectory_from_jupedsim_sqlite(trajectory_file=simulated / "doorway.sqlite")
+    assert data.frame_rate == pytest.approx(1 / (times[1] - times[0]))
+    assert sorted(data.data.id.unique()) == list(range(1, len(names) + 1))
+    assert sorted(zip(data.data.frame, data.data.id)) == sorted((f, names.index(n) + 1) for f, n in rows)
+    for frame, pid, x, y in zip(data.data.frame, data.data.id, data.data.x, data.data.y):
+        assert rows[frame, names[pid - 1]] == pytest.approx((x, -y), abs=1e-6)
+    area = pedpy.load_walkable_area_from_jupedsim_sqlite(trajectory_file=simulated / "doorway.sqlite")
+    assert all(area.polygon.covers(p) for p in data.data.point)  # every person walks inside the walkable area
+    text = pedpy.load_trajectory_from_txt(trajectory_file=simulated / "doorway.txt")
+    assert text.frame_rate == data.frame_rate and sorted(zip(text.data.frame, text.data.id)) == sorted(zip(data.data.frame, data.data.id))
+    assert np.allclose(text.data.sort_values(["frame", "id"]).x, data.data.sort_values(["frame", "id"]).x, atol=1e-6)
+    jupedsim = pytest.importorskip("jupedsim")
+    recording = jupedsim.Recording(str(simulated / "doorway.sqlite"))
+    assert recording.num_frames == len(times) and recording.fps == pytest.approx(data.frame_rate)
+    assert [a.id for a in recording.frame(0).agents] == list(range(1, len(names) + 1))
+
+
+@pytest.mark.parametrize("ending", ["sqlite", "txt", "csv", "npz"])
+def test_each_file_of_a_run_exports_a_world_of_the_runs_positions(simulated, tmp_path, ending):
+    rows, names, times = csv_rows(simulated / "doorway.csv")
+    assert run("export", simulated / f"doorway.{ending}", "--out", tmp_path, "--format", "x3d", "--tolerance", "0", "-q") == 0
+    tree = x3d_tree(tmp_path / "doorway.x3d")
+    for k, name in enumerate(names):
+        own = name if ending in ("csv", "npz") else f"P{k + 1}"
+        keys, values = interpolator(tree, f"{own}_POS")
+        assert len(keys) == len(times)
+        track = np.array([rows[f, name] for f in range(len(times))])
+        assert np.allclose(values[:, [0, 2]], track, atol=1e-4)  # 4 decimals in the file
+
+
+def test_a_result_with_frames_writes_csv_rows_and_npz_frames_of_the_agents_present(tmp_path):
+    from vrmlgen.sim.result import SimResult
+
+    result = write_result()
+    text = result.to_csv().splitlines()
+    assert text[1:] == ["0,A,0,0,0", "0.5,A,1,0,0", "0.5,B,5,0,-1", "1,B,6,0,-1"]  # B from frame 1, A to frame 1
+    result.save_npz(tmp_path / "r.npz")
+    assert SimResult.load_npz(tmp_path / "r.npz").frames.tolist() == [[0, 1], [1, 2]]
+
+
+def write_result():
+    """Two agents over three frames: A in frames 0-1, B in frames 1-2."""
+    from vrmlgen.sim.result import SimResult
+
+    positions = np.array([[[0, 0, 0], [5, 0, -1]], [[1, 0, 0], [5, 0, -1]], [[1, 0, 0], [6, 0, -1]]], float)
+    flags = np.zeros((3, 2), bool)
+    return SimResult(name="r", times=np.array([0.0, 0.5, 1.0]), positions=positions, headings=np.zeros((3, 2)), agent_names=("A", "B"),
+                     obstacle_names=(), dynamic_names=(), obstacle_positions=np.zeros((3, 0, 3)), spd_detect=flags, ssd_detect=flags,
+                     frames=np.array([[0, 1], [1, 2]]))
+
+
+# --- bad input: one line naming the file and the table or line, exit 2, nothing written ---
+
+def sqlite_file(path, statements):
+    db = sqlite3.connect(path)
+    for statement in statements:
+        db.execute(statement)
+    db.commit()
+    db.close()
+    return path
+
+
+SCHEMA = ["CREATE TABLE metadata(key TEXT, value TEXT)", "INSERT INTO metadata VALUES('version', '2'), ('fps', '10')",
+          "CREATE TABLE geometry(hash INTEGER, wkt TEXT)", f"INSERT INTO geometry VALUES(1, '{AREA}')",
+          "CREATE TABLE trajectory_data(frame INTEGER, id INTEGER, pos_x REAL, pos_y REAL, ori_x REAL, ori_y REAL)",
+          "INSERT INTO trajectory_data VALUES(0, 1, 1, 1, 1, 0), (1, 1, 2, 1, 1, 0), (0, 2, 3, 3, 1, 0)"]
+BAD_FILES = {
+    "no tables": (["CREATE TABLE other(a)"], "no table 'metadata'"),
+    "unknown version": ([*SCHEMA, "UPDATE metadata SET value = '9' WHERE key = 'version'"], "table metadata: schema version 9 is not one vrmlgen reads"),
+    "NaN position": ([*SCHEMA, "INSERT INTO trajectory_data VALUES(1, 2, NULL, 3, 1, 0)"], "table trajectory_data (frame 1, id 2): the position of person 2 in frame 1 is not a number"),
+    "id twice in a frame": ([*SCHEMA, "INSERT INTO trajectory_data VALUES(1, 1, 2.5, 1, 1, 0)"], "table trajectory_data (frame 1, id 1): person 1 appears twice in frame 1"),
+    "unreadable WKT": ([*SCHEMA, "UPDATE geometry SET wkt = 'POLYGON ((0 0, 1 0'"], "table geometry: unreadable WKT"),
+    "no fps": ([*SCHEMA, "DELETE FROM metadata WHERE key = 'fps'"], "table metadata: no number 'fps'"),
+}
+
+
+def refused(capsys, *args) -> str:
+    """The one line `vrmlgen ARGS` refuses with (exit 2, no traceback)."""
+    assert run(*args) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err, err
+    return err
+
+
+@pytest.mark.parametrize("case", BAD_FILES)
+def test_a_bad_jupedsim_file_is_refused_in_one_line_and_nothing_is_written(tmp_path, capsys, case):
+    statements, message = BAD_FILES[case]
+    source = sqlite_file(tmp_path / "bad.sqlite", statements)
+    err = refused(capsys, "export", source, "--out", tmp_path / "out", "--format", "x3d,wrl")
+    assert err.startswith(f"vrmlgen: error: {source}: {message}")
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("lines, message", [
+    (["#framerate: 10", "1 0 0 0 0", "1 2 1 0 0", "1 1 2 0 0"], "line 4: frames out of order: person 1's frame 1 comes after its frame 2"),
+    (["#framerate: 10", "1 0 0 0 0", "1 1 nan 0 0"], "line 3: the position of person 1 in frame 1 is not a number"),
+    (["#framerate: 10", "1 0 0 0 0", "1 0 1 0 0"], "line 3: person 1 appears twice in frame 0"),
+    (["#framerate: 10", "1 0 0 0 0", "1 one 1 0 0"], "line 3: expected ID FR X Y Z numbers"),
+])
+def test_a_bad_text_file_is_refused_naming_its_line(tmp_path, capsys, lines, message):
+    source = tmp_path / "bad.txt"
+    source.write_text("\n".join(lines) + "\n")
+    assert message in refused(capsys, "export", source, "--out", tmp_path / "out")
+    assert not (tmp_path / "out").exists()
+
+
+def test_not_a_database_and_a_missing_pedpy_are_refused(tmp_path, capsys, monkeypatch):
+    source = tmp_path / "noise.sqlite"
+    source.write_bytes(b"not a database at all\n" * 10)
+    assert f"{source}: not a readable JuPedSim SQLite file" in refused(capsys, "export", source, "--out", tmp_path / "out")
+    monkeypatch.setitem(__import__("sys").modules, "pedpy", None)  # as if not installed
+    vadere = tmp_path / "run.traj"
+    vadere.write_text("pedestrianId simTime startX startY\n1 0 0 0\n")
+    assert "pip install 'vrmlgen[pedpy]'" in refused(capsys, "export", vadere, "--out", tmp_path / "out", "--fps", "10")

@@ -70,12 +70,16 @@ class SimResult:
     frames: np.ndarray | None = None  # (N, 2) each agent's first and last frame (it appears, it leaves); None: every frame.
     # Outside its frames an agent's position holds its first or last one, and its flags are off.
 
-    def present(self) -> np.ndarray | None:
-        """(T, N) bool: whether each agent is in the world in each frame (None: all are, always)."""
+    def spans(self) -> np.ndarray:
+        """(N, 2) each agent's first and last frame: `frames`, or the whole run."""
         if self.frames is None:
-            return None
-        index = np.arange(len(self.times))[:, None]
-        return (index >= self.frames[:, 0]) & (index <= self.frames[:, 1])
+            return np.tile([0, len(self.times) - 1], (len(self.agent_names), 1))
+        return self.frames
+
+    def present(self) -> np.ndarray:
+        """(T, N) bool: whether each agent is in the world in each frame."""
+        index, spans = np.arange(len(self.times))[:, None], self.spans()
+        return (index >= spans[:, 0]) & (index <= spans[:, 1])
 
     def __repr__(self) -> str:
         return (f"SimResult({self.name!r}: {len(self.agent_names)} agents, {len(self.times)} frames over {float(self.times[-1]):g} s, "
@@ -106,7 +110,7 @@ class SimResult:
         names = [f",{csv_cell(name)},".encode("utf-8") for name in self.agent_names]
         name_width = max(map(len, names))
         name_cells = np.frombuffer(b"".join(name.ljust(name_width, b"\0") for name in names), np.uint8).reshape(n, name_width)
-        frames, present = max(1, rows // n), self.present()
+        frames, present = max(1, rows // n), None if self.frames is None else self.present()
         for first in range(0, count, frames):
             last = min(first + frames, count)
             time_cells = cells(self.times[first:last], 6)

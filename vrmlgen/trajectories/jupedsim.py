@@ -122,9 +122,8 @@ def write_sqlite(result, walkable, file) -> None:
 
 def _create(connection, result, wkt: str, bounds) -> None:
     fps = 1.0 / float(result.times[1] - result.times[0])
-    count, n = result.headings.shape
-    present = result.present()
-    frame, person = np.nonzero(np.ones((count, n), bool) if present is None else present)  # frame-major, ids ascending
+    count = len(result.times)
+    frame, person = np.nonzero(result.present())  # frame-major, ids ascending
     plan_x, plan_y = result.positions[frame, person, 0], -result.positions[frame, person, 2]
     heading = result.headings[frame, person]
     rows = zip(frame.tolist(), (person + 1).tolist(), plan_x.tolist(), plan_y.tolist(), np.cos(heading).tolist(), np.sin(heading).tolist())

@@ -20,7 +20,7 @@ def scenario_of(imported: Imported, wall_height: float = DEFAULT_WALL_HEIGHT, en
     their goal where they last are), the walls of its walkable area, unless `environment` (a world
     file) is placed in its stead."""
     result = imported.result
-    first, last = result.frames[:, 0], result.frames[:, 1]
+    first, last = result.spans().T
     people = np.arange(len(result.agent_names))
     starts, goals = result.positions[first, people], result.positions[last, people]
     agents = tuple(Agent(name=name, start=tuple(map(float, s)), goal=tuple(map(float, g)), radius=float(r), sensor_radius=float(r),

@@ -74,18 +74,17 @@ def _parse(path: Path, lines: list[str], numbers: list[int]) -> np.ndarray:
     return rows
 
 
-def write_text(result, file, comment: str = "") -> None:
+def write_text(result, file) -> None:
     """The text file of `result` (the rows of each agent present, its id its index + 1; Z is 0)
-    into the binary file `file`, frame-major, in metres to the micrometre."""
+    into the binary file `file`, frame-major, in metres to the micrometre. The header is fixed
+    text but for the frame rate (a name in it could read as a unit or a rate)."""
     from ..writers.numbers import cells
 
-    count, n = result.headings.shape
-    present = result.present()
-    frame, person = np.nonzero(np.ones((count, n), bool) if present is None else present)
+    frame, person = np.nonzero(result.present())
     fps = 1.0 / float(result.times[1] - result.times[0])
-    head = [f"# {comment}" if comment else None, f"# framerate: {fps:g}", "# x/m, y/m, z/m", "# ID: the agent's index + 1, in the order of the run",
+    head = ["# written by vrmlgen simulate", f"# framerate: {fps:.12g}", "# x/m, y/m, z/m", "# ID: the agent's index + 1, in the order of the run",
             "#ID\tFR\tX\tY\tZ"]
-    file.write(("\n".join(h for h in head if h) + "\n").encode("utf-8"))
+    file.write(("\n".join(head) + "\n").encode("utf-8"))
     columns = [cells(person + 1.0, 0), cells(frame + 0.0, 0), cells(result.positions[frame, person, 0], 6),
                cells(-result.positions[frame, person, 2], 6), cells(np.zeros(len(frame)), 0)]
     width = sum(c.shape[1] + 1 for c in columns)

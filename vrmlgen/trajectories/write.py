@@ -35,5 +35,5 @@ def _writer(fmt: str, result, scenario):
     if fmt == "sqlite":
         return partial(jupedsim.write_sqlite, result, walkable_area(scenario))
     if fmt == "pedpy-txt":
-        return partial(text.write_text, result, comment=f"vrmlgen simulate: {scenario.name}")
+        return partial(text.write_text, result)
     return {"csv": result.write_csv, "npz": result.write_npz}[fmt]

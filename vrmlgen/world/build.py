@@ -97,7 +97,7 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
     all_pos_keys = animate.position_keys(times, result.positions, position_tolerance)
     all_rot_keys = animate.heading_keys(times, result.headings, math.radians(heading_tolerance))
     followed = [a.name for a in scenario.agents].index(follow) if follow else 0
-    frames = result.frames if result.frames is not None else np.tile([0, len(times) - 1], (len(agent_defs), 1))
+    frames = result.spans()
     for a, (agent, def_) in enumerate(zip(scenario.agents, agent_defs)):
         pos_keys, rot = all_pos_keys[a], all_rot_keys[a]
         turns = not (crowd and agent.shape == "sphere")  # a sphere's turning is not seen
