@@ -163,9 +163,7 @@ def test_the_reader_gives_the_rows_positions_headings_and_frames(tmp_path):
     assert np.allclose(result.times, np.arange(FRAMES) / FPS)
     assert np.allclose(result.positions[12, 1], (8.0, RADIUS, -1.4))  # (x, radius, -y) of person 5 at frame 12
     assert np.allclose(result.positions[0, 1], (8.0, RADIUS, -1.0)) and np.allclose(result.positions[29, 1], (8.0, RADIUS, -3.0))  # held
-    assert np.allclose(result.headings[:, 0], math.pi / 2)  # ori (0, 1) faces the plan's +y
-    version3 = read_trajectories(write_jupedsim(tmp_path / "v3.sqlite", 3)).result
-    assert np.allclose(version3.headings[:, 0], 0.0) and np.allclose(version3.headings[12, 1], math.pi / 2)  # facing where they walk
+    assert np.allclose(result.headings[:, 0], 0.0) and np.allclose(result.headings[:, 1], math.pi / 2)  # facing where they walk: +x, the plan's +y
     assert imported.geometry.area == pytest.approx(56.0)
 
 
@@ -354,8 +352,9 @@ SCHEMA = ["CREATE TABLE metadata(key TEXT, value TEXT)", "INSERT INTO metadata V
 BAD_FILES = {
     "no tables": (["CREATE TABLE other(a)"], "no table 'metadata'"),
     "unknown version": ([*SCHEMA, "UPDATE metadata SET value = '9' WHERE key = 'version'"], "table metadata: schema version 9 is not one vrmlgen reads"),
-    "NaN position": ([*SCHEMA, "INSERT INTO trajectory_data VALUES(1, 2, NULL, 3, 1, 0)"], "table trajectory_data (frame 1, id 2): the position of person 2 in frame 1 is not a number"),
+    "NaN position": ([*SCHEMA, "INSERT INTO trajectory_data VALUES(1, 2, NULL, 3, 1, 0)"], "table trajectory_data (frame 1, id 2): the position of person 2 in frame 1 is not a finite number"),
     "id twice in a frame": ([*SCHEMA, "INSERT INTO trajectory_data VALUES(1, 1, 2.5, 1, 1, 0)"], "table trajectory_data (frame 1, id 1): person 1 appears twice in frame 1"),
+    "text for a position": ([*SCHEMA, "INSERT INTO trajectory_data VALUES(1, 2, 'far', 3, 1, 0)"], "table trajectory_data: a row that is not whole frame and id numbers"),
     "unreadable WKT": ([*SCHEMA, "UPDATE geometry SET wkt = 'POLYGON ((0 0, 1 0'"], "table geometry: unreadable WKT"),
     "no fps": ([*SCHEMA, "DELETE FROM metadata WHERE key = 'fps'"], "table metadata: no number 'fps'"),
 }
@@ -380,7 +379,7 @@ def test_a_bad_jupedsim_file_is_refused_in_one_line_and_nothing_is_written(tmp_p
 
 @pytest.mark.parametrize("lines, message", [
     (["#framerate: 10", "1 0 0 0 0", "1 2 1 0 0", "1 1 2 0 0"], "line 4: frames out of order: person 1's frame 1 comes after its frame 2"),
-    (["#framerate: 10", "1 0 0 0 0", "1 1 nan 0 0"], "line 3: the position of person 1 in frame 1 is not a number"),
+    (["#framerate: 10", "1 0 0 0 0", "1 1 nan 0 0"], "line 3: the position of person 1 in frame 1 is not a finite number"),
     (["#framerate: 10", "1 0 0 0 0", "1 0 1 0 0"], "line 3: person 1 appears twice in frame 0"),
     (["#framerate: 10", "1 0 0 0 0", "1 one 1 0 0"], "line 3: expected ID FR X Y Z numbers"),
 ])

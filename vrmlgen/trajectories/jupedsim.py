@@ -4,7 +4,8 @@ one JuPedSim 1.4 writes and PedPy's `load_trajectory_from_jupedsim_sqlite` reads
 The tables: `metadata(key, value)` with `version` and `fps`; `trajectory_data(frame, id, pos_x,
 pos_y, ori_x, ori_y)` (version 3 has no orientations); `geometry(wkt)` (version 1) or
 `geometry(hash, wkt)` and `frame_data(frame, geometry_hash)` (versions 2 and 3): the walkable
-area as WKT, the union of all of them.
+area as WKT, the union of all of them. Orientations are not read: the worlds turn a body the way
+it walks.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from .rows import Imported, from_rows
 VERSIONS = (1, 2, 3)
 WRITTEN_VERSION = 2
 SQLITE_MAGIC = b"SQLite format 3\0"
-CHUNK_ROWS = 1 << 20  # rows fetched at a time
+ROW = np.dtype([("frame", np.int64), ("id", np.int64), ("x", float), ("y", float)])
 GEOMETRY_HASH = 1  # JuPedSim keys a geometry by Python's hash() of its WKT, which differs between runs; a fixed key keeps the file deterministic
 
 
@@ -65,29 +66,26 @@ def _read(connection, path: Path, radius: float) -> Imported:
         fps = float(meta["fps"])
     except (KeyError, ValueError):
         raise ResultError(f"{path}: table metadata: no number 'fps' (got {meta.get('fps')!r})") from None
-    columns = ["frame", "id", "pos_x", "pos_y"] + (["ori_x", "ori_y"] if version < 3 else [])
+    columns = ["frame", "id", "pos_x", "pos_y"]
     missing = [c for c in columns if c not in tables["trajectory_data"]]
     if missing:
-        raise ResultError(f"{path}: table trajectory_data: no column {missing[0]!r} (version {version} has {', '.join(columns)})")
-    rows = _fetch(connection, f"SELECT {', '.join(columns)} FROM trajectory_data ORDER BY frame, id", len(columns), path)
-    where = lambda k: f"{path}: table trajectory_data" + ("" if k is None else f" (frame {int(rows[k, 0])}, id {int(rows[k, 1])})")
-    result = from_rows(path.stem, fps, rows[:, 0], rows[:, 1], rows[:, 2], rows[:, 3], where, radius=radius,
-                       orientation=rows[:, 4:6] if version < 3 else None)
+        raise ResultError(f"{path}: table trajectory_data: no column {missing[0]!r}")
+    rows = _fetch(connection, path)
+    where = lambda k: f"{path}: table trajectory_data" + ("" if k is None else f" (frame {rows['frame'][k]}, id {rows['id'][k]})")
+    result = from_rows(path.stem, fps, rows["frame"], rows["id"], rows["x"], rows["y"], where, radius=radius, ordered=False)
     return Imported(result, np.full(len(result.agent_names), float(radius)), _geometry(connection, path))
 
 
-def _fetch(connection, query: str, width: int, path: Path) -> np.ndarray:
-    """The query's rows as one float array (frames and ids are exact as floats below 2**53); a NULL
-    (SQLite stores a NaN so) becomes NaN."""
-    cursor = connection.execute(query)
-    pieces = []
-    while chunk := cursor.fetchmany(CHUNK_ROWS):
-        try:
-            pieces.append(np.array(chunk, dtype=float).reshape(-1, width))
-        except (TypeError, ValueError):
-            bad = next(row for row in chunk if not all(isinstance(v, (int, float)) or v is None for v in row))
-            raise ResultError(f"{path}: table trajectory_data: a row that is not numbers: {bad!r}") from None
-    return np.concatenate(pieces) if pieces else np.zeros((0, width))
+def _fetch(connection, path: Path) -> np.ndarray:
+    """The rows as one structured array (frame, id, x, y), read straight from the cursor; a NULL
+    position (SQLite stores a NaN as NULL) becomes infinity, for `from_rows` to refuse."""
+    query = "SELECT frame, id, COALESCE(pos_x, 9e999), COALESCE(pos_y, 9e999) FROM trajectory_data"
+    try:
+        return np.fromiter(connection.execute(query), dtype=ROW)
+    except (TypeError, ValueError, OverflowError):
+        bad = connection.execute("SELECT frame, id, pos_x, pos_y FROM trajectory_data WHERE typeof(frame) != 'integer' OR typeof(id) != 'integer' "
+                                 "OR typeof(pos_x) NOT IN ('real', 'integer', 'null') OR typeof(pos_y) NOT IN ('real', 'integer', 'null') LIMIT 1").fetchone()
+        raise ResultError(f"{path}: table trajectory_data: a row that is not whole frame and id numbers and positions: {bad!r}") from None
 
 
 def _geometry(connection, path: Path):

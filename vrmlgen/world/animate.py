@@ -12,6 +12,9 @@ from dataclasses import dataclass
 import numpy as np
 
 
+SERIES_AT_ONCE = 64  # series reduced per call of the compiled loop (their frames copied to be contiguous)
+
+
 @dataclass(frozen=True, eq=False)
 class Keys:
     """Interpolator keys in [0, 1] and their values (K, ...)."""
@@ -20,57 +23,48 @@ class Keys:
     value: np.ndarray
 
 
-def reduce(times, values, tolerance: float) -> list[np.ndarray]:
+def reduce(times, values, tolerance: float, spans=None) -> list[np.ndarray]:
     """For each of N series, the indices of the frames to keep so that linear interpolation stays
     within `tolerance` of every frame.
 
     `values` is (T, N, D): N series of D-dimensional values over `times` (T,). The error at a dropped
     frame is the Euclidean distance between its value and the interpolation of the kept neighbours
-    at its time; tolerance 0 keeps every frame. This is Ramer-Douglas-Peucker one level at a time:
-    every segment (of every series) whose worst frame is off by more than the tolerance is split
-    there, all in one vectorised pass per level.
+    at its time; tolerance 0 keeps every frame. This is Ramer-Douglas-Peucker: a segment whose worst
+    frame (the first of equal ones) is off by more than the tolerance is split there, compiled
+    (numba, cached), in time T log T per series. `spans` (N, 2): each series' first and last
+    frame, outside which it is not reduced nor kept (default: every frame).
     """
     times = np.asarray(times, float)
     t_count, n = len(times), values.shape[1]
+    spans = np.tile([0, t_count - 1], (n, 1)) if spans is None else np.asarray(spans, np.int64)
     if tolerance <= 0 or t_count <= 2 or n == 0:
-        return [np.arange(t_count)] * n
-    flat = np.asarray(values, float).transpose(1, 0, 2).reshape(n * t_count, -1)  # series after series
-    at = np.tile(times, n)
-    keep = np.zeros(n * t_count, bool)
-    keep[::t_count] = keep[t_count - 1 :: t_count] = True
-    open_ = np.flatnonzero(~keep)  # frames of segments not yet within the tolerance
-    while len(open_):
-        kept = np.flatnonzero(keep)
-        segment = (np.cumsum(keep) - 1)[open_]  # index in `kept` of the kept frame before each open frame
-        a, b = kept[segment], kept[segment + 1]
-        w = ((at[open_] - at[a]) / (at[b] - at[a]))[:, None]
-        error = np.sqrt((((1 - w) * flat[a] + w * flat[b] - flat[open_]) ** 2).sum(axis=1))
-        starts = np.flatnonzero(np.diff(segment, prepend=-1))  # open_ is sorted: segments are runs
-        worst = np.maximum.reduceat(error, starts)
-        size = np.diff(np.append(starts, len(open_)))
-        split = np.repeat(worst > tolerance, size)
-        first = np.flatnonzero((error == np.repeat(worst, size)) & split)
-        first = first[np.flatnonzero(np.diff(segment[first], prepend=-1))]  # the first worst frame of each split segment
-        keep[open_[first]] = True
-        open_ = open_[split & ~keep[open_]]
-    kept = np.flatnonzero(keep)
-    return np.split(kept % t_count, np.flatnonzero(np.diff(kept // t_count)) + 1)
+        return [np.arange(a, b + 1) for a, b in spans]
+    from .rdp import ramer_douglas_peucker
+
+    keep = np.zeros((n, t_count), bool)
+    for start in range(0, n, SERIES_AT_ONCE):  # each series contiguous (N, T, D), a block at a time
+        block = slice(start, start + SERIES_AT_ONCE)
+        ramer_douglas_peucker(times, np.ascontiguousarray(np.asarray(values[:, block], float).transpose(1, 0, 2)), float(tolerance),
+                              spans[block], keep[block])
+    return [np.flatnonzero(row) for row in keep]
 
 
-def position_keys(times, positions, tolerance: float) -> list[Keys]:
-    """Keys for PositionInterpolators: (T, N, 3) positions, each series reduced within `tolerance` metres."""
-    return [Keys(times[index] / times[-1], positions[index, k]) for k, index in enumerate(reduce(times, positions, tolerance))]
+def position_keys(times, positions, tolerance: float, spans=None) -> list[Keys]:
+    """Keys for PositionInterpolators: (T, N, 3) positions, each series reduced within `tolerance`
+    metres, within its span (an interpolator holds its first and last key beyond them)."""
+    return [Keys(times[index] / times[-1], positions[index, k]) for k, index in enumerate(reduce(times, positions, tolerance, spans))]
 
 
-def heading_keys(times, headings, tolerance: float) -> list[Keys]:
-    """Keys for OrientationInterpolators about +Y: (T, N) headings reduced within `tolerance` radians.
+def heading_keys(times, headings, tolerance: float, spans=None) -> list[Keys]:
+    """Keys for OrientationInterpolators about +Y: (T, N) headings reduced within `tolerance` radians
+    (within each series' span, as `position_keys`).
 
     Angles are unwrapped before reduction and a turn of more than a quarter between two kept keys
     gets keys in between, so that none is half a turn or more and the interpolator's shortest-arc
     blend turns the way the agent turned."""
     unwrapped = np.unwrap(headings, axis=0)
     return [_quarter_turns(times, headings[:, k], unwrapped[:, k], index)
-            for k, index in enumerate(reduce(times, unwrapped[:, :, None], tolerance))]
+            for k, index in enumerate(reduce(times, unwrapped[:, :, None], tolerance, spans))]
 
 
 def _quarter_turns(times, headings, unwrapped, index) -> Keys:

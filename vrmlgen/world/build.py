@@ -94,13 +94,16 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
     detection = palette.detection_colors(scenario)  # SPD, SSD, agent
     colours = np.array([[a.color for a in scenario.agents]] + [[c] * len(scenario.agents) for c in detection])
     states = palette.detection_states(result)  # indices into colours
-    all_pos_keys = animate.position_keys(times, result.positions, position_tolerance)
-    all_rot_keys = animate.heading_keys(times, result.headings, math.radians(heading_tolerance))
-    followed = [a.name for a in scenario.agents].index(follow) if follow else 0
     frames = result.spans()
+    all_pos_keys = animate.position_keys(times, result.positions, position_tolerance, frames)
+    followed = [a.name for a in scenario.agents].index(follow) if follow else 0
+    turning = [a for a, agent in enumerate(scenario.agents) if not (crowd and agent.shape == "sphere")]  # a sphere's turning is not seen
+    headed = sorted(set(turning) | {followed})  # the agents whose headings are keyed: the turning ones and the followed one
+    all_rot_keys = dict(zip(headed, animate.heading_keys(times, result.headings[:, headed], math.radians(heading_tolerance), frames[headed])))
+    turning = set(turning)
     for a, (agent, def_) in enumerate(zip(scenario.agents, agent_defs)):
-        pos_keys, rot = all_pos_keys[a], all_rot_keys[a]
-        turns = not (crowd and agent.shape == "sphere")  # a sphere's turning is not seen
+        pos_keys, rot = all_pos_keys[a], all_rot_keys.get(a)
+        turns = a in turning
         changes = bool(np.any(states[:, a] != states[0, a]))
         own = changes or colors == "live" or not crowd  # a Material of its own: for interpolators, scripts, or a user's routes
         body = _body(agent, def_, scenario.world.ground_level, shared, crowd, colours[states[0, a], a], own)
