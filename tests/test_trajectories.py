@@ -398,3 +398,14 @@ def test_not_a_database_and_a_missing_pedpy_are_refused(tmp_path, capsys, monkey
     vadere = tmp_path / "run.traj"
     vadere.write_text("pedestrianId simTime startX startY\n1 0 0 0\n")
     assert "pip install 'vrmlgen[pedpy]'" in refused(capsys, "export", vadere, "--out", tmp_path / "out", "--fps", "10")
+
+
+def test_a_pathfinder_csv_comes_in_through_pedpys_loader(tmp_path):
+    pytest.importorskip("pedpy")
+    from vrmlgen.trajectories import read_trajectories
+
+    source = tmp_path / "pathfinder.csv"
+    source.write_text("id,t,x,y\n" + "".join(f"{pid},{k * 0.5},{0.3 * k},{pid}\n" for k in range(8) for pid in (1, 2) if pid == 1 or k >= 2))
+    result = read_trajectories(source).result
+    assert result.agent_names == ("P1", "P2") and result.frames.tolist() == [[0, 7], [2, 7]]
+    assert np.allclose(result.times[1], 0.5) and np.allclose(result.positions[3, 1], (0.9, RADIUS, -2.0))
