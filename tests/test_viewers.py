@@ -551,3 +551,25 @@ def test_the_town_environment_is_shown_by_x_ite_through_its_inline_and_embedded_
         assert_clean_console(run_probe("page", tmp_path / page, "--at", "30", "--screenshot", tmp_path / shot))
         assert street_grey_share(tmp_path / shot) > 0.01, shot
     assert street_grey_share(tmp_path / "xite.png") > 0.01
+
+
+@pytest.mark.parametrize("ending", [".html", ".xite.html"])
+def test_a_page_of_imported_trajectories_hides_each_person_outside_its_frames(tmp_path, ending):
+    """A JuPedSim-schema file (tests/test_trajectories.py): person 5 is in frames 10-20 (1-2 s),
+    7 from frame 5 (0.5 s); the page shows each where the file puts it, and only then."""
+    from vrmlgen.trajectories import read_trajectories
+    from vrmlgen.trajectories.scene import floor_of, scenario_of
+
+    from .test_trajectories import known_paths, write_jupedsim
+
+    imported = read_trajectories(write_jupedsim(tmp_path / "walk.sqlite"))
+    world = build_world(scenario_of(imported), imported.result, sensors=False, floor=floor_of(imported))
+    path = export(world, tmp_path / f"walk{ending}")
+    run = run_probe("page", path, "--at", "0.25,1.5,2.5", "--field", "P5.scale,P5.translation,P7.scale,P1.scale", "--timeout", "60")
+    assert_loaded(run, VIEWER_OF[ending])
+    assert_not_blank(run)
+    shown = {s["playerTime"]: {d: s["fields"][f"{d}.scale"] for d in ("P1", "P5", "P7")} for s in run["samples"]}
+    assert shown == {0.25: {"P1": [1, 1, 1], "P5": [0, 0, 0], "P7": [0, 0, 0]}, 1.5: {"P1": [1, 1, 1], "P5": [1, 1, 1], "P7": [1, 1, 1]},
+                     2.5: {"P1": [1, 1, 1], "P5": [0, 0, 0], "P7": [1, 1, 1]}}, shown
+    x, y = known_paths()[5][15]
+    assert np.allclose(run["samples"][1]["fields"]["P5.translation"], (x, 0.2, -y), atol=1e-3)

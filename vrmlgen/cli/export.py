@@ -18,7 +18,8 @@ def add_command(commands) -> None:
     export = commands.add_parser("export", help="simulate (or load a saved result, or read a trajectory file) and write animated worlds")
     export.add_argument("scenario", type=locate, metavar="SCENARIO|TRAJECTORIES",
                         help="a scenario file (.toml, .json, .yaml), a bundled example's name, or a trajectory file: JuPedSim SQLite, "
-                             "PedPy / Jülich text (.txt), the .csv or .npz of `vrmlgen simulate`, Vadere (.traj), Viswalk (.pp), Pathfinder (.csv, .json)")
+                             "PedPy / Jülich text (.txt), the .csv or .npz of `vrmlgen simulate`, Vadere (.traj), Viswalk (.pp), Pathfinder (.csv; "
+                             ".json with --trajectory-format pathfinder-json)")
     export.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
     export.add_argument("--result", type=Path, metavar="NPZ", help="use a result saved by `vrmlgen simulate` instead of simulating")
     add_export_options(export)
@@ -77,7 +78,7 @@ def run(args) -> int:
     from ..trajectories import is_trajectory_file
 
     options = export_options(args)
-    imported = is_trajectory_file(args.scenario)
+    imported = args.trajectory_format is not None or is_trajectory_file(args.scenario)
     scenario, result, floor = (_read_trajectories if imported else _simulate)(args)
     if imported and options.sensors is None:  # a file's people sensed nothing
         options = dataclasses.replace(options, sensors=False)
@@ -103,7 +104,7 @@ def _simulate(args) -> tuple:
     from ..scenario import load_scenario
     from ..sim import SimResult, simulate
 
-    given = [f"--{name.replace('_', '-')}" for name in ("trajectory_format", "fps", "radius", "environment") if getattr(args, name) is not None]
+    given = [f"--{name.replace('_', '-')}" for name in ("fps", "radius", "environment") if getattr(args, name) is not None]
     if given:
         raise ExportError(f"{given[0]}: for a trajectory file, not a scenario ({args.scenario})")
     with stage(args, "load"):

@@ -27,8 +27,12 @@ GEOMETRY_HASH = 1  # JuPedSim keys a geometry by Python's hash() of its WKT, whi
 
 
 def is_sqlite(path) -> bool:
-    with open(path, "rb") as file:
-        return file.read(len(SQLITE_MAGIC)) == SQLITE_MAGIC
+    """Whether the file starts as an SQLite database does (False if it cannot be read)."""
+    try:
+        with open(path, "rb") as file:
+            return file.read(len(SQLITE_MAGIC)) == SQLITE_MAGIC
+    except OSError:
+        return False
 
 
 def read_sqlite(path, radius: float = DEFAULT_RADIUS) -> Imported:

@@ -8,7 +8,7 @@ from ..errors import ResultError
 from . import DEFAULT_RADIUS
 from .rows import Imported
 TRAJECTORY_ENDINGS = {".sqlite": "jupedsim", ".db": "jupedsim", ".txt": "text", ".npz": "vrmlgen-npz", ".traj": "vadere",
-                      ".pp": "viswalk", ".json": "pathfinder-json", ".csv": None}  # a CSV: ours or Pathfinder's, by its header
+                      ".pp": "viswalk", ".csv": None}  # a CSV: ours or Pathfinder's, by its header; a .json is a scenario unless named
 
 
 def is_trajectory_file(path) -> bool:
