@@ -32,7 +32,7 @@ def known_paths():
     return paths
 
 
-def write_jupedsim(path, version=2, paths=None, wkt=AREA, fps=FPS, frame_offset=0):
+def write_jupedsim(path, version=2, paths=None, wkt=AREA, fps=FPS, frame_offset=0, frames=FRAMES):
     """A JuPedSim trajectory file of schema `version`, as JuPedSim writes it (1: geometry(wkt);
     2: geometry(hash, wkt) + frame_data; 3: as 2 without ori_x, ori_y)."""
     paths = known_paths() if paths is None else paths
@@ -49,7 +49,7 @@ def write_jupedsim(path, version=2, paths=None, wkt=AREA, fps=FPS, frame_offset=
         db.execute("CREATE TABLE geometry(hash INTEGER NOT NULL, wkt TEXT NOT NULL)")
         db.execute("INSERT INTO geometry VALUES(?, ?)", (12345, wkt))
         db.execute("CREATE TABLE frame_data(frame INTEGER NOT NULL, geometry_hash INTEGER NOT NULL)")
-        db.executemany("INSERT INTO frame_data VALUES(?, ?)", ((f + frame_offset, 12345) for f in range(FRAMES)))
+        db.executemany("INSERT INTO frame_data VALUES(?, ?)", ((f + frame_offset, 12345) for f in range(frames)))
     rows = [(f + frame_offset, pid, x, y, 0.0, 1.0) for pid, track in paths.items() for f, (x, y) in track.items()]
     db.executemany(f"INSERT INTO trajectory_data VALUES({', '.join('?' * (6 if orientation else 4))})", [r if orientation else r[:4] for r in rows])
     db.commit()
@@ -409,3 +409,30 @@ def test_a_pathfinder_csv_comes_in_through_pedpys_loader(tmp_path):
     result = read_trajectories(source).result
     assert result.agent_names == ("P1", "P2") and result.frames.tolist() == [[0, 7], [2, 7]]
     assert np.allclose(result.times[1], 0.5) and np.allclose(result.positions[3, 1], (0.9, RADIUS, -2.0))
+
+
+# --- PedPy's analyses ---
+
+def test_report_gives_pedpys_n_t_flow_density_and_speed_of_a_file_of_known_walkers(tmp_path, capsys):
+    """Ten people in a line 1 m apart walk +x at 1 m/s along a 2 m wide corridor: person k (x = k - 5
+    at frame 0, 10 frames/s) passes x = 5 at frame 100 - 10k (PedPy counts it in the frame after);
+    in a 4 m stretch wholly inside the line each Voronoi cell is 1 m x 2 m: 0.5 persons/m2, at 1 m/s."""
+    pytest.importorskip("pedpy")
+    import csv
+
+    paths = {k + 1: {f: (-5 + f / 10 + k, 1.0) for f in range(110)} for k in range(10)}
+    source = write_jupedsim(tmp_path / "corridor.sqlite", 2, paths, wkt="GEOMETRYCOLLECTION (POLYGON ((-10 0, 30 0, 30 2, -10 2, -10 0)))",
+                            frames=110)
+    assert run("report", source, "--out", tmp_path / "out", "--line", "5,0,5,2", "--area", "2,0,6,2", "-q") == 0
+    with open(tmp_path / "out" / "corridor.n-t.csv") as file:
+        n_t = [(int(r["frame"]), int(r["cumulative_pedestrians"])) for r in csv.DictReader(file)]
+    steps = [frame for (frame, count), (_, before) in zip(n_t[1:], n_t) if count > before]
+    assert steps == [100 - 10 * k + 1 for k in range(9, -1, -1)] and n_t[-1][1] == 10
+    with open(tmp_path / "out" / "corridor.area.csv") as file:
+        area = {int(r["frame"]): (float(r["density"]), float(r["speed"])) for r in csv.DictReader(file)}
+    assert all(area[f] == pytest.approx((0.5, 1.0)) for f in range(25, 66))  # the stretch [2, 6] wholly inside the line (from x = 1.5 to 6.5)
+    report = (tmp_path / "out" / "corridor.report.md").read_text()
+    assert "| 10 | 1.1 s | 10.1 s |" in report and "| 0.5 1/m² |" in report
+    for figure in ("n-t", "density", "speed", "fundamental-diagram"):
+        assert (tmp_path / "out" / f"corridor.{figure}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "give a --line, an --area or both" in refused(capsys, "report", source, "--out", tmp_path / "none")

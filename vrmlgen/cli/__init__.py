@@ -14,10 +14,10 @@ from contextlib import contextmanager
 
 from .. import __version__
 from ..errors import VrmlgenError, printable
-from . import batch, check, examples, export, marker, plot, reproduce, simulate
+from . import batch, check, examples, export, marker, plot, report, reproduce, simulate
 from .output import add_verbosity
 
-COMMANDS = (examples, check, simulate, export, marker, batch, plot, reproduce)
+COMMANDS = (examples, check, simulate, export, marker, batch, plot, report, reproduce)
 
 
 def main(argv=None) -> int:
