@@ -265,7 +265,7 @@ def test_bad_sources_and_outputs_exit_2(folder, tmp_path, capsys):
     assert main(["batch", str(folder / "good.toml"), "--out", str(tmp_path / "file")]) == 2
     assert capsys.readouterr().err.splitlines() == [
         f"vrmlgen: error: {tmp_path / 'missing'}: no such folder or file",
-        f"vrmlgen: error: {folder / '*.txt'}: expected scenario files (.toml, .json, .yaml, .yml), found none",
+        f"vrmlgen: error: {folder / '*.txt'}: expected scenario files (.toml, .json, .yaml, .yml) or trajectory files, found none",
         f"vrmlgen: error: --out {tmp_path / 'file'}: expected a folder, this is a file"]
     assert not (tmp_path / "out").exists()
     with pytest.raises(SystemExit) as stop:

@@ -436,3 +436,23 @@ def test_report_gives_pedpys_n_t_flow_density_and_speed_of_a_file_of_known_walke
     for figure in ("n-t", "density", "speed", "fundamental-diagram"):
         assert (tmp_path / "out" / f"corridor.{figure}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "give a --line, an --area or both" in refused(capsys, "report", source, "--out", tmp_path / "none")
+
+
+def test_batch_exports_a_folder_of_trajectory_files_and_environment_places_a_world(tmp_path):
+    import json
+
+    folder = tmp_path / "runs"
+    folder.mkdir()
+    write_jupedsim(folder / "a.sqlite", 2)
+    write_jupedsim(folder / "b.db", 3)
+    assert run("batch", folder, "--out", tmp_path / "out", "--format", "x3d", "--jobs", "1", "-q") == 0
+    manifest = json.loads((tmp_path / "out" / "manifest.json").read_text())
+    assert [(e["input"].split("/")[-1], e["status"]) for e in manifest["scenarios"]] == [("a.sqlite", "ok"), ("b.db", "ok")]
+    for stem in ("a", "b"):
+        check_world(x3d_tree(tmp_path / "out" / f"{stem}.x3d"), known_paths(), (FRAMES - 1) / FPS)
+    town = __import__("tests.support", fromlist=["EXAMPLES"]).EXAMPLES / "environments" / "town.x3d"
+    assert run("export", folder / "a.sqlite", "--out", tmp_path / "placed", "--format", "x3d", "--environment", town, "-q") == 0
+    tree = x3d_tree(tmp_path / "placed" / "a.x3d")
+    assert tree.xpath("//Transform[@DEF='ENVIRONMENT']/Inline/@url")[0].endswith('town.x3d"')
+    assert not tree.xpath("//Transform[starts-with(@DEF, 'WALL')]")
+    check_world(tree, known_paths(), (FRAMES - 1) / FPS)

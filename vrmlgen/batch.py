@@ -73,16 +73,42 @@ class Report:
 
 
 def run_task(task: Task) -> Outcome:
-    """Load (unless given), simulate and render one scenario; any failure comes back as its message."""
+    """Load (unless given), simulate and render one scenario, or read and render one trajectory file;
+    any failure comes back as its message."""
     try:
-        scenario = task.scenario or load_scenario(task.source)
-        result = simulate(scenario)
-        rendered = task.options.render(task.options.world(scenario, result), task.stem)
+        if task.scenario is None and is_trajectory_input(task.source):
+            scenario, result, world = _imported_world(task)
+        else:
+            scenario = task.scenario or load_scenario(task.source)
+            result = simulate(scenario)
+            world = task.options.world(scenario, result)
+        rendered = task.options.render(world, task.stem)
         files = {name: data.encode("utf-8") if isinstance(data, str) else data for name, data in rendered.items()}
         files[f"{task.stem}{RESULT_ENDING}"] = result.to_npz()
         return Outcome(files=files, metrics=key_metrics(result), meshes=_mesh_hashes(scenario))
     except Exception as error:  # one bad scenario never stops the others: its message is its record
         return Outcome(error=describe(error))
+
+
+def is_trajectory_input(path) -> bool:
+    """Whether a batch input is a trajectory file: a JuPedSim SQLite database, or a text (`.txt`),
+    Vadere or Viswalk file (not a `.csv` or `.npz`: a batch writes those itself)."""
+    from .trajectories import is_trajectory_file
+
+    return Path(path).suffix.lower() not in (".csv", RESULT_ENDING) and is_trajectory_file(path)
+
+
+def _imported_world(task: Task) -> tuple:
+    """(scenario, result, world) of a trajectory file, with `vrmlgen export`'s defaults for one."""
+    import dataclasses
+
+    from .trajectories import read_trajectories
+    from .trajectories.scene import floor_of, scenario_of
+
+    imported = read_trajectories(task.source)
+    options = task.options if task.options.sensors is not None else dataclasses.replace(task.options, sensors=False)
+    scenario = scenario_of(imported)
+    return scenario, imported.result, options.world(scenario, imported.result, floor_of(imported))
 
 
 def key_metrics(result: SimResult) -> list[dict]:
@@ -126,9 +152,9 @@ def find_scenarios(where: str, out: Path) -> list[Path]:
     else:
         raise ExportError(f"{where}: no such folder or file")
     manifest = (Path(out) / MANIFEST).resolve()
-    files = sorted(p for p in found if p.suffix.lower() in PARSERS and p.resolve() != manifest)
+    files = sorted(p for p in found if (p.suffix.lower() in PARSERS or is_trajectory_input(p)) and p.resolve() != manifest)
     if not files:
-        raise ExportError(f"{where}: expected scenario files ({', '.join(PARSERS)}), found none")
+        raise ExportError(f"{where}: expected scenario files ({', '.join(PARSERS)}) or trajectory files, found none")
     return files
 
 
@@ -139,7 +165,7 @@ def file_inputs(paths) -> list[Input]:
         digest = ""
         try:
             digest = sha256_file(path)
-            world = read_data(path).get("world")
+            world = {} if is_trajectory_input(path) else read_data(path).get("world")
         except (OSError, ScenarioError) as error:
             inputs.append(Input(source=path, name=path.stem, sha256=digest, error=describe(error)))
             continue
