@@ -456,3 +456,15 @@ def test_batch_exports_a_folder_of_trajectory_files_and_environment_places_a_wor
     assert tree.xpath("//Transform[@DEF='ENVIRONMENT']/Inline/@url")[0].endswith('town.x3d"')
     assert not tree.xpath("//Transform[starts-with(@DEF, 'WALL')]")
     check_world(tree, known_paths(), (FRAMES - 1) / FPS)
+
+
+def test_our_csv_reads_back_names_a_spreadsheet_guard_or_quotes_changed(tmp_path):
+    import dataclasses
+
+    from vrmlgen.trajectories import read_trajectories
+
+    result = dataclasses.replace(write_result(), agent_names=("=A", "b,'c"))
+    (tmp_path / "r.csv").write_bytes(result.to_csv().encode())
+    back = read_trajectories(tmp_path / "r.csv").result
+    assert back.agent_names == ("=A", "b,'c") and back.frames.tolist() == [[0, 1], [1, 2]]
+    assert np.allclose(back.positions[:, 1], result.positions[:, 1]) and np.allclose(back.times, result.times)

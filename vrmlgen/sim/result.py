@@ -22,6 +22,7 @@ CSV_CHUNK_ROWS = 1 << 18  # rows of the CSV formatted at a time (about 15 MB of 
 NPZ_LEVEL = 1  # deflate level of the archive's entries: as small as level 6 on results (within 3 %), twice as fast
 NPZ_STORED_ABOVE = 4 << 20  # bytes: floating-point arrays larger than this are stored, not deflated
 META_PIECE = 1 << 22  # characters of the metadata's text encoded at a time
+FORMULA_STARTS = ("=", "+", "-", "@", "\t", "\r")  # a CSV cell starting so is a formula to a spreadsheet
 
 
 @dataclass(frozen=True)
@@ -221,7 +222,7 @@ def csv_cell(text: str) -> str:
     `=`, `+`, `-`, `@` or tab (a formula to a spreadsheet) gets a `'` before it; a NUL (a blank cell
     to the writer) becomes U+FFFD."""
     text = text.replace("\0", "\ufffd")
-    if text[:1] in ("=", "+", "-", "@", "\t", "\r"):
+    if text[:1] in FORMULA_STARTS:
         text = "'" + text
     return '"' + text.replace('"', '""') + '"' if any(c in text for c in ',"\r\n') else text
 

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ResultError
-from ..sim.result import SimResult
+from ..sim.result import FORMULA_STARTS, SimResult
 from . import DEFAULT_RADIUS
 from .rows import Imported, from_rows
 
@@ -42,7 +42,7 @@ def read_csv(path, radius: float = DEFAULT_RADIUS) -> Imported:
                     raise ResultError(f"{path}: line {line}: expected t,name,x,y,z with numbers, got {','.join(row)[:80]!r}") from None
                 if len(point) != 3:
                     raise ResultError(f"{path}: line {line}: expected 5 cells, got {len(row)}")
-                names.append(name[1:] if name.startswith("'") else name)
+                names.append(name[1:] if name[:1] == "'" and name[1:2] in FORMULA_STARTS else name)  # csv_cell's guard undone
     except (OSError, UnicodeDecodeError) as error:
         raise ResultError(f"{path}: cannot read: {getattr(error, 'strerror', None) or error}") from None
     return Imported(_result(path, np.array(times), names, np.array(xyz, float).reshape(-1, 3), radius), np.full(len(set(names)), float(radius)))

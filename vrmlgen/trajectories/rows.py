@@ -51,7 +51,7 @@ def from_rows(name: str, fps: float, frame, ids, x, y, where, *, radius=DEFAULT_
     people, column = _people(ids)
     row = frame - first_frame
     if ordered:
-        _check_order(frame, ids, column, len(people), where, who)
+        _check_order(frame, ids, column, where, who)
     cell = column * count + row
     seen = np.bincount(cell, minlength=len(people) * count)
     if seen.max() > 1:
@@ -83,7 +83,7 @@ def _people(ids) -> tuple[np.ndarray, np.ndarray]:
     return np.flatnonzero(used) + low, (np.cumsum(used) - 1)[ids - low]
 
 
-def _check_order(frame, ids, column, people: int, where, who) -> None:
+def _check_order(frame, ids, column, where, who) -> None:
     """ResultError at the first row whose frame is not after its person's previous row's."""
     by_person = np.argsort(column, kind="stable")  # each person's rows in file order
     same = column[by_person][1:] == column[by_person][:-1]

@@ -57,16 +57,15 @@ def _parse(path: Path, lines: list[str], numbers: list[int]) -> np.ndarray:
     """(rows, 4): ID, FR, X, Y of the data lines; ResultError naming the first line that is not."""
     try:
         rows = np.loadtxt([lines[k] for k in numbers], usecols=(0, 1, 2, 3), ndmin=2)
-    except ValueError:
+    except ValueError as error:
         for k in numbers:  # the first bad line, named (the rare path: parse line by line)
-            cells = lines[k].split()
             try:
-                values = [float(c) for c in cells[:4]]
+                values = [float(c) for c in lines[k].split()[:4]]
             except ValueError:
                 values = []
             if len(values) < 4:
                 raise ResultError(f"{path}: line {k + 1}: expected ID FR X Y Z numbers, got {lines[k][:80]!r}") from None
-        raise
+        raise ResultError(f"{path}: not rows of ID FR X Y Z numbers ({error})") from None
     whole = rows[:, :2] == np.round(rows[:, :2])
     if not whole.all():
         k = int(np.flatnonzero(~whole.all(axis=1))[0])
