@@ -468,3 +468,29 @@ def test_our_csv_reads_back_names_a_spreadsheet_guard_or_quotes_changed(tmp_path
     back = read_trajectories(tmp_path / "r.csv").result
     assert back.agent_names == ("=A", "b,'c") and back.frames.tolist() == [[0, 1], [1, 2]]
     assert np.allclose(back.positions[:, 1], result.positions[:, 1]) and np.allclose(back.times, result.times)
+
+
+def test_the_sqlite_and_text_files_are_deterministic_and_keep_only_the_frames_present(tmp_path):
+    import io
+
+    import shapely
+
+    from vrmlgen.trajectories import jupedsim, read_trajectories, text
+
+    result, area = write_result(), shapely.box(-1, -2, 8, 2)
+    files = []
+    for _ in range(2):
+        out = io.BytesIO()
+        jupedsim.write_sqlite(result, area, out)
+        files.append(out.getvalue())
+    assert files[0] == files[1]
+    (tmp_path / "r.sqlite").write_bytes(files[0])
+    with sqlite3.connect(tmp_path / "r.sqlite") as db:
+        assert db.execute("SELECT frame, id, pos_x, pos_y FROM trajectory_data ORDER BY frame, id").fetchall() == [
+            (0, 1, 0.0, 0.0), (1, 1, 1.0, 0.0), (1, 2, 5.0, 1.0), (2, 2, 6.0, 1.0)]
+    out = io.BytesIO()
+    text.write_text(result, out)
+    rows = [line for line in out.getvalue().decode().splitlines() if not line.startswith("#")]
+    assert rows == ["1\t0\t0\t0\t0", "1\t1\t1\t0\t0", "2\t1\t5\t1\t0", "2\t2\t6\t1\t0"]
+    (tmp_path / "r.txt").write_bytes(out.getvalue())
+    assert read_trajectories(tmp_path / "r.txt").result.frames.tolist() == [[0, 1], [1, 2]]

@@ -97,10 +97,9 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
     frames = result.spans()
     all_pos_keys = animate.position_keys(times, result.positions, position_tolerance, frames)
     followed = [a.name for a in scenario.agents].index(follow) if follow else 0
-    turning = [a for a, agent in enumerate(scenario.agents) if not (crowd and agent.shape == "sphere")]  # a sphere's turning is not seen
-    headed = sorted(set(turning) | {followed})  # the agents whose headings are keyed: the turning ones and the followed one
+    turning = {a for a, agent in enumerate(scenario.agents) if not (crowd and agent.shape == "sphere")}  # a sphere's turning is not seen
+    headed = sorted(turning | {followed})  # the agents whose headings are keyed: the turning ones and the followed one
     all_rot_keys = dict(zip(headed, animate.heading_keys(times, result.headings[:, headed], math.radians(heading_tolerance), frames[headed])))
-    turning = set(turning)
     for a, (agent, def_) in enumerate(zip(scenario.agents, agent_defs)):
         pos_keys, rot = all_pos_keys[a], all_rot_keys.get(a)
         turns = a in turning
