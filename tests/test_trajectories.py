@@ -97,9 +97,12 @@ def played(keys, values, fraction):
     return np.array([np.interp(fraction, keys, values[:, d]) for d in range(3)])
 
 
+HIDDEN = 1e-4  # the scale of a person outside its frames: a 0.2 m body drawn 20 micrometres
+
+
 def check_world(tree, paths, duration, within=0.02):
     """Every person's interpolators replay each of its frames within `within` m (plan (x, y) is
-    (x, radius, -y)) and hide it (scale 0) in every other frame; the routes drive them."""
+    (x, radius, -y)) and hide it (scale 1e-4: out of sight) in every other frame; the routes drive them."""
     for pid, track in paths.items():
         name = f"P{pid}"
         keys, values = interpolator(tree, f"{name}_POS")
@@ -117,10 +120,10 @@ def check_world(tree, paths, duration, within=0.02):
                 assert np.linalg.norm(played(keys, values, fraction) - (x, RADIUS, -y)) <= within, (name, frame)
                 assert np.array_equal(scale, [1, 1, 1]), (name, frame)
             else:
-                assert np.array_equal(scale, [0, 0, 0]), (name, frame)
+                assert np.allclose(scale, HIDDEN, rtol=0, atol=1e-12), (name, frame)
         transform = tree.xpath(f"//Transform[@DEF='{name}']")[0]
         hidden_at_start = 0 not in track
-        assert (transform.get("scale") is not None and np.array_equal(numbers(transform.get("scale")), [0, 0, 0])) == hidden_at_start
+        assert (transform.get("scale") is not None and np.allclose(numbers(transform.get("scale")), HIDDEN, rtol=0, atol=1e-12)) == hidden_at_start
 
 
 @pytest.mark.parametrize("version", [1, 2, 3])

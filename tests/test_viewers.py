@@ -567,9 +567,9 @@ def test_a_page_of_imported_trajectories_hides_each_person_outside_its_frames(tm
     path = export(world, tmp_path / f"walk{ending}")
     run = run_probe("page", path, "--at", "0.25,1.5,2.5", "--field", "P5.scale,P5.translation,P7.scale,P1.scale", "--timeout", "60")
     assert_loaded(run, VIEWER_OF[ending])
+    assert_clean_console(run)  # a zero scale would make X3DOM warn of a singular matrix every frame
     assert_not_blank(run)
-    shown = {s["playerTime"]: {d: s["fields"][f"{d}.scale"] for d in ("P1", "P5", "P7")} for s in run["samples"]}
-    assert shown == {0.25: {"P1": [1, 1, 1], "P5": [0, 0, 0], "P7": [0, 0, 0]}, 1.5: {"P1": [1, 1, 1], "P5": [1, 1, 1], "P7": [1, 1, 1]},
-                     2.5: {"P1": [1, 1, 1], "P5": [0, 0, 0], "P7": [1, 1, 1]}}, shown
+    shown = {s["playerTime"]: {d: round(s["fields"][f"{d}.scale"][0], 6) for d in ("P1", "P5", "P7")} for s in run["samples"]}
+    assert shown == {0.25: {"P1": 1, "P5": 1e-4, "P7": 1e-4}, 1.5: {"P1": 1, "P5": 1, "P7": 1}, 2.5: {"P1": 1, "P5": 1e-4, "P7": 1}}, shown
     x, y = known_paths()[5][15]
     assert np.allclose(run["samples"][1]["fields"]["P5.translation"], (x, 0.2, -y), atol=1e-3)

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 
+HIDDEN_SCALE = 1e-4  # an agent outside its frames: a 0.2 m body drawn 20 um, below a pixel; not 0, which X3DOM cannot invert (it warns every frame)
 SERIES_AT_ONCE = 64  # series reduced per call of the compiled loop (their frames copied to be contiguous)
 
 
@@ -89,17 +90,17 @@ def step_keys(times, states, palette) -> Keys:
 
 def visibility_keys(times, first: int, last: int) -> Keys:
     """Keys for a PositionInterpolator of a Transform's scale: 1 1 1 while an agent is in the world
-    (frames `first` to `last`), 0 0 0 before and after. Each switch is a pair of keys at the same
-    time, halfway between the frames either side, so that every frame's own time shows it
+    (frames `first` to `last`), HIDDEN_SCALE before and after. Each switch is a pair of keys at the
+    same time, halfway between the frames either side, so that every frame's own time shows it
     unambiguously (at a pair's exact time, players may take either value)."""
     times = np.asarray(times, float)
-    key, value = [0.0], [float(first == 0)]
+    key, value = [0.0], [1.0 if first == 0 else HIDDEN_SCALE]
     if first > 0:
         key += [(times[first - 1] + times[first]) / 2] * 2
-        value += [0.0, 1.0]
+        value += [HIDDEN_SCALE, 1.0]
     if last < len(times) - 1:
         key += [(times[last] + times[last + 1]) / 2] * 2
-        value += [1.0, 0.0]
+        value += [1.0, HIDDEN_SCALE]
     key.append(float(times[-1]))
-    value.append(float(last == len(times) - 1))
+    value.append(1.0 if last == len(times) - 1 else HIDDEN_SCALE)
     return Keys(np.array(key) / times[-1], np.repeat(np.array(value)[:, None], 3, axis=1))

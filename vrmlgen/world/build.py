@@ -50,7 +50,8 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
     every frame; default POSITION_TOLERANCE); sensors and paths draw the sensor spheres and the
     trajectories (default: below CROWD_AGENTS agents). `floor`: (vertices (V, 3), faces (F, 3)) of
     a walkable area drawn as the ground instead of the ground box. An agent with frames
-    (`result.frames`) is in the world only within them: its Transform's scale is 0 before and after.
+    (`result.frames`) is in the world only within them: its Transform's scale is
+    `animate.HIDDEN_SCALE` before and after.
 
     A crowd (CROWD_AGENTS or more) is drawn for software-rendered pages: keyframes within
     CROWD_POSITION_TOLERANCE, low-polygon bodies, and spheres that do not turn (only the followed
@@ -108,9 +109,9 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
         body = _body(agent, def_, scenario.world.ground_level, shared, crowd, colours[states[0, a], a], own)
         first, last = map(int, frames[a])
         always = first == 0 and last == len(times) - 1
-        scene.append(_agent_node(agent, def_, body, turns, sensors, shared, None if always or first == 0 else (0.0, 0.0, 0.0)))
+        scene.append(_agent_node(agent, def_, body, turns, sensors, shared, None if always or first == 0 else (animate.HIDDEN_SCALE,) * 3))
         scene.append(animate_field("PositionInterpolator", f"{def_}_POS", pos_keys, def_, "set_translation", "position_keys"))
-        if not always:  # in the world only within its frames: its scale 0 before and after
+        if not always:  # in the world only within its frames: shrunk out of sight before and after
             vis = animate.visibility_keys(times, first, last)
             scene.append(animate_field("PositionInterpolator", f"{def_}_VIS", vis, def_, "set_scale", "visibility_keys"))
         if turns or a == followed:
@@ -253,7 +254,7 @@ def _ground(world, floor) -> Node:
     vertices, faces = floor
     return Node("Transform", "GROUND", translation=(0.0, world.ground_level, 0.0), children=[
         Node("Shape", appearance=_appearance(None, FLOOR_COLOR), geometry=Node(
-            "IndexedFaceSet", coordIndex=_face_index(faces), solid=False, coord=Node("Coordinate", point=vertices)))])
+            "IndexedFaceSet", coordIndex=_face_index(faces), solid=False, creaseAngle=CREASE_ANGLE, coord=Node("Coordinate", point=vertices)))])
 
 
 def _light(light: dict) -> dict:
@@ -303,7 +304,7 @@ def _body(agent: Agent, def_: str, ground_level: float, shared: Shared, crowd: b
 
 def _agent_node(agent: Agent, def_: str, body: Node, turns: bool, sensors: bool, shared: Shared, scale=None) -> Node:
     """The agent's Transform: its body (in a Transform that turns it, if it turns) and sensor; `scale`
-    0 0 0 for an agent not yet in the world at the start."""
+    for an agent not yet in the world at the start."""
     children = [Node("Transform", f"{def_}_BODY", children=[body]) if turns else body]
     if sensors:  # one Shape for every sensor of the same size and colour
         children.append(shared.get(("sensor", agent.sensor_radius, tuple(agent.color)), "SENSOR", lambda d: Node(
