@@ -120,10 +120,10 @@ def check_world(tree, paths, duration, within=0.02):
                 assert np.linalg.norm(played(keys, values, fraction) - (x, RADIUS, -y)) <= within, (name, frame)
                 assert np.array_equal(scale, [1, 1, 1]), (name, frame)
             else:
-                assert np.allclose(scale, HIDDEN, rtol=0, atol=1e-12), (name, frame)
+                assert np.allclose(scale, HIDDEN, rtol=1e-6, atol=0), (name, frame)
         transform = tree.xpath(f"//Transform[@DEF='{name}']")[0]
         hidden_at_start = 0 not in track
-        assert (transform.get("scale") is not None and np.allclose(numbers(transform.get("scale")), HIDDEN, rtol=0, atol=1e-12)) == hidden_at_start
+        assert (transform.get("scale") is not None and np.allclose(numbers(transform.get("scale")), HIDDEN, rtol=1e-6, atol=0)) == hidden_at_start
 
 
 @pytest.mark.parametrize("version", [1, 2, 3])
