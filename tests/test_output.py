@@ -81,7 +81,7 @@ def test_every_command_takes_quiet_and_verbose_but_not_both(tmp_path):
     from vrmlgen.cli import _parser
 
     leaves = dict(leaf_parsers(_parser()))
-    assert len(leaves) == 16 and "vrmlgen marker generate aruco" in leaves
+    assert len(leaves) == 17 and "vrmlgen marker generate aruco" in leaves
     for name, parser in leaves.items():
         flags = {s for a in parser._actions for s in a.option_strings}
         assert {"-q", "--quiet", "-v", "--verbose"} <= flags, name

@@ -400,7 +400,7 @@ def test_not_a_database_and_a_missing_pedpy_are_refused(tmp_path, capsys, monkey
     monkeypatch.setitem(__import__("sys").modules, "pedpy", None)  # as if not installed
     vadere = tmp_path / "run.traj"
     vadere.write_text("pedestrianId simTime startX startY\n1 0 0 0\n")
-    assert "pip install 'vrmlgen[pedpy]'" in refused(capsys, "export", vadere, "--out", tmp_path / "out", "--fps", "10")
+    assert "pip install pedpy (or '.[pedpy]' in the source folder)" in refused(capsys, "export", vadere, "--out", tmp_path / "out", "--fps", "10")
 
 
 def test_a_pathfinder_csv_comes_in_through_pedpys_loader(tmp_path):

@@ -12,7 +12,7 @@ from .output import say, stage
 
 def add_command(commands) -> None:
     report = commands.add_parser("report", help="PedPy's crowd analyses of a trajectory file: N-t, flow, density, speed (needs pedpy)",
-                                 description="Needs PedPy: pip install 'vrmlgen[pedpy]'.")
+                                 description="Needs PedPy: pip install pedpy (or '.[pedpy]' in the source folder).")
     report.add_argument("trajectories", type=Path, metavar="TRAJECTORIES",
                         help="a trajectory file `vrmlgen export` reads (JuPedSim SQLite, PedPy text, the .csv or .npz of `vrmlgen simulate`, ...)")
     report.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")

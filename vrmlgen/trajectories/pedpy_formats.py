@@ -19,7 +19,7 @@ def pedpy():
     try:
         import pedpy
     except ImportError:
-        raise ResultError("this needs PedPy, which is not installed: pip install 'vrmlgen[pedpy]'") from None
+        raise ResultError("this needs PedPy, which is not installed: pip install pedpy (or '.[pedpy]' in the source folder)") from None
     return pedpy
 
 
