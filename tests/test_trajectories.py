@@ -444,15 +444,26 @@ def test_report_gives_pedpys_n_t_flow_density_and_speed_of_a_file_of_known_walke
 def test_batch_exports_a_folder_of_trajectory_files_and_environment_places_a_world(tmp_path):
     import json
 
+    import shapely
+
+    from vrmlgen.trajectories import read_trajectories
+
     folder = tmp_path / "runs"
     folder.mkdir()
     write_jupedsim(folder / "a.sqlite", 2)
     write_jupedsim(folder / "b.db", 3)
-    assert run("batch", folder, "--out", tmp_path / "out", "--format", "x3d", "--jobs", "1", "-q") == 0
+    (folder / "c.toml").write_text('[world]\nduration = 1\nground = [6, 4]\n[[agents]]\nname = "A"\nstart = [-1, 0.3, 0]\ngoal = [1, 0.3, 0]\nradius = 0.3\n')
+    assert run("batch", folder, "--out", tmp_path / "out", "--format", "x3d", "--trajectories", "pedpy-txt,sqlite", "--jobs", "1", "-q") == 0
     manifest = json.loads((tmp_path / "out" / "manifest.json").read_text())
-    assert [(e["input"].split("/")[-1], e["status"]) for e in manifest["scenarios"]] == [("a.sqlite", "ok"), ("b.db", "ok")]
+    assert [(e["input"].split("/")[-1], e["status"]) for e in manifest["scenarios"]] == [("a.sqlite", "ok"), ("b.db", "ok"), ("c.toml", "ok")]
     for stem in ("a", "b"):
         check_world(x3d_tree(tmp_path / "out" / f"{stem}.x3d"), known_paths(), (FRAMES - 1) / FPS)
+        assert read_trajectories(tmp_path / "out" / f"{stem}.sqlite").result.frames.tolist() == [[0, 29], [10, 20], [5, 29]]  # converted
+    simulated = read_trajectories(tmp_path / "out" / "c.txt").result
+    assert simulated.times[-1] == pytest.approx(1.0) and np.allclose(simulated.positions[0, 0, [0, 2]], (-1, 0))
+    with sqlite3.connect(tmp_path / "out" / "c.sqlite") as db:
+        wkt = db.execute("SELECT wkt FROM geometry").fetchone()[0]
+    assert shapely.from_wkt(wkt).equals(shapely.box(-3, -2, 3, 2))  # the 6 x 4 m ground
     town = __import__("tests.support", fromlist=["EXAMPLES"]).EXAMPLES / "environments" / "town.x3d"
     assert run("export", folder / "a.sqlite", "--out", tmp_path / "placed", "--format", "x3d", "--environment", town, "-q") == 0
     tree = x3d_tree(tmp_path / "placed" / "a.x3d")

@@ -77,13 +77,17 @@ def run_task(task: Task) -> Outcome:
     any failure comes back as its message."""
     try:
         if task.scenario is None and is_trajectory_input(task.source):
-            scenario, result, world = _imported_world(task)
+            scenario, result, world, walkable = _imported_world(task)
         else:
             scenario = task.scenario or load_scenario(task.source)
-            result = simulate(scenario)
+            result, walkable = simulate(scenario), None
             world = task.options.world(scenario, result)
         rendered = task.options.render(world, task.stem)
         files = {name: data.encode("utf-8") if isinstance(data, str) else data for name, data in rendered.items()}
+        if task.options.trajectories:
+            from .trajectories.write import in_memory
+
+            files |= in_memory(result, scenario, task.stem, task.options.trajectories, walkable)
         files[f"{task.stem}{RESULT_ENDING}"] = result.to_npz()
         return Outcome(files=files, metrics=key_metrics(result), meshes=_mesh_hashes(scenario))
     except Exception as error:  # one bad scenario never stops the others: its message is its record
@@ -91,24 +95,31 @@ def run_task(task: Task) -> Outcome:
 
 
 def is_trajectory_input(path) -> bool:
-    """Whether a batch input is a trajectory file: a JuPedSim SQLite database, or a text (`.txt`),
-    Vadere or Viswalk file (not a `.csv` or `.npz`: a batch writes those itself)."""
+    """Whether a batch input is a trajectory file: a JuPedSim SQLite database, a text file that
+    starts as trajectories do (`.txt`; not notes), a Vadere or Viswalk file; never a `.csv` or
+    `.npz`, which a batch writes itself."""
     from .trajectories import is_trajectory_file
+    from .trajectories.text import looks_like_trajectories
 
-    return Path(path).suffix.lower() not in (".csv", RESULT_ENDING) and is_trajectory_file(path)
+    ending = Path(path).suffix.lower()
+    if ending in (".csv", RESULT_ENDING) or not is_trajectory_file(path):
+        return False
+    return ending != ".txt" or looks_like_trajectories(path)
 
 
 def _imported_world(task: Task) -> tuple:
-    """(scenario, result, world) of a trajectory file, with `vrmlgen export`'s defaults for one."""
+    """(scenario, result, world, walkable area) of a trajectory file, with `vrmlgen export`'s
+    defaults for one."""
     import dataclasses
 
     from .trajectories import read_trajectories
+    from .trajectories.geometry import walkable_of
     from .trajectories.scene import floor_of, scenario_of
 
     imported = read_trajectories(task.source)
     options = task.options if task.options.sensors is not None else dataclasses.replace(task.options, sensors=False)
     scenario = scenario_of(imported)
-    return scenario, imported.result, options.world(scenario, imported.result, floor_of(imported))
+    return scenario, imported.result, options.world(scenario, imported.result, floor_of(imported)), walkable_of(imported)
 
 
 def key_metrics(result: SimResult) -> list[dict]:

@@ -25,6 +25,7 @@ class ExportOptions:
     x3dom_css: str | None = None
     self_contained: bool = False
     embed_environment: bool = False  # draw an environment's shapes in the files too, instead of Inlining its file
+    trajectories: tuple[str, ...] = ()  # a batch's trajectory files beside each result: sqlite, pedpy-txt (`trajectories.write`)
 
     def world(self, scenario: Scenario, result: SimResult, floor=None):
         """The World of a result (`floor`: a walkable area drawn as the ground, see `build_world`)."""

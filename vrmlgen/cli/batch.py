@@ -35,6 +35,8 @@ def add_command(subparsers) -> None:
 def _run_options(parser) -> None:
     parser.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder: worlds, .npz results and manifest.json")
     add_export_options(parser)
+    parser.add_argument("--trajectories", metavar="FORMATS", help="also write each run's trajectories: comma-separated sqlite (JuPedSim's, "
+                                                                  "version 2), pedpy-txt (the PedPy / Jülich archive text)")
     parser.add_argument("--jobs", type=_positive, default=_cores(), metavar="N", help=f"worker processes (default: the {_cores()} available cores)")
     parser.add_argument("--executor", choices=("process", "dask"), default="process", help="local worker processes, or a Dask cluster (the dask extra) (default process)")
     parser.add_argument("--scheduler", metavar="ADDRESS", help="the Dask scheduler, e.g. tcp://127.0.0.1:8786 (with --executor dask)")
@@ -43,10 +45,23 @@ def _run_options(parser) -> None:
                         help="progress bar on stderr (default: only when stderr is a terminal)")
 
 
+def _options(args):
+    """The export options of a batch or sweep, with the trajectory files it writes."""
+    import dataclasses
+
+    from ..trajectories.write import formats_of
+
+    options = export_options(args)
+    if args.trajectories is None:
+        return options
+    formats = formats_of(args.trajectories, "--trajectories", ("sqlite", "pedpy-txt"))
+    return dataclasses.replace(options, trajectories=formats)
+
+
 def _batch(args) -> int:
     from ..batch import file_inputs, find_scenarios
 
-    options = export_options(args)
+    options = _options(args)
     report = _run(args, file_inputs(find_scenarios(args.scenarios, args.out)), options)
     return 1 if report.count("failed") else 0
 
@@ -55,7 +70,7 @@ def _sweep(args) -> int:
     from .. import sweep
     from ..atomic import write_files
 
-    options = export_options(args)
+    options = _options(args)
     settings = [sweep.parse_setting(text) for text in args.settings]
     report = _run(args, sweep.variants(args.scenario, settings), options)
     rows = sweep.table(report.entries, settings)

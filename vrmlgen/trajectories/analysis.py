@@ -12,12 +12,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ResultError
+from .geometry import walkable_of
 from .pedpy_formats import pedpy
 from .rows import Imported
 
 SPEED_FRAMES = 0.5  # s: individual speeds over this window (PedPy's frame_step), one-sided at a trajectory's ends
 FLOW_WINDOW = 1.0  # s: PedPy's delta_frame for the flow
-AREA_MARGIN = 1.0  # m round every position: the walkable area of a file that has none
 
 
 @dataclass(frozen=True, eq=False)
@@ -53,22 +53,11 @@ def analyse(imported: Imported, line=None, area=None) -> Analysis:
     if area is not None:
         x0, y0, x1, y1 = area
         measured = pp.MeasurementArea([(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
-        cells = pp.compute_individual_voronoi_polygons(traj_data=data, walkable_area=pp.WalkableArea(_walkable(imported, rows)))
+        cells = pp.compute_individual_voronoi_polygons(traj_data=data, walkable_area=pp.WalkableArea(walkable_of(imported)))
         density, inside = pp.compute_voronoi_density(individual_voronoi_data=cells, measurement_area=measured)
         parts |= {"density": density, "speed": pp.compute_voronoi_speed(traj_data=data, individual_speed=speed,
                                                                          individual_voronoi_intersection=inside, measurement_area=measured)}
     return Analysis(fps, **parts)
-
-
-def _walkable(imported: Imported, rows):
-    """The file's walkable area (one polygon: the largest), else the box round every position."""
-    import shapely
-
-    from .geometry import polygons
-
-    if imported.geometry is not None:
-        return max(polygons(imported.geometry), key=lambda p: p.area)
-    return shapely.box(rows.x.min() - AREA_MARGIN, rows.y.min() - AREA_MARGIN, rows.x.max() + AREA_MARGIN, rows.y.max() + AREA_MARGIN)
 
 
 def summary(analysis: Analysis) -> dict:

@@ -14,6 +14,7 @@ from ..scenario.model import (BoxObstacle, CylinderObstacle, MeshObstacle, Plane
                               WallObstacle)
 
 WALL_THICKNESS = 0.1  # m
+AREA_MARGIN = 1.0  # m round every position: the walkable area of trajectories that have none
 WALL_COLOR = (0.75, 0.73, 0.7)
 
 
@@ -50,6 +51,17 @@ def walls(area, height: float, thickness: float = WALL_THICKNESS) -> tuple[WallO
                 made.append(WallObstacle(name=f"WALL{len(made) + 1}", start=(start[0], 0.0, -start[1]), end=(end[0], 0.0, -end[1]),
                                          height=height, thickness=thickness, color=WALL_COLOR))
     return tuple(made)
+
+
+def walkable_of(imported):
+    """Imported trajectories' walkable area: the file's (of several polygons, the largest), else
+    the box AREA_MARGIN round every position of its people, in the plan."""
+    import shapely
+
+    if imported.geometry is not None:
+        return max(polygons(imported.geometry), key=lambda p: p.area)
+    x, y = imported.result.positions[..., 0], -imported.result.positions[..., 2]
+    return shapely.box(x.min() - AREA_MARGIN, y.min() - AREA_MARGIN, x.max() + AREA_MARGIN, y.max() + AREA_MARGIN)
 
 
 def walkable_area(scenario: Scenario):

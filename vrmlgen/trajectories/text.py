@@ -20,6 +20,22 @@ FRAME_RATE = re.compile(r"framerate\D*?([0-9]+(?:\.[0-9]*)?(?:[eE][+-]?[0-9]+)?)
 CENTIMETRES = re.compile(r"x/cm|in cm", re.IGNORECASE)
 
 
+def looks_like_trajectories(path) -> bool:
+    """Whether a text file starts as a trajectory file does: a `#` line, or a row of at least four
+    numbers (a batch takes it then, and leaves other `.txt` files, notes, alone)."""
+    try:
+        with open(path, encoding="utf-8-sig", errors="replace") as file:
+            first = next((line for line in file if line.strip()), "")
+    except OSError:
+        return False
+    if first.startswith("#"):
+        return True
+    try:
+        return len([float(c) for c in first.split()[:4]]) == 4
+    except ValueError:
+        return False
+
+
 def read_text(path, fps: float | None = None, radius: float = DEFAULT_RADIUS) -> Imported:
     """The people of a text trajectory file; ResultError naming the file and line of what is
     wrong (a missing frame rate, a row that is not numbers, NaN, frames out of order, an id twice
