@@ -67,7 +67,7 @@ def walkable_of(imported):
 def walkable_area(scenario: Scenario):
     """The scenario's walkable area in the plan: its bounds (else the drawn ground) less the
     footprints of its static obstacles (planes, unbounded, are left out); of several pieces, the
-    largest (PedPy's walkable area is one polygon)."""
+    one where most agents start, then the largest (PedPy's walkable area is one polygon)."""
     import shapely
 
     world = scenario.world
@@ -81,7 +81,8 @@ def walkable_area(scenario: Scenario):
     if blocked:
         area = area.difference(shapely.union_all(blocked))
     pieces = polygons(area)
-    return max(pieces, key=lambda p: p.area) if pieces else area
+    starts = shapely.points([(a.start[0], -a.start[2]) for a in scenario.agents])
+    return max(pieces, key=lambda p: (int(shapely.contains(p, starts).sum()), p.area)) if pieces else area
 
 
 def _footprint(obstacle):
