@@ -508,3 +508,11 @@ def test_the_sqlite_and_text_files_are_deterministic_and_keep_only_the_frames_pr
     assert rows == ["1\t0\t0\t0\t0", "1\t1\t1\t0\t0", "2\t1\t5\t1\t0", "2\t2\t6\t1\t0"]
     (tmp_path / "r.txt").write_bytes(out.getvalue())
     assert read_trajectories(tmp_path / "r.txt").result.frames.tolist() == [[0, 1], [1, 2]]
+
+
+def test_plot_draws_a_trajectory_files_paths_and_distances_to_its_walls(tmp_path):
+    pytest.importorskip("matplotlib")
+    assert run("plot", write_jupedsim(tmp_path / "walk.sqlite"), "--out", tmp_path / "fig", "--format", "svg", "-q") == 0
+    assert sorted(p.name for p in (tmp_path / "fig").iterdir()) == ["walk-clearance.svg", "walk-coordinates.svg", "walk-paths.svg"]
+    paths = etree.parse(str(tmp_path / "fig" / "walk-paths.svg"))
+    assert paths.xpath("//*[local-name()='text' and contains(., 'P5')]")  # the legend names the people

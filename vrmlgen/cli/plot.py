@@ -15,7 +15,8 @@ def add_command(commands) -> None:
     plot = commands.add_parser("plot", help="paths, coordinates and obstacle distances (PNG, SVG); overlays for several runs",
                                description="Figures of runs; needs matplotlib (pip install matplotlib, or '.[plot]' in the source folder).")
     plot.add_argument("inputs", nargs="+", type=locate, metavar="RESULT_OR_SCENARIO",
-                      help="a scenario file or a bundled example's name, a saved .npz result, or a batch / sweep folder")
+                      help="a scenario file or a bundled example's name, a saved .npz result, a trajectory file (JuPedSim SQLite, "
+                           "PedPy text, ...), or a batch / sweep folder")
     plot.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
     plot.add_argument("--scenario", type=locate, help="the scenario of .npz results (for the obstacles): a file or a bundled example's name")
     plot.add_argument("--format", default=",".join(PLOT_FORMATS), help="comma-separated: png, svg (default both)")

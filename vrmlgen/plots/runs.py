@@ -25,8 +25,11 @@ class Run:
 
 
 def load_runs(where, scenario=None) -> list[Run]:
-    """A scenario file (simulated here), a saved `.npz` result (with `scenario` for its obstacles) or a
-    batch / sweep folder (or its manifest.json): every finished scenario in it."""
+    """A scenario file (simulated here), a saved `.npz` result (with `scenario` for its obstacles),
+    another trajectory file (its walls for obstacles) or a batch / sweep folder (or its
+    manifest.json): every finished scenario in it."""
+    from ..trajectories import is_trajectory_file
+
     where = Path(where)
     if where.is_dir() or where.name == MANIFEST:
         return _from_folder(where if where.is_dir() else where.parent)
@@ -34,6 +37,8 @@ def load_runs(where, scenario=None) -> list[Run]:
         if scenario is None:
             raise ExportError(f"{where}: a saved result needs --scenario SCENARIO for its obstacles")
         return [Run(where.stem, *_matched(load_scenario(scenario), where))]
+    if is_trajectory_file(where):
+        return [_imported(where)]
     loaded = load_scenario(where)
     return [Run(loaded.name, loaded, simulate(loaded))]
 
@@ -60,6 +65,15 @@ def obstacle_distances(run: Run) -> np.ndarray:
 
 def _matched(scenario: Scenario, path: Path) -> tuple[Scenario, SimResult]:
     return scenario, SimResult.load_npz(path, scenario)
+
+
+def _imported(path: Path) -> Run:
+    """A trajectory file as a run: its people, and its walls as the obstacles."""
+    from ..trajectories import read_trajectories
+    from ..trajectories.scene import scenario_of
+
+    imported = read_trajectories(path)
+    return Run(path.stem, scenario_of(imported), imported.result)
 
 
 def _from_folder(folder: Path) -> list[Run]:
