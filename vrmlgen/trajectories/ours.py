@@ -49,17 +49,20 @@ def read_csv(path, radius: float = DEFAULT_RADIUS) -> Imported:
 
 
 def _result(path: Path, times, names, xyz, radius) -> SimResult:
-    """The rows made a SimResult: its frames are the distinct times, evenly spaced."""
+    """The rows made a SimResult: its frames are the times on the grid of the smallest step
+    between them (a frame nobody is in has no rows)."""
     where = lambda k: f"{path}" + ("" if k is None else f": line {k + 2}")
     if len(times) and np.any(np.diff(times) < 0):
         k = int(np.flatnonzero(np.diff(times) < 0)[0]) + 1
         raise ResultError(f"{where(k)}: frames out of order: time {times[k]:g} after {times[k - 1]:g}")
-    frame_times, frame = np.unique(times, return_inverse=True)
-    steps = np.diff(frame_times)
-    if len(steps) and not np.allclose(steps, steps[0], rtol=1e-6, atol=1e-9):
-        raise ResultError(f"{path}: the times are not evenly spaced (steps {steps.min():g} to {steps.max():g} s)")
+    steps = np.diff(np.unique(times))
+    step = float(steps.min()) if len(steps) else 1.0
+    frame = np.rint((times - times[:1]) / step).astype(np.int64)
+    off = np.flatnonzero(np.abs(frame * step - (times - times[:1])) > 1e-6 * max(1.0, step))
+    if len(off):
+        raise ResultError(f"{where(off[0])}: time {times[off[0]]:g} is off the grid of the smallest time step, {step:g} s")
     order = list(dict.fromkeys(names))
     index = {name: k for k, name in enumerate(order)}
-    fps = 1.0 / steps[0] if len(steps) else 1.0
+    fps = 1.0 / step
     return from_rows(path.stem, fps, frame, [index[n] for n in names], xyz[:, 0], -xyz[:, 2], where, radius=radius,
                      agent_names=dict(enumerate(order)), height=xyz[:, 1])

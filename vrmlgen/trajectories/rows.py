@@ -15,6 +15,7 @@ import numpy as np
 from ..errors import ResultError
 from ..sim.result import SimResult
 from . import DEFAULT_RADIUS
+
 STILL = 1e-6  # m: a step shorter than this leaves the heading as it was
 
 
