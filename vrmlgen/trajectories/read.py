@@ -20,6 +20,8 @@ def is_trajectory_file(path) -> bool:
 
 
 def kind_of(path: Path) -> str:
+    """The kind (of KINDS) of a trajectory file: SQLite by its content, a CSV by its header, the
+    rest by their ending; ResultError for an ending vrmlgen does not know."""
     from .jupedsim import is_sqlite
     from .ours import CSV_HEADER
 
