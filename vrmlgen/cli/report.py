@@ -17,7 +17,8 @@ def add_command(commands) -> None:
                         help="a trajectory file `vrmlgen export` reads (JuPedSim SQLite, PedPy text, the .csv or .npz of `vrmlgen simulate`, ...)")
     report.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
     report.add_argument("--line", metavar="X1,Y1,X2,Y2", help="a measurement line in the plan (an exit, a door): N-t curve and flow")
-    report.add_argument("--area", metavar="X0,Y0,X1,Y1", help="a measurement rectangle in the plan: Voronoi density, speed, fundamental diagram")
+    report.add_argument("--area", metavar="X0,Y0,X1,Y1", help="a measurement rectangle in the plan: Voronoi density, speed, fundamental diagram "
+                                                              "(a negative first number: --area=-4,-3,-1,3)")
     report.add_argument("--fps", type=float, metavar="HZ", help="frame rate of a file that gives none")
     report.set_defaults(run=run)
 

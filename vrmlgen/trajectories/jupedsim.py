@@ -116,7 +116,7 @@ def write_sqlite(result, walkable, file) -> None:
 
     connection = sqlite3.connect(":memory:")
     try:
-        _create(connection, result, shapely.to_wkt(walkable, rounding_precision=-1), walkable.bounds)
+        _create(connection, result, shapely.to_wkt(walkable, rounding_precision=6, trim=True), walkable.bounds)  # to the micrometre
         file.write(connection.serialize())
     finally:
         connection.close()
