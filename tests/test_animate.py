@@ -50,3 +50,13 @@ def test_step_keys_switch_without_fading():
     keys = animate.step_keys(times, np.array([0, 0, 1, 1, 0, 0]), [[0, 0, 1], [1, 1, 0]])
     assert keys.key.tolist() == [0, 0.4, 0.4, 0.8, 0.8, 1]
     assert keys.value.tolist() == [[0, 0, 1], [0, 0, 1], [1, 1, 0], [1, 1, 0], [0, 0, 1], [0, 0, 1]]
+
+
+def test_reduce_keeps_keys_only_within_each_series_span():
+    times = np.arange(11) * 0.5
+    values = np.zeros((11, 2, 3))
+    values[:, 0, 0] = np.abs(np.arange(11) - 5.0)  # a V: three keys over the whole run
+    values[:, 1, 0] = np.where(np.arange(11) <= 7, np.arange(11), 7.0)  # moves until frame 7, then holds
+    whole, spanned = animate.reduce(times, values, 1e-3), animate.reduce(times, values, 1e-3, spans=np.array([[2, 9], [3, 6]]))
+    assert [k.tolist() for k in whole] == [[0, 5, 10], [0, 7, 10]]
+    assert [k.tolist() for k in spanned] == [[2, 5, 9], [3, 6]]
