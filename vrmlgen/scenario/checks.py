@@ -8,7 +8,7 @@ import os
 import numpy as np
 
 from ..errors import ScenarioError
-from .model import Scenario
+from .model import Agent, Scenario
 
 MAX_STEPS = 1_000_000
 MAX_SUBSTEPS = 100  # sub-steps per step: no body may move more than its radius in one
@@ -17,14 +17,25 @@ BYTES_PER_AGENT_FRAME = 160  # what a run holds per agent and recorded frame (tr
 MEMORY_BUDGET_GIB = 4.0  # default budget; the environment variable VRMLGEN_MEMORY_BUDGET (GiB) sets another
 
 
+def agent_where(agent: Agent, k: int) -> str:
+    """The file's place of `agents[k]`: its `[[agents]]` entry, or the group it is a person of."""
+    return f"agents[{k}]" if agent.group is None else f"groups[{agent.group}]"
+
+
+def _field(scenario: Scenario, k: int, key: str) -> str:
+    """The file's field of the agent's `key`: a person's start is its group's area."""
+    agent = scenario.agents[k]
+    return f"{agent_where(agent, k)}.{'area' if agent.group is not None and key == 'start' else key}"
+
+
 def check(scenario: Scenario) -> None:
     """Raise ScenarioError for the first inconsistency."""
     world = scenario.world
     if not scenario.agents:
-        raise ScenarioError("expected at least one agent", field="agents")
+        raise ScenarioError("expected at least one agent (in [[agents]] or [[groups]])", field="agents")
     _check_run_size(scenario)
     seen: dict[str, str] = {}
-    for where, item in [(f"agents[{k}]", a) for k, a in enumerate(scenario.agents)] + [
+    for where, item in [(agent_where(a, k), a) for k, a in enumerate(scenario.agents)] + [
         (f"obstacles[{k}]", o) for k, o in enumerate(scenario.obstacles)
     ]:
         if item.name in seen:
@@ -32,12 +43,9 @@ def check(scenario: Scenario) -> None:
         seen[item.name] = where
     for k, agent in enumerate(scenario.agents):
         if (agent.motion or world.motion) == "ground" and agent.goal[1] != agent.start[1]:
-            raise ScenarioError(f"a ground agent keeps its start height: expected the goal's y = {agent.start[1]:g} m, got {agent.goal[1]:g} (motion = \"free\" lets an agent fly)", field=f"agents[{k}].goal")
+            raise ScenarioError(f"a ground agent keeps its start height: expected the goal's y = {agent.start[1]:g} m, got {agent.goal[1]:g} (motion = \"free\" lets an agent fly)", field=_field(scenario, k, "goal"))
         if agent.sensor_radius < agent.radius:
-            raise ScenarioError(f"expected a sensor radius of at least the radius {agent.radius:g} m, got {agent.sensor_radius:g}", field=f"agents[{k}].sensor_radius")
-    for k, obstacle in enumerate(scenario.obstacles):
-        if obstacle.motion is not None and not obstacle.motion.waypoints:
-            raise ScenarioError("expected at least one waypoint", field=f"obstacles[{k}].motion.waypoints")
+            raise ScenarioError(f"expected a sensor radius of at least the radius {agent.radius:g} m, got {agent.sensor_radius:g}", field=_field(scenario, k, "sensor_radius"))
     if world.bounds is not None:
         _check_bounds(scenario)
     _check_geometry(scenario)
@@ -52,7 +60,7 @@ def _check_run_size(scenario: Scenario) -> None:
         raise ScenarioError(f"expected a duration of at least one time_step ({world.time_step:g} s), got {world.duration:g} s", field="world.duration")
     if steps > MAX_STEPS:
         raise ScenarioError(f"expected at most {MAX_STEPS} steps, got duration/time_step = {steps:.0f}", field="world.time_step")
-    speeds = [(a.max_speed, f"agents[{k}].max_speed") for k, a in enumerate(agents)]
+    speeds = [(a.max_speed, _field(scenario, k, "max_speed")) for k, a in enumerate(agents)]
     speeds += [(o.motion.speed, f"obstacles[{k}].motion.speed") for k, o in enumerate(scenario.obstacles) if o.motion is not None]
     fastest, where = max(speeds)
     smallest = min(a.radius for a in agents)
@@ -89,7 +97,7 @@ def _check_bounds(scenario: Scenario) -> None:
         for key in ("start", "goal"):
             x, _, z = getattr(agent, key)
             if not (xmin <= x <= xmax and zmin <= z <= zmax):
-                raise ScenarioError(f"expected a point inside world.bounds, got {list(getattr(agent, key))}", field=f"agents[{k}].{key}")
+                raise ScenarioError(f"expected a point inside world.bounds, got {list(getattr(agent, key))}", field=_field(scenario, k, key))
 
 
 def _check_geometry(scenario: Scenario) -> None:
@@ -109,9 +117,9 @@ def _check_geometry(scenario: Scenario) -> None:
                 if gap >= radius[a] - tol or (key == "goal" and obstacles.dynamic[m]):
                     continue
                 what = "overlaps" if key == "start" else "lies inside"
-                raise ScenarioError(f"the agent {what} obstacle '{obstacles.names[m]}' (centre {gap:.3g} m from its surface, radius {radius[a]:g} m)", field=f"agents[{a}].{key}")
+                raise ScenarioError(f"the agent {what} obstacle '{obstacles.names[m]}' (centre {gap:.3g} m from its surface, radius {radius[a]:g} m)", field=_field(scenario, a, key))
     i, j, _, dist2 = neighbors.for_size(len(agents)).pairs(starts, 2 * float(radius.max()))
     overlap = np.flatnonzero(np.sqrt(dist2) < radius[i] + radius[j] - tol)
     if len(overlap):
         a, b = i[overlap[0]], j[overlap[0]]
-        raise ScenarioError(f"the agent overlaps agent '{agents[a].name}' at the start ({np.sqrt(dist2[overlap[0]]):.3g} m apart, radii {radius[a]:g} + {radius[b]:g} m)", field=f"agents[{b}].start")
+        raise ScenarioError(f"the agent overlaps agent '{agents[a].name}' at the start ({np.sqrt(dist2[overlap[0]]):.3g} m apart, radii {radius[a]:g} + {radius[b]:g} m)", field=_field(scenario, b, "start"))

@@ -13,7 +13,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ScenarioError
-from . import schema
+from . import groups, schema
+from .checks import agent_where, check
 from .model import Agent, Mesh, MeshObstacle, PlaneObstacle, Scenario, WallObstacle
 
 PARSERS = {".toml": "TOML", ".json": "JSON", ".yaml": "YAML", ".yml": "YAML"}
@@ -87,15 +88,17 @@ def from_dict(data: dict, source: Path | None = None) -> Scenario:
     world = scenario.world
     if not world.name:
         world = dataclasses.replace(world, name=source.stem if source else "scenario")
-    agents = tuple(_load_agent_mesh(a, k, base) for k, a in enumerate(scenario.agents))
     obstacles = tuple(_finish_obstacle(o, k, base) for k, o in enumerate(scenario.obstacles))
+    meshes: dict[Path, Mesh] = {}  # a group's mesh read once for all its people
+    agents = tuple(_load_agent_mesh(a, k, base, meshes) for k, a in enumerate(groups.expand(dataclasses.replace(scenario, obstacles=obstacles))))
     loaded = None
     if world.environment:
         loaded, agents = _environment(world, base, agents, {o.name for o in obstacles})
-        obstacles += tuple(o for o in loaded.obstacles if o is not None)
+        shapes = tuple(o for o in loaded.obstacles if o is not None)
+        obstacles += shapes
+        if scenario.groups and shapes:  # placed again, clear of the environment's shapes too
+            agents = _regrouped(dataclasses.replace(scenario, agents=agents[: len(scenario.agents)], obstacles=obstacles), loaded, base, meshes)
     scenario = dataclasses.replace(scenario, world=world, agents=agents, obstacles=obstacles, source=source, loaded_environment=loaded)
-    from .checks import check
-
     check(scenario)
     return scenario
 
@@ -113,12 +116,24 @@ def _environment(world, base: Path, agents, names: set[str]):
         raise ScenarioError(error.reason, file=error.file or str(path), field=error.field) from None
 
 
-def _load_agent_mesh(agent: Agent, k: int, base: Path) -> Agent:
-    where = f"agents[{k}]"
+def _regrouped(scenario: Scenario, loaded, base: Path, meshes: dict) -> tuple[Agent, ...]:
+    """The listed agents and the groups' people placed among every obstacle, standing on the environment's ground."""
+    from ..environment.ground import on_ground
+
+    listed = len(scenario.agents)
+    people = tuple(_load_agent_mesh(a, 0, base, meshes) for a in groups.expand(scenario)[listed:])
+    return scenario.agents + on_ground(people, loaded.pieces, scenario.world.motion)
+
+
+def _load_agent_mesh(agent: Agent, k: int, base: Path, meshes: dict) -> Agent:
+    where = agent_where(agent, k)
     if agent.shape == "mesh":
         if not agent.mesh:
             raise ScenarioError("expected a mesh file for shape 'mesh'", field=f"{where}.mesh")
-        return dataclasses.replace(agent, loaded_mesh=load_mesh(base / agent.mesh, f"{where}.mesh"))
+        path = base / agent.mesh
+        if path not in meshes:
+            meshes[path] = load_mesh(path, f"{where}.mesh")
+        return dataclasses.replace(agent, loaded_mesh=meshes[path])
     if agent.mesh:
         raise ScenarioError(f"a mesh file needs shape 'mesh', not '{agent.shape}'", field=f"{where}.mesh")
     if agent.shape == "cylinder" and agent.height is not None and agent.height >= 2 * agent.radius:
@@ -128,6 +143,8 @@ def _load_agent_mesh(agent: Agent, k: int, base: Path) -> Agent:
 
 def _finish_obstacle(obstacle, k: int, base: Path):
     where = f"obstacles[{k}]"
+    if obstacle.motion is not None and not obstacle.motion.waypoints:
+        raise ScenarioError("expected at least one waypoint", field=f"{where}.motion.waypoints")
     if isinstance(obstacle, MeshObstacle):
         return dataclasses.replace(obstacle, loaded_mesh=load_mesh(base / obstacle.file, f"{where}.file"))
     if isinstance(obstacle, PlaneObstacle):

@@ -112,6 +112,57 @@ class Agent:
     repulsion: float | None = spec(None, doc="Repulsive value k other agents feel from this one; default `field.agent_repulsion`.", unit="m/s", ge=0)
     repulsive: bool = spec(True, doc="Whether other agents are repelled by this one.")
     loaded_mesh: Mesh | None = dataclasses.field(default=None, compare=False, repr=False)
+    group: int | None = dataclasses.field(default=None, compare=False, repr=False)  # index of the `[[groups]]` entry it is a person of
+
+
+@dataclass(frozen=True)
+class Spread:
+    """A distribution a group draws one value per person from: fixed (`low == high`), uniform on
+    `[low, high]`, or normal (`mean`, `sd`) truncated to `[low, high]`."""
+
+    low: float
+    high: float
+    mean: float | None = None
+    sd: float | None = None
+
+
+@dataclass(frozen=True, kw_only=True)
+class Area:
+    """A region of the ground (x, z): one rectangle, circle or polygon."""
+
+    rectangle: tuple[float, float, float, float] | None = spec(None, doc="A rectangle `[xmin, xmax, zmin, zmax]` (as `world.bounds`).", unit="m")
+    center: tuple[float, float] | None = spec(None, doc="Centre `[x, z]` of a circle (with `radius`).", unit="m")
+    radius: float | None = spec(None, doc="Radius of the circle.", unit="m", ge=MIN_LENGTH)
+    polygon: tuple[tuple[float, float], ...] | None = spec(None, doc="Corners `[[x, z], ...]` of a polygon (at least three, its sides not crossing).", unit="m")
+
+
+SPEED = Spread(0.5, 2.0, 1.34, 0.26)  # Weidmann's free walking speeds
+RADIUS = Spread(0.2, 0.25)
+DRAWN = ("radius", "max_speed")  # the agent fields a group draws per person
+
+
+def _with_agent_fields(cls):
+    """Give a group every file field of Agent but its name, its start and the drawn ones, with the
+    agent's type, default and documentation: the defaults of its people."""
+    for f in dataclasses.fields(Agent):
+        if "doc" in f.metadata and f.name not in ("name", "start", *DRAWN):
+            cls.__annotations__[f.name] = Agent.__annotations__[f.name]
+            setattr(cls, f.name, dataclasses.field(default=f.default, metadata=f.metadata))
+    return dataclass(frozen=True, kw_only=True)(cls)
+
+
+@_with_agent_fields
+class Group:
+    """A crowd placed in an area; it expands to agents named `<name>-0001`, `<name>-0002`, ..."""
+
+    name: str = spec(doc="Unique name; its people are named after it, `<name>-0001` on (as many digits as the count has, at least four).")
+    area: Area = spec(doc="Where the people start: a table with `rectangle`, `center` and `radius`, or `polygon`.")
+    count: int | None = spec(None, doc="Number of people; give it or `density`.", ge=1)
+    density: float | None = spec(None, doc="People per square metre of the area (`count` = density x area, rounded).", unit="1/m²", gt=0)
+    y: float = spec(0.0, doc="Height of the people's centres (the y of their starts).", unit="m")
+    seed: int = spec(0, doc="Seed of the draws of the people's places, radii and speeds.", ge=0)
+    radius: Spread = spec(RADIUS, doc="Radius of each person's body, drawn: a number, a range `[low, high]` (uniform) or `{mean, sd, min, max}` (normal, truncated to min..max; these default to mean -/+ 3 sd).", unit="m", ge=MIN_LENGTH)
+    max_speed: Spread = spec(SPEED, doc="Maximum (walking) speed of each person, drawn as `radius` is; default Weidmann's 1.34 +/- 0.26 m/s within 0.5..2.", unit="m/s", gt=0)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -199,7 +250,8 @@ class Scenario:
     world: World = spec(World(), doc="World settings.")
     field: Field = spec(Field(), doc="Potential-field parameters.")
     response: Response = spec(Response(), doc="Colour response to detections.")
-    agents: tuple[Agent, ...] = spec(doc="The moving agents (at least one).")
+    agents: tuple[Agent, ...] = spec((), doc="The moving agents listed one by one (with the groups' people: at least one); the loaded scenario's `agents` holds the groups' people after them.")
+    groups: tuple[Group, ...] = spec((), doc="Crowds placed in an area, each expanded to agents.")
     obstacles: tuple[Obstacle, ...] = spec((), doc="Static and dynamic obstacles.")
     source: Path | None = dataclasses.field(default=None, compare=False, repr=False)
     loaded_environment: object | None = dataclasses.field(default=None, compare=False, repr=False)  # environment.Environment

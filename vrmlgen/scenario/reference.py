@@ -10,12 +10,12 @@ import types
 import typing
 from pathlib import Path
 
-from .model import OBSTACLE_KINDS, Agent, Color, Field, Motion, Obstacle, Placement, Response, World
+from .model import OBSTACLE_KINDS, Agent, Area, Color, Field, Group, Motion, Obstacle, Placement, Response, Spread, World
 from .schema import schema_fields
 
 BEGIN, END = "<!-- fields:begin -->", "<!-- fields:end -->"
 
-SECTIONS = [("[world]", World), ("[world.environment_placement]", Placement), ("[field]", Field), ("[response]", Response), ("[[agents]]", Agent),
+SECTIONS = [("[world]", World), ("[world.environment_placement]", Placement), ("[field]", Field), ("[response]", Response), ("[[agents]]", Agent), ("[[groups]]", Group), ("area (of a group)", Area),
             ("[[obstacles]] (every type)", Obstacle)] + [
     (f'[[obstacles]] type = "{kind}"', cls) for kind, cls in OBSTACLE_KINDS.items()] + [("motion (of an obstacle)", Motion)]
 
@@ -42,6 +42,8 @@ def _default(cls, name) -> str:
         return "none"
     if isinstance(value, Placement):
         return "below"
+    if isinstance(value, Spread):
+        return _spread(value)
     if field.metadata.get("unit") == "deg":
         return f"`{value:g}`"
     if isinstance(value, bool):
@@ -67,9 +69,17 @@ def _type(hint) -> str:
         return "vector" if args == (float, float, float) else f"{len(args)} numbers"
     if isinstance(hint, type) and issubclass(hint, Obstacle):
         return "obstacle"
-    if hint in (Motion, Placement):
+    if hint in (Motion, Placement, Area):
         return "table"
+    if hint is Spread:
+        return "distribution"
     return {float: "number", int: "integer", bool: "boolean", str: "string"}.get(hint, getattr(hint, "__name__", str(hint)))
+
+
+def _spread(spread: Spread) -> str:
+    if spread.mean is None:
+        return f"`{spread.low:g}`" if spread.low == spread.high else f"`[{spread.low:g}, {spread.high:g}]`"
+    return f"`{{mean = {spread.mean:g}, sd = {spread.sd:g}, min = {spread.low:g}, max = {spread.high:g}}}`"
 
 
 def _range(meta) -> str:

@@ -15,7 +15,7 @@ import typing
 from functools import cache
 
 from ..errors import ScenarioError, shown
-from .model import NUMBER_LIMIT, OBSTACLE_KINDS, Color, Obstacle
+from .model import NUMBER_LIMIT, OBSTACLE_KINDS, Color, Obstacle, Spread
 
 _HEX_COLOR = re.compile(r"#([0-9a-fA-F]{6})")
 # what no name or text may hold: control characters, lone surrogates and Unicode non-characters
@@ -69,6 +69,8 @@ def _convert(hint, value, where: str, meta):
         return _obstacle(value, where)
     if hint is Color:
         return _color(value, where)
+    if hint is Spread:
+        return _spread(value, where, meta)
     if dataclasses.is_dataclass(hint):
         return build(hint, value, where)
     if origin is tuple:
@@ -102,6 +104,48 @@ def _color(value, where):
         if all(0 <= c <= 1 for c in rgb):
             return rgb
     raise ScenarioError(f"expected a colour '#rrggbb' or [r, g, b] with components in 0..1, got {shown(value)}", field=where)
+
+
+NORMAL_KEYS = ("mean", "sd", "min", "max")
+
+
+def _spread(value, where, meta):
+    """A number (fixed), `[low, high]` (uniform) or `{mean, sd, min, max}` (normal, truncated; the
+    bounds default to mean -/+ 3 sd): each bound within the field's range."""
+    if isinstance(value, dict):
+        unknown = [k for k in value if k not in NORMAL_KEYS]
+        if unknown:
+            raise ScenarioError(f"unknown key {shown(unknown[0])}; a normal distribution has {', '.join(NORMAL_KEYS)}", field=_join(where, unknown[0]))
+        for key in ("mean", "sd"):
+            if key not in value:
+                raise ScenarioError(f"a normal distribution needs `{key}`", field=_join(where, key))
+        mean = _number(value["mean"], _join(where, "mean"), meta)
+        sd = _number(value["sd"], _join(where, "sd"), {"ge": 0})
+        spread = Spread(*(_bound(value, key, mean + side * 3 * sd, _join(where, key), meta) for key, side in (("min", -1), ("max", 1))), mean, sd)
+    elif isinstance(value, (list, tuple)):
+        if len(value) != 2:
+            raise ScenarioError(f"expected a range [low, high] of 2 numbers, got {len(value)} items", field=where)
+        spread = Spread(*(_number(v, f"{where}[{i}]", meta) for i, v in enumerate(value)))
+    elif isinstance(value, (int, float)) and not isinstance(value, bool):
+        fixed = _number(value, where, meta)
+        spread = Spread(fixed, fixed)
+    else:
+        raise ScenarioError(f"expected a number, a range [low, high] or a table {{mean, sd, min, max}}, got {_describe(value)}", field=where)
+    if spread.low > spread.high:
+        raise ScenarioError(f"expected low <= high, got {spread.low:g} > {spread.high:g}", field=where)
+    if spread.mean is not None and not spread.low <= spread.mean <= spread.high:
+        raise ScenarioError(f"expected the mean {spread.mean:g} within min..max {spread.low:g}..{spread.high:g}", field=where)
+    return spread
+
+
+def _bound(value: dict, key: str, default: float, where: str, meta) -> float:
+    """A normal distribution's `min` or `max`: given, or its default `mean -/+ 3 sd` within the field's range."""
+    if key in value:
+        return _number(value[key], where, meta)
+    try:
+        return _bounded(default, where, meta)
+    except ScenarioError as error:
+        raise ScenarioError(f"{error.reason.split(', got')[0]}, got mean {'-' if key == 'min' else '+'} 3 sd = {default:.3g} (the default of `{key}`): give `{key}`", field=where) from None
 
 
 def _sequence(args, value, where, meta):
