@@ -200,3 +200,9 @@ def test_a_group_in_an_environment_keeps_clear_of_its_shapes_and_stands_on_its_g
     rows, _, d, _ = shapes.within(starts, shapes.start, radius)
     assert (d >= radius[rows]).all()
     assert all(a.goal[1] == a.start[1] for a in loaded.agents)
+
+
+def test_a_group_of_mesh_bodies_reads_its_mesh_once():
+    data = {"world": {"duration": 5}, "groups": [group(count=6, shape="mesh", mesh="meshes/car.obj", radius=1.2, sensor_radius=3, area={"rectangle": [-10, 10, -10, 10]})]}
+    people = from_dict(data, source=EXAMPLES / "any.toml").agents
+    assert len(people) == 6 and len({id(a.loaded_mesh) for a in people}) == 1 and people[0].loaded_mesh.faces.shape == (24, 3)

@@ -14,12 +14,12 @@ import math
 import numpy as np
 
 from ..errors import ScenarioError
-from .model import Agent, Area, Group, Scenario, Spread
+from .model import DRAWN, Agent, Area, Group, Scenario, Spread
 
 ROW = math.sqrt(3) / 2  # the rows of a hexagonal lattice of spacing s lie ROW·s apart
 SLACK = 0.97  # each try's spacing a little below the estimate, so that the boundary's losses are made up
 CIRCLE_SEGMENTS = 64  # per quarter circle: the polygon lies inside the circle
-SHARED = tuple(name for name in Group.__dataclass_fields__ if name in Agent.__dataclass_fields__ and name not in ("name", "radius", "max_speed"))
+SHARED = tuple(name for name in Group.__dataclass_fields__ if name in Agent.__dataclass_fields__ and name not in ("name", *DRAWN))  # a person's defaults
 
 
 def expand(scenario: Scenario) -> tuple[Agent, ...]:
