@@ -7,10 +7,13 @@ import numpy as np
 import pytest
 import shapely
 import tomli_w
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.spatial import cKDTree
 from shapely import affinity
 from shapely.geometry import Point, Polygon, box
 
+from vrmlgen import ScenarioError
 from vrmlgen.cli import main
 from vrmlgen.scenario import from_dict
 from vrmlgen.scenario.load import load_scenario
@@ -133,6 +136,23 @@ def test_a_packed_group_and_ten_thousand_people():
     crowd = scenario(group(area={"rectangle": [-30, 30, -30, 30]}, count=10_000), obstacles=OBSTACLES, duration=0.05).agents
     assert len(crowd) == 10_000 and overlapping_pairs(crowd) == 0
     assert crowd[0].name == "G01-00001" and crowd[-1].name == "G01-10000" and len({a.name for a in crowd}) == 10_000
+
+
+
+@settings(max_examples=12, deadline=None, derandomize=True)
+@given(seed=st.integers(0, 10**6), count=st.integers(1, 150), low=st.floats(0.1, 0.4), wider=st.floats(0, 0.3),
+       crates=st.lists(st.tuples(st.floats(-5, 5), st.floats(-5, 5), st.floats(0.3, 3), st.floats(0.3, 3), st.floats(0, 180)), max_size=5))
+def test_any_group_is_placed_apart_and_clear_of_any_boxes_or_refused_as_too_full(seed, count, low, wider, crates):
+    boxes = [{"type": "box", "name": f"B{k}", "center": [x, 0.5, z], "size": [sx, 3, sz], "yaw": yaw} for k, (x, z, sx, sz, yaw) in enumerate(crates)]
+    try:
+        people = scenario(group(count=count, seed=seed, radius=[low, low + wider], sensor_radius=1), obstacles=boxes).agents
+    except ScenarioError as error:
+        assert error.field == "groups[0].count" and error.reason.startswith("group 'G01': only "), error
+        return
+    xz, radius = positions(people)
+    assert len(people) == count and overlapping_pairs(people) == 0
+    assert all(footprint(b).distance(Point(p)) >= r for b in boxes for p, r in zip(xz, radius))
+    assert ((np.abs(xz) + radius[:, None]) <= 6 + 1e-9).all()
 
 
 BAD = [
