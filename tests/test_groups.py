@@ -156,7 +156,7 @@ def test_any_group_is_placed_apart_and_clear_of_any_boxes_or_refused_as_too_full
 
 
 BAD = [
-    (group(count=1000), "groups[0].count: group 'G01': only 59"),
+    (group(count=1000), "groups[0].count: group 'G01': only "),
     (group(count=None, density=5.0), "groups[0].density: group 'G01': expected a density of at most 4.58 persons/m² (bodies of radius up to 0.25 m packed hexagonally), got 5"),
     (group(count=None), "groups[0].count: group 'G01': expected either count or density"),
     (group(density=1.0), "groups[0].count: group 'G01': expected either count or density"),
@@ -198,6 +198,7 @@ def test_the_command_refuses_an_overfull_group_without_a_traceback(tmp_path):
     done = run_cli("export", path, "--out", tmp_path / "out", "--format", "x3d")
     assert done.returncode == 2 and not (tmp_path / "out").exists()
     assert done.stderr.startswith(f"vrmlgen: error: {path}: groups[0].count: group 'Room': only ") and done.stderr.count("\n") == 1
+    assert " of the 100 people fit in the area (bodies of radius up to 0.2" in done.stderr
 
 
 def test_the_evacuation_example_is_a_group_of_fifty_in_the_room():

@@ -146,9 +146,9 @@ def _place(area, group: Group, n: int, reach: float, rng, blocked: _Blocked, whe
     offset = rng.uniform(0, 1, 2)
     while True:  # each try's spacing at most SLACK times the last, down to the closest
         jitter = (spacing - closest) / 2
-        inner = area.buffer(-(reach + jitter))
-        sites = _lattice(inner.bounds, spacing, offset) if not inner.is_empty else np.empty((0, 2))
-        sites = sites[shapely.contains_xy(inner, sites[:, 0], sites[:, 1])] if len(sites) else sites
+        sites = _lattice(area.bounds, spacing, offset)
+        inside = shapely.contains_xy(area, sites[:, 0], sites[:, 1]) & (shapely.distance(area.boundary, shapely.points(sites)) >= reach + jitter)
+        sites = sites[inside]
         stopped, by = blocked(sites, reach + jitter)
         free = sites[~stopped]
         if len(free) >= n or spacing == closest:
