@@ -60,6 +60,14 @@ def overlapping_pairs(agents) -> int:
     return int((np.linalg.norm(xz[i] - xz[j], axis=1) < radius[i] + radius[j]).sum())
 
 
+def truncated_normal(mean, sd, low, high):
+    """The mean and standard deviation of a normal distribution truncated to [low, high] (SciPy's)."""
+    from scipy.stats import truncnorm
+
+    a, b = (low - mean) / sd, (high - mean) / sd
+    return truncnorm.mean(a, b, mean, sd), truncnorm.std(a, b, mean, sd)
+
+
 def test_a_group_expands_to_named_agents_after_the_listed_ones_with_its_fields_as_defaults():
     listed = {"name": "Alone", "start": [9, 0, 9], "goal": [9, 0, -9]}
     loaded = scenario(group(count=12, sensor_radius=1.5, start_time=2, color="#ff0000", goal_radius=3), agents=[listed])
@@ -77,6 +85,19 @@ def test_same_file_and_seed_give_the_same_people_and_another_seed_others(tmp_pat
     other = scenario(group(seed=8))
     assert [a.name for a in other.agents] == [a.name for a in first.agents]
     assert not np.allclose(positions(other.agents)[0], positions(first.agents)[0])
+
+
+def test_toml_json_and_yaml_give_the_same_people(tmp_path):
+    import json
+
+    import yaml
+
+    data = {"world": {"duration": 5}, "groups": [group(area={"polygon": [[0, 0], [8, 0], [4, 6]]}, count=20, max_speed={"mean": 1.2, "sd": 0.1})]}
+    files = {"toml": tomli_w.dumps, "json": json.dumps, "yaml": yaml.safe_dump}
+    for ending, dump in files.items():
+        (tmp_path / f"crowd.{ending}").write_text(dump(data))
+    first, *others = (load_scenario(tmp_path / f"crowd.{ending}").agents for ending in files)
+    assert len(first) == 20 and all(agents == first for agents in others)
 
 
 @pytest.mark.parametrize("area", [{"rectangle": [-6, 6, -6, 6]}, {"center": [0, 0], "radius": 6.5},
@@ -104,10 +125,7 @@ def test_drawn_speeds_follow_the_default_weidmann_distribution_and_radii_the_def
     n = 4000
     people = scenario(group(area={"rectangle": [-40, 40, -40, 40]}, count=n)).agents
     speed, radius = np.array([a.max_speed for a in people]), np.array([a.radius for a in people])
-    from scipy.stats import truncnorm
-
-    a, b = (0.5 - 1.34) / 0.26, (2.0 - 1.34) / 0.26
-    mean, sd = truncnorm.mean(a, b, 1.34, 0.26), truncnorm.std(a, b, 1.34, 0.26)
+    mean, sd = truncated_normal(1.34, 0.26, 0.5, 2.0)
     assert abs(speed.mean() - mean) < 4 * sd / math.sqrt(n)
     assert abs(speed.std() - sd) < 4 * sd / math.sqrt(2 * n)
     assert speed.min() >= 0.5 and speed.max() <= 2.0 and speed.min() < 0.7 and speed.max() > 1.9
@@ -119,7 +137,8 @@ def test_a_fixed_value_a_range_and_a_truncated_normal():
     speed = np.array([a.max_speed for a in people])
     assert {a.radius for a in people} == {0.3}
     assert speed.max() <= 1.1 and speed.min() >= 1.0 - 3 * 0.2  # min defaults to mean - 3 sd
-    assert (speed > 1.05).mean() < (speed < 0.95).mean()  # cut off above 1.1: fewer above the mean's side
+    mean, sd = truncated_normal(1.0, 0.2, 0.4, 1.1)
+    assert abs(speed.mean() - mean) < 4 * sd / math.sqrt(len(speed)) and abs(speed.std() - sd) < 4 * sd / math.sqrt(2 * len(speed))
     ranged = np.array([a.max_speed for a in scenario(group(max_speed=[0.8, 1.2])).agents])
     assert ranged.min() >= 0.8 and ranged.max() <= 1.2
 
