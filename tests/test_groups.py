@@ -246,3 +246,18 @@ def test_a_group_of_mesh_bodies_reads_its_mesh_once():
     data = {"world": {"duration": 5}, "groups": [group(count=6, shape="mesh", mesh="meshes/car.obj", radius=1.2, sensor_radius=3, area={"rectangle": [-10, 10, -10, 10]})]}
     people = from_dict(data, source=EXAMPLES / "any.toml").agents
     assert len(people) == 6 and len({id(a.loaded_mesh) for a in people}) == 1 and people[0].loaded_mesh.faces.shape == (24, 3)
+
+
+def test_check_warns_once_for_a_group_that_no_way_leads_out(tmp_path):
+    # the goal stands in a closed square of walls: no one of the group can reach it
+    walls = [{"type": "wall", "name": f"W{k}", "start": list(a), "end": list(b), "thickness": 0.2}
+             for k, (a, b) in enumerate((((18, 0, -2), (22, 0, -2)), ((22, 0, -2), (22, 0, 2)), ((22, 0, 2), (18, 0, 2)), ((18, 0, 2), (18, 0, -2))))]
+    data = {"world": {"duration": 5}, "agents": [{"name": "Lone", "start": [-8, 0, 8], "goal": [20, 0, 0]}],
+            "groups": [group(count=12)], "obstacles": walls}
+    path = tmp_path / "enclosed.toml"
+    path.write_text(tomli_w.dumps(data))
+    checked = run_cli("check", path)
+    warnings = [line for line in checked.stderr.splitlines() if "warning" in line]
+    assert checked.returncode == 0
+    assert warnings == [f"{path}: warning: no way leads agent 'Lone' to its goal (enclosed, or behind a gap narrower than the body)",
+                        f"{path}: warning: no way leads 12 of group 'G01' ('G01-0001', ...) to their goal (enclosed, or behind a gap narrower than the body)"]

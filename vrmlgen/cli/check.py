@@ -22,6 +22,21 @@ def run(args) -> int:
     say(args, f"{args.scenario}: ok: '{scenario.name}', {len(scenario.agents)} agents, {len(scenario.obstacles)} obstacles")
     with stage(args, "ways to the goals"):
         unreachable = unreachable_agents(scenario)
-    for name in unreachable:
-        print(f"{args.scenario}: warning: no way leads agent '{name}' to its goal (enclosed, or behind a gap narrower than its body)", file=sys.stderr)
+    for who in _by_group(scenario, unreachable):
+        print(f"{args.scenario}: warning: no way leads {who} to {'its' if who.startswith('agent') else 'their'} goal "
+              "(enclosed, or behind a gap narrower than the body)", file=sys.stderr)
     return 0
+
+
+def _by_group(scenario, names) -> list[str]:
+    """The agents named, a group's people in one phrase ("7 of group 'North' ('North-0001', ...)")."""
+    agents = {a.name: a for a in scenario.agents}
+    lone, grouped = [], {}
+    for name in names:
+        group = agents[name].group
+        if group is None:
+            lone.append(f"agent '{name}'")
+        else:
+            grouped.setdefault(group, []).append(name)
+    return lone + [f"{len(people)} of group '{scenario.groups[g].name}' ('{people[0]}'{', ...' if len(people) > 1 else ''})"
+                   for g, people in grouped.items()]
