@@ -10,7 +10,7 @@ import cv2
 import numpy as np
 from lxml import etree, html
 
-NAMES = ("ANCHOR", "VP_CAMERA", "BACKDROP", "CAMERA_RIG")
+NAMES = ("ANCHOR", "VP_CAMERA", "BACKDROP", "CAMERA_RIG", "ANCHOR_POS", "ANCHOR_ROT")
 
 
 def _numbers(text: str) -> np.ndarray:
@@ -29,8 +29,8 @@ def html_fields(path) -> dict:
             for e in html.parse(str(path)).iter() if isinstance(e.tag, str) and e.get("def") in NAMES}
 
 
-_WRL_NODE = re.compile(r"DEF (\w+) \w+ \{\n((?:[ \t]*[A-Za-z]+ [^\n\[{]*\n)*)")  # its one-line fields, up to the first [ or {
-_WRL_NUMBERS = re.compile(r"\s*([A-Za-z]+) ([-+0-9.eE ]+)")
+_WRL_NODE = re.compile(r"DEF (\w+) \w+ \{\n((?:[ \t]*[A-Za-z]+ [^\n{]*\n)*)")  # its one-line fields, up to the first {
+_WRL_NUMBERS = re.compile(r"\s*([A-Za-z]+) \[? *([-+0-9.eE ,]+?) *\]?")  # an SF value, or an MF value on one line
 
 
 def wrl_fields(path) -> dict:
@@ -44,6 +44,19 @@ def wrl_fields(path) -> dict:
 
 
 READERS = {".x3d": x3d_fields, ".html": html_fields, ".wrl": wrl_fields}
+KEYED = {"camera": {"ANCHOR": ("translation", "rotation")},  # the nodes and fields ANCHOR_POS and ANCHOR_ROT drive
+         "marker": {"CAMERA_RIG": ("translation", "rotation"), "VP_CAMERA": ("position", "orientation")}}
+
+
+def at_key(fields: dict, k: int) -> tuple[dict, float]:
+    """The anchoring fields as the video anchor's interpolators set them at their k-th key, and that key."""
+    pos, rot = (_numbers(fields[name]["keyvalue"]).reshape(-1, width)[k] for name, width in (("ANCHOR_POS", 3), ("ANCHOR_ROT", 4)))
+    keys = {_numbers(fields[name]["key"])[k] for name in ("ANCHOR_POS", "ANCHOR_ROT")}
+    assert len(keys) == 1, "one clock, the same keys"
+    out = {name: dict(node) for name, node in fields.items()}
+    for name, (position, orientation) in KEYED["camera" if "ANCHOR" in fields else "marker"].items():
+        out[name][position], out[name][orientation] = (" ".join(map(repr, v.tolist())) for v in (pos, rot))
+    return out, keys.pop()
 
 
 def _rotation(sf: np.ndarray) -> np.ndarray:

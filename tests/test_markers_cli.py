@@ -11,9 +11,11 @@ import pytest
 from lxml import etree
 
 from vrmlgen.markers.finding import find_markers
+from vrmlgen.markers.pose import object_points
 from vrmlgen.markers.presets import PRESETS
 
 from . import markers_synth as S
+from .baked_files import READERS, at_key, project
 from .support import EXAMPLES, run_cli
 from .validators import castle_messages, xsd_errors
 
@@ -241,3 +243,34 @@ def test_video_anchor_is_keyed_per_frame_and_fills_lost_frames(setup, tmp_path):
     backdrop = cv2.VideoCapture(str(out / "ssd_demo.backdrop.webm"))  # the clip's 10 fps: as long as the anchor's clock
     assert backdrop.get(cv2.CAP_PROP_FPS) == pytest.approx(10) and backdrop.get(cv2.CAP_PROP_FRAME_COUNT) == 10
     assert xsd_errors(out / "ssd_demo.x3d") == [] and castle_messages(out / "ssd_demo.wrl") == (0, "")
+
+
+@pytest.mark.parametrize("form", ["camera", "marker"])
+def test_every_written_file_of_a_video_reprojects_the_marker_at_each_key(tmp_path, form):
+    """A 10-megapixel camera's focal length (3000 px) and a 2 cm marker 18 cm away, its poses half
+    way between tenths of a millimetre: the anchor's keys rounded to 4 decimals would move its
+    corners by up to 0.8 px. Projected through each file's own numbers (.wrl, .x3d, .html, each read
+    by its own parser) at the interpolators' keys, the corners land within 0.5 px of the truth."""
+    K3 = S.camera_matrix(fx=3000.0, fy=3000.0, cx=640.0, cy=360.0)
+    camera = tmp_path / "camera.json"
+    camera.write_text(json.dumps({"image_size": [1280, 720], "camera_matrix": K3.tolist(), "dist_coeffs": [0.0] * 5, "rms": 0.05}))
+    frames, truth, side = tmp_path / "frames", [], 0.02
+    frames.mkdir()
+    for k in range(4):
+        R, t = S.pose(0.18045 + 0.0101 * k, 15 + 5 * k, 40, 10 * k, offset=(0.00345 - 0.0021 * k, 0.00145 - 0.0011 * k))
+        truth.append((R, t))
+        cv2.imwrite(str(frames / f"{k:02d}.png"), S.render([S.marker(3, side, R, t)], K3, seed=k))
+    out, scale = tmp_path / "out", 0.000625
+    done = run_cli("marker", "bake", EXAMPLES / "spd_demo.toml", "--video", frames, "--camera", camera, "--size", side,
+                   "--marker", 3, "--smooth", 1, "--scale", scale, "--form", form, "--out", out)
+    assert done.returncode == 0, done.stderr
+    M = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])  # the scene's +Y onto the marker normal
+    corners = object_points(side)
+    for ending, read in READERS.items():
+        fields = read(out / f"spd_demo{ending}")
+        for k, (R, t) in enumerate(truth):
+            keyed, key = at_key(fields, k)
+            assert key == pytest.approx(k / 4, abs=1e-6), "a key per frame, at its time"
+            got, _ = project(keyed, (M.T @ corners.T).T / scale, (1280, 720))
+            want = cv2.projectPoints(corners, cv2.Rodrigues(R)[0], t, K3, None)[0].reshape(4, 2)
+            assert np.abs(got - want).max() < 0.5, (ending, k, got - want)

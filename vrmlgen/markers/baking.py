@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..world.model import Node, Route, Script, World
+from ..world.model import Node, Route, Script, Value, World
 from .anchor import Anchor, backdrop
 from .camera import as_camera
 
@@ -93,14 +93,15 @@ def _backdrop(def_: str, camera, distance: float, texture: str, movie: bool) -> 
 
 
 def _animation(track, names, keys, targets):
-    """ANCHOR_CLOCK, ANCHOR_POS and ANCHOR_ROT keyed per frame, and their routes."""
+    """ANCHOR_CLOCK, ANCHOR_POS and ANCHOR_ROT keyed per frame, and their routes; the keys keep
+    significant digits as the anchor's own fields do (its error is seen as an angle)."""
     clock, pos, rot = names("ANCHOR_CLOCK"), names("ANCHOR_POS"), names("ANCHOR_ROT")
     anchors = [track.anchor(k) for k in range(len(track.times))]
     fractions = (track.times - track.times[0]) / track.duration
     position, orientation = keys
     nodes = [Node("TimeSensor", clock, cycleInterval=track.duration, loop=True),
-             Node("PositionInterpolator", pos, key=fractions, keyValue=np.array([position(a) for a in anchors])),
-             Node("OrientationInterpolator", rot, key=fractions, keyValue=_continuous([orientation(a) for a in anchors]))]
+             Node("PositionInterpolator", pos, key=fractions, keyValue=Value("MFVec3f", np.array([position(a) for a in anchors]), relative=True)),
+             Node("OrientationInterpolator", rot, key=fractions, keyValue=Value("MFRotation", _continuous([orientation(a) for a in anchors]), relative=True))]
     routes = [Route(clock, "fraction_changed", pos, "set_fraction"), Route(clock, "fraction_changed", rot, "set_fraction")]
     for field, defs in targets.items():
         source = pos if field in ("translation", "position") else rot

@@ -16,10 +16,15 @@ CROWD_AGENTS = 200  # from this many agents a world is a crowd: no sensor sphere
 
 @dataclass(frozen=True)
 class Value:
-    """A field value with its X3D type (`SFVec3f`, `MFFloat`, ...); numbers stay numpy arrays."""
+    """A field value with its X3D type (`SFVec3f`, `MFFloat`, ...); numbers stay numpy arrays.
+
+    `relative`: its precision is relative, as an SF value's always is: written with significant
+    digits of its largest number, not only the type's decimals (an anchor's keys, whose error is
+    seen through the camera as an angle)."""
 
     type: str
     data: object
+    relative: bool = False
 
 
 class Node:

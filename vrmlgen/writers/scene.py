@@ -35,16 +35,16 @@ def _item(node, encoding, memo) -> dict:
         elif isinstance(value, list):
             children.append((name, [_item(v, encoding, memo) for v in value]))
         else:
-            attrs.append((name, _text(value.type, value.data, encoding, memo)))
+            attrs.append((name, _text(value.type, value.data, encoding, memo, value.relative)))
     return {"type": node.type, "DEF": node.DEF, "attrs": attrs, "children": children, "script": None}
 
 
-def _text(type_, data, encoding, memo) -> str:
+def _text(type_, data, encoding, memo, relative=False) -> str:
     """Formatted once per distinct value: unreduced worlds share one key list across agents."""
     encoding = "x3d" if encoding == "x3d" else "vrml"  # ClassicVRML values are VRML97's
     if isinstance(data, np.ndarray) and data.size > 16:
-        key = (type_, encoding, data.shape, data.tobytes())
+        key = (type_, encoding, relative, data.shape, data.tobytes())
         if key not in memo:
-            memo[key] = text.value_text(type_, data, encoding)
+            memo[key] = text.value_text(type_, data, encoding, relative)
         return memo[key]
-    return text.value_text(type_, data, encoding)
+    return text.value_text(type_, data, encoding, relative)

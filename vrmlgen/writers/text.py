@@ -15,8 +15,9 @@ _CONTROL = re.compile(r"[\x00-\x08\x0b\x0c\x0e-\x1f\x7f]")
 # decimals per field type: 0.1 mm positions, 6-digit keys and times, 5-digit angles
 DECIMALS = {"SFVec3f": 4, "MFVec3f": 4, "SFVec2f": 4, "SFColor": 4, "MFColor": 4, "SFRotation": 5, "MFRotation": 5,
             "SFFloat": 6, "MFFloat": 6, "SFTime": 6, "SFInt32": 0, "MFInt32": 0}
-# an SF value keeps this many significant digits of its largest number, however small (a marker
-# anchor's scale of 0.000625 or its translation): fixed decimals would round it by whole percents
+# a value of relative precision (every SF value, and an MF value marked so: a marker anchor's keys)
+# keeps this many significant digits of its largest number, however small (an anchor's scale of
+# 0.000625, its translations of centimetres): fixed decimals would round it by whole percents
 SIGNIFICANT = 6
 MOST_DECIMALS = 12  # smaller than 1e-12 is 0 (float noise, below what a 32-bit viewer holds anyway)
 
@@ -45,8 +46,9 @@ def script_text(text: str) -> str:
     return re.sub(r"</(script)", r"<\\/\1", text, flags=re.IGNORECASE)
 
 
-def value_text(type_: str, data, encoding: str) -> str:
-    """A field value in `encoding` ("vrml" or "x3d"); MF values are bracketed in VRML."""
+def value_text(type_: str, data, encoding: str, relative: bool = False) -> str:
+    """A field value in `encoding` ("vrml" or "x3d"); MF values are bracketed in VRML. `relative`:
+    an MF value keeps SIGNIFICANT digits as an SF value does."""
     if type_ == "SFBool":
         return ("TRUE" if data else "FALSE") if encoding == "vrml" else ("true" if data else "false")
     if type_ in ("SFString", "MFString"):
@@ -58,19 +60,21 @@ def value_text(type_: str, data, encoding: str) -> str:
             return xml_attribute(data)
         return xml_attribute(" ".join('"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"' for s in items))
     data = np.asarray(data, float)
+    decimals = _decimals(type_, data, relative or type_.startswith("SF"))
     if type_ == "MFRotation" and len(data) and (data[:, :3] == data[0, :3]).all():
-        axis = numbers.join(data[0, :3], DECIMALS[type_], " ", " ")  # turns about one axis: format only the angles
-        text = f"{axis} " + numbers.join(data[:, 3], DECIMALS[type_], " ", f", {axis} ")
+        axis = numbers.join(data[0, :3], decimals, " ", " ")  # turns about one axis: format only the angles
+        text = f"{axis} " + numbers.join(data[:, 3], decimals, " ", f", {axis} ")
     else:
         row_sep = ", " if type_ in ("MFVec3f", "MFColor", "MFRotation") else " "
-        text = numbers.join(data, _decimals(type_, data), " ", row_sep)
+        text = numbers.join(data, decimals, " ", row_sep)
     return f"[ {text} ]" if encoding == "vrml" and type_.startswith("MF") else text
 
 
-def _decimals(type_: str, data: np.ndarray) -> int:
-    """The type's decimals; for an SF value, more where its numbers are small (SIGNIFICANT digits)."""
+def _decimals(type_: str, data: np.ndarray, relative: bool) -> int:
+    """The type's decimals; for a value of relative precision, more where its numbers are small
+    (SIGNIFICANT digits of the largest)."""
     decimals = DECIMALS[type_]
-    top = float(np.abs(data).max()) if type_.startswith("SF") and decimals and data.size else 0.0
+    top = float(np.abs(data).max()) if relative and decimals and data.size else 0.0
     if top > 0:
         decimals = min(MOST_DECIMALS, max(decimals, SIGNIFICANT - 1 - math.floor(math.log10(top))))
     return decimals
