@@ -13,7 +13,7 @@ from .anchor import Anchor
 from .camera import as_camera
 from .finding import find_markers
 from .images import as_image
-from .pose import Pose, solve_pose
+from .pose import Pose, solve_poses
 from .refine import refine_corners
 
 MOVED_PX = 3.0  # a refined corner farther than this from OpenCV's: the refinement is not trusted
@@ -94,10 +94,12 @@ def survey(image, camera, size: float, dictionary: str | None = None, previous: 
     gray = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
     found = find_markers(gray, dictionary)
     refined = refine_corners(gray, [seen for *_, seen in found.markers], camera, [_cells(name) for name, *_ in found.markers])
+    measured = [ideal for ideal in refined if ideal is not None]
+    photos = iter(camera.distort(np.concatenate(measured)).reshape(-1, 4, 2) if measured else [])  # one call for all
+    trusted = [_trusted(ideal, seen, camera, gray.shape, None if ideal is None else next(photos)) for (*_, seen), ideal in zip(found.markers, refined)]
+    poses = solve_poses([ideal for ideal, *_ in trusted], camera, size, [(previous or {}).get((name, marker_id)) for name, marker_id, _ in found.markers])
     detections = []
-    for (name, marker_id, seen), ideal in zip(found.markers, refined):
-        ideal, photo, warning = _trusted(ideal, seen, camera, gray.shape)
-        pose = solve_pose(ideal, camera, size, (previous or {}).get((name, marker_id)))
+    for (name, marker_id, _), (ideal, photo, warning), pose in zip(found.markers, trusted, poses):
         warnings = tuple(w for w in (warning, _ambiguity(pose, ideal)) if w)
         detections.append(Detection(marker_id, name, photo, pose.rotation, pose.translation, pose.error, pose.other_error, warnings))
     return Survey(detections, found.note())
@@ -113,13 +115,13 @@ def _cells(name: str) -> int:
     return dictionaries.dictionary(name).markerSize + 2
 
 
-def _trusted(ideal: np.ndarray | None, seen: np.ndarray, camera, shape) -> tuple[np.ndarray, np.ndarray, str | None]:
+def _trusted(ideal: np.ndarray | None, seen: np.ndarray, camera, shape, photo=None) -> tuple[np.ndarray, np.ndarray, str | None]:
     """(undistorted corners, the same in the photo's pixels, warning): the edge-refined corners, or
     OpenCV's where the refinement failed or moved a corner far from them or out of the image (and
-    then the warning that says so)."""
+    then the warning that says so). `photo`: `ideal` distorted, when already known."""
     if ideal is None:
         return camera.undistort(seen), seen, "its edges could not be measured: OpenCV's corners kept"
-    photo = camera.distort(ideal)
+    photo = camera.distort(ideal) if photo is None else photo
     moved = float(np.linalg.norm(photo - seen, axis=1).max())
     h, w = shape
     if moved > MOVED_PX or not ((photo >= -0.5) & (photo <= (w - 0.5, h - 0.5))).all():
