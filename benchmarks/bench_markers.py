@@ -37,7 +37,7 @@ from vrmlgen.markers.detection import detect  # noqa: E402
 
 SIZE = 0.1
 PHOTOS = Path(__file__).resolve().parents[1] / "tests" / "data" / "markers"
-RUNS = 9
+RUNS = 21  # OpenCV's multi-threaded detection varies run to run on a shared machine: medians of many
 
 
 def poses():

@@ -69,7 +69,8 @@ def solve_poses(corners, camera, size: float, previous=None) -> list[Pose]:
     return [Pose(*pose) for pose in zip(rotations, translations, errors, others)]
 
 
-ITERATIONS, CONVERGED = 20, 1e-10  # Gauss-Newton steps at most; a step this small (radians, metres) ends them
+ITERATIONS, CONVERGED = 20, 1e-7  # Gauss-Newton steps at most; a step this small (radians, metres) ends them: each is
+# about a thousandth of the one before, so the next would move a corner by some 1e-7 px
 
 
 def _refine(objects, corners, K, R, t):

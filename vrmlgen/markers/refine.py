@@ -40,10 +40,10 @@ def refine_corners(gray: np.ndarray, quads, camera, cells) -> list[np.ndarray | 
     reaches = np.minimum(reach[:, None], _room(bases[:, :, [0, -1]], normals, (w - 1, h - 1)))  # (marker, side): a side's ends bound it
     samples = min(2 * int(np.ceil(reach.max() / STEP)) + 1, MOST_SAMPLES)
     unit = np.linspace(-1.0, 1.0, samples, dtype=np.float32)
-    across = (reaches[:, :, None, None].astype(np.float32) * normals[:, :, None, :].astype(np.float32)) * unit[:, None]  # (marker, side, sample, xy)
-    points = bases.astype(np.float32)[:, :, :, None, :] + across[:, :, None]
-    rows = points.reshape(-1, samples, 2)
-    profiles = cv2.remap(gray.astype(np.float32), rows, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)  # rows: one (x, y) map
+    across = reaches[..., None].astype(np.float32) * normals.astype(np.float32)  # (marker, side, xy): a profile's half length
+    x, y = (bases[..., k, None].astype(np.float32) + across[..., k, None, None] * unit for k in (0, 1))  # (marker, side, profile, sample)
+    profiles = cv2.remap(gray.astype(np.float32), x.reshape(-1, samples), y.reshape(-1, samples), cv2.INTER_LINEAR,
+                         borderMode=cv2.BORDER_REPLICATE)  # rows: x and y maps apart (a 2-channel map is several times slower)
     starts = np.repeat(-reaches.ravel(), len(along))  # each profile's first sample, then a step of 2 reach / (samples - 1)
     crossing = _edge_position(profiles, starts, -2 * starts / (samples - 1)).reshape(bases.shape[:-1])
     good = np.isfinite(crossing) & (reaches >= MIN_REACH)[..., None]
@@ -77,9 +77,8 @@ def _edge_position(profile: np.ndarray, start: np.ndarray, step: np.ndarray) -> 
     plus the integral of the profile's darkness (0 bright .. 1 dark), which is exact for
     area-sampled and symmetrically blurred edges."""
     end = max(profile.shape[1] // 5, 1)
-    every = np.ones((len(profile), 1), bool)
-    dark = _median(profile[:, :end], every)
-    bright = _median(profile[:, -end:], every)
+    dark = np.median(profile[:, :end], axis=1)
+    bright = np.median(profile[:, -end:], axis=1)
     contrast = bright - dark
     darkness = np.clip((bright[:, None] - profile) / np.where(contrast > 0, contrast, 1)[:, None], 0, 1)
     integral = step * (darkness.sum(axis=1) - (darkness[:, 0] + darkness[:, -1]) / 2)  # the trapezoid rule
