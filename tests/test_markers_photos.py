@@ -16,7 +16,7 @@ import pytest
 
 from vrmlgen.markers.camera import Camera, load_camera
 from vrmlgen.markers.detection import MOVED_PX, _trusted, survey
-from vrmlgen.markers.pose import object_points
+from vrmlgen.markers.pose import object_points, solve_poses
 
 from . import markers_synth as S
 from .baked_files import READERS, project
@@ -264,6 +264,23 @@ def test_the_other_solutions_error_is_per_point_like_the_chosen_ones():
                        for r, v in zip(rvecs, tvecs))
     assert d.other_error == pytest.approx(per_point[1], rel=1e-3)
     assert d.other_error == pytest.approx(np.sqrt(2) * sorted(np.ravel(opencv_errors))[1], rel=1e-3), "OpenCV's is per coordinate"
+
+
+def test_poses_refined_together_are_opencvs_least_squares_poses():
+    """The board's 35 small markers refined in one batch land where OpenCV's solvePnPRefineLM
+    takes each one from IPPE's better solution (the peer), with as low an error."""
+    camera = load_camera(CAMERA)
+    corners = [camera.undistort(c) for c in opencv_markers(cv2.imread(str(BOARD)), opencv_dictionary(DICTIONARY)).values()]
+    assert len(corners) == 35
+    objects = object_points(SIZE)
+    for pose, seen in zip(solve_poses(corners, camera, SIZE), corners):
+        _, rvecs, tvecs, errors = cv2.solvePnPGeneric(objects, seen, camera.matrix, None, flags=cv2.SOLVEPNP_IPPE_SQUARE)
+        best = int(np.argmin(np.ravel(errors)))
+        rvec, tvec = cv2.solvePnPRefineLM(objects, seen, camera.matrix, None, rvecs[best].copy(), tvecs[best].copy())
+        projected = cv2.projectPoints(objects, rvec, tvec, camera.matrix, None)[0].reshape(4, 2)
+        assert S.rotation_error_deg(pose.rotation, cv2.Rodrigues(rvec)[0]) < 1e-3
+        assert np.abs(pose.translation - tvec.ravel()).max() < 1e-5
+        assert pose.error <= np.sqrt(np.mean(np.sum((projected - seen) ** 2, axis=1))) + 1e-6
 
 
 def test_small_markers_warn_of_an_ambiguous_pose():
