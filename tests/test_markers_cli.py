@@ -248,8 +248,8 @@ def test_video_anchor_is_keyed_per_frame_and_fills_lost_frames(setup, tmp_path):
 @pytest.mark.parametrize("form", ["camera", "marker"])
 def test_every_written_file_of_a_video_reprojects_the_marker_at_each_key(tmp_path, form):
     """A 10-megapixel camera's focal length (3000 px) and a 2 cm marker 18 cm away, its poses half
-    way between tenths of a millimetre: the anchor's keys rounded to 4 decimals would move its
-    corners by up to 0.8 px. Projected through each file's own numbers (.wrl, .x3d, .html, each read
+    way between tenths of a millimetre: the camera-fixed anchor's keys rounded to 4 decimals moved its
+    corners by 0.9 px. Projected through each file's own numbers (.wrl, .x3d, .html, each read
     by its own parser) at the interpolators' keys, the corners land within 0.5 px of the truth."""
     K3 = S.camera_matrix(fx=3000.0, fy=3000.0, cx=640.0, cy=360.0)
     camera = tmp_path / "camera.json"
