@@ -77,8 +77,8 @@ def _edge_position(profile: np.ndarray, start: np.ndarray, step: np.ndarray) -> 
     plus the integral of the profile's darkness (0 bright .. 1 dark), which is exact for
     area-sampled and symmetrically blurred edges."""
     end = max(profile.shape[1] // 5, 1)
-    dark = np.median(profile[:, :end], axis=1)
-    bright = np.median(profile[:, -end:], axis=1)
+    ordered = np.sort(np.stack([profile[:, :end], profile[:, -end:]]), axis=2)  # both ends in one sort of short rows
+    dark, bright = (ordered[..., (end - 1) // 2] + ordered[..., end // 2]) / 2  # their medians
     contrast = bright - dark
     darkness = np.clip((bright[:, None] - profile) / np.where(contrast > 0, contrast, 1)[:, None], 0, 1)
     integral = step * (darkness.sum(axis=1) - (darkness[:, 0] + darkness[:, -1]) / 2)  # the trapezoid rule
