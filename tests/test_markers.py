@@ -19,7 +19,7 @@ from vrmlgen.markers.calibration import MIN_VIEWS, calibrate
 from vrmlgen.markers.camera import Camera
 from vrmlgen.markers.detection import detect
 from vrmlgen.markers.finding import find_markers
-from vrmlgen.markers.pose import object_points, solve_pose
+from vrmlgen.markers.pose import object_points, solve_poses
 from vrmlgen.markers.pipeline import bake_photo
 from vrmlgen.world.model import Node, World
 
@@ -100,10 +100,8 @@ def test_ambiguous_view_follows_the_previous_frame():
     _, rvecs, _, errors = cv2.solvePnPGeneric(object_points(SIZE), corners, K, None, flags=cv2.SOLVEPNP_IPPE_SQUARE)
     assert len(rvecs) == 2 and max(errors.ravel()) < 2 * max(min(errors.ravel()), 0.05), "the view must be ambiguous"
     solutions = [cv2.Rodrigues(r)[0] for r in rvecs]
-    for previous in solutions:
-        chosen = solve_pose(corners, CAMERA, SIZE, previous).rotation
-        other = next(s for s in solutions if s is not previous)
-        assert S.rotation_error_deg(chosen, previous) < S.rotation_error_deg(chosen, other) / 3, "refined near the previous one"
+    for pose, previous, other in zip(solve_poses([corners, corners], CAMERA, SIZE, solutions), solutions, solutions[::-1]):  # one batch
+        assert S.rotation_error_deg(pose.rotation, previous) < S.rotation_error_deg(pose.rotation, other) / 3, "refined near the previous one"
     assert S.rotation_error_deg(solutions[0], solutions[1]) > 2, "the two solutions differ"
 
 

@@ -38,15 +38,10 @@ def object_points(size: float) -> np.ndarray:
     return np.array([[-h, h, 0], [h, h, 0], [h, -h, 0], [-h, -h, 0]], float)
 
 
-def solve_pose(corners: np.ndarray, camera, size: float, previous: np.ndarray | None = None) -> Pose:
-    """The pose from corners in undistorted pixels; `previous`: last frame's rotation, which decides
-    between two solutions that fit about as well."""
-    return solve_poses([corners], camera, size, [previous])[0]
-
-
 def solve_poses(corners, camera, size: float, previous=None) -> list[Pose]:
-    """`solve_pose` for many markers (corners (M, 4, 2), `previous` a rotation or None each): IPPE
-    per marker, the refinement of all at once."""
+    """The poses of markers from their corners (M, 4, 2) in undistorted pixels: IPPE per marker, the
+    refinement of all at once. `previous`: per marker, last frame's rotation or None, which decides
+    between two solutions that fit about as well."""
     import cv2
     from scipy.spatial.transform import Rotation
 
