@@ -87,7 +87,7 @@ def test_field_faults_name_file_field_and_expectation(write, line, message):
 
 
 @pytest.mark.parametrize("text, message", [
-    (BASE.replace('goal = [-5, 0, 0]\n', ''), "agents[0].goal: missing required field (Goal position of the centre)"),
+    (BASE.replace('goal = [-5, 0, 0]\n', ''), "agents[0].goal: expected a goal or an exit"),
     (BASE.replace('goal = [-5, 0, 0]', 'goal = [0, 0, 3.2]'), "agents[0].goal: the agent lies inside obstacle 'Rock' (centre -0.8 m from its surface, radius 0.5 m)"),
     (BASE.replace('start = [5, 0, 0]', 'start = [0, 0, 1.7]'), "agents[0].start: the agent overlaps obstacle 'Rock' (centre 0.3 m from its surface, radius 0.5 m)"),
     (BASE + '[[agents]]\nname = "A2"\nstart = [5.8, 0, 0]\ngoal = [0, 0, -5]\n', "agents[1].start: the agent overlaps agent 'A1' at the start (0.8 m apart, radii 0.5 + 0.5 m)"),

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ScenarioError
-from . import groups, schema
+from . import exits, groups, schema
 from .checks import agent_where, check
 from .model import Agent, Mesh, MeshObstacle, PlaneObstacle, Scenario, WallObstacle
 
@@ -89,8 +89,9 @@ def from_dict(data: dict, source: Path | None = None) -> Scenario:
     if not world.name:
         world = dataclasses.replace(world, name=source.stem if source else "scenario")
     obstacles = tuple(_finish_obstacle(o, k, base) for k, o in enumerate(scenario.obstacles))
+    scenario = exits.resolve(dataclasses.replace(scenario, obstacles=obstacles))  # who leaves by an exit heads for its point
     meshes: dict[Path, Mesh] = {}  # a group's mesh read once for all its people
-    agents = tuple(_load_agent_mesh(a, k, base, meshes) for k, a in enumerate(groups.expand(dataclasses.replace(scenario, obstacles=obstacles))))
+    agents = tuple(_load_agent_mesh(a, k, base, meshes) for k, a in enumerate(groups.expand(scenario)))
     loaded = None
     if world.environment:
         loaded, agents = _environment(world, base, agents, {o.name for o in obstacles})

@@ -98,8 +98,9 @@ class Mesh:
 class Agent:
     name: str = spec(doc="Unique name; becomes the DEF name in exported worlds.")
     start: Vec3 = spec(doc="Start position of the centre.", unit="m")
-    goal: Vec3 = spec(doc="Goal position of the centre.", unit="m")
-    goal_radius: float | None = spec(None, doc="Radius of the goal region (e.g. an exit): inside it the agent has arrived, and walks on towards the goal until it stops there or is held back; default `field.arrival_tolerance`.", unit="m", ge=MIN_LENGTH)
+    goal: Vec3 | None = spec(None, doc="Goal position of the centre; give it or `exit`.", unit="m")
+    exit: str | None = spec(None, doc="Name of the `[[exits]]` entry the agent leaves by, instead of a `goal`: it walks to the exit's point (`goal` is set to it) and leaves the simulation once its body reaches the exit.")
+    goal_radius: float | None = spec(None, doc="Radius of the goal region: inside it the agent has arrived, and walks on towards the goal until it stops there or is held back; default `field.arrival_tolerance` (not with an `exit`).", unit="m", ge=MIN_LENGTH)
     motion: Literal["ground", "free"] | None = spec(None, doc="`ground` or `free`; default `world.motion`.")
     shape: Literal["sphere", "cylinder", "mesh"] = spec("sphere", doc="Drawn shape; collisions always use the bounding sphere of `radius`.")
     radius: float = spec(0.5, doc="Radius of the body's bounding sphere (SSD/SPD radius r).", unit="m", ge=MIN_LENGTH)
@@ -134,6 +135,15 @@ class Area:
     center: tuple[float, float] | None = spec(None, doc="Centre `[x, z]` of a circle (with `radius`).", unit="m")
     radius: float | None = spec(None, doc="Radius of the circle.", unit="m", ge=MIN_LENGTH)
     polygon: tuple[tuple[float, float], ...] | None = spec(None, doc="Corners `[[x, z], ...]` of a polygon (at least three, its sides not crossing).", unit="m")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Exit:
+    """A place on the ground people leave the world by: a door line or an area."""
+
+    name: str = spec(doc="Unique name, which agents and groups give as their `exit`.")
+    segment: tuple[tuple[float, float], tuple[float, float]] | None = spec(None, doc="A line `[[x1, z1], [x2, z2]]` (a door): a body that reaches it (its centre within its radius of the line, from either side) has left.", unit="m")
+    area: Area | None = spec(None, doc="Or an area (a table with `rectangle`, `center` and `radius`, or `polygon`): a body that reaches it (its centre within its radius of the area, or inside it) has left.")
 
 
 SPEED = Spread(0.5, 2.0, 1.34, 0.26)  # Weidmann's free walking speeds
@@ -252,6 +262,7 @@ class Scenario:
     response: Response = spec(Response(), doc="Colour response to detections.")
     agents: tuple[Agent, ...] = spec((), doc="The moving agents listed one by one (with the groups' people: at least one); the loaded scenario's `agents` holds the groups' people after them.")
     groups: tuple[Group, ...] = spec((), doc="Crowds placed in an area, each expanded to agents.")
+    exits: tuple[Exit, ...] = spec((), doc="Where people leave the world (door lines and areas on the ground).")
     obstacles: tuple[Obstacle, ...] = spec((), doc="Static and dynamic obstacles.")
     source: Path | None = dataclasses.field(default=None, compare=False, repr=False)
     loaded_environment: object | None = dataclasses.field(default=None, compare=False, repr=False)  # environment.Environment

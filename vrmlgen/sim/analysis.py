@@ -15,9 +15,11 @@ class Detections:
     """One pass over the recorded frames: each agent's sensor states (SPD-like and SSD-like objects),
     every start and end of a detection or contact, and the smallest gaps, from the pairs within
     reach only (obstacles through `NearObstacles`, agents through the neighbour search): memory
-    grows with frames x agents and the events, never with the number of obstacles."""
+    grows with frames x agents and the events, never with the number of obstacles. An agent outside
+    its frames (`present`, (T, N) bool; None: always present) detects and touches nothing, and
+    nothing detects it."""
 
-    def __init__(self, times, positions, track, obstacles, radius, sensor, tol, agent_names):
+    def __init__(self, times, positions, track, obstacles, radius, sensor, tol, agent_names, present=None):
         """`track (T, M_dynamic, 3)`: the moving obstacles' centres in each frame."""
         t_count, n = positions.shape[:2]
         self.spd = np.zeros((t_count, n), bool)
@@ -27,7 +29,7 @@ class Detections:
         spd = np.array([method == "SPD" for method in obstacles.methods], bool)
         m_count = len(obstacles)
         near = neighbors.NearObstacles(obstacles, np.maximum(sensor, radius + tol)) if m_count else None
-        pairs = agent_pairs(positions, radius, sensor, tol)
+        pairs = agent_pairs(positions, radius, sensor, tol, present)
         centers = obstacles.start.copy()
         seen, gaps = [], []  # (agent, obstacle) keys and gaps, reduced every REDUCE_EVERY frames
         agents_before = obstacles_before = (np.empty(0, np.int64),) * 2  # the last frame's detect and contact keys
@@ -40,6 +42,9 @@ class Detections:
                 continue
             centers[obstacles.dynamic] = track[f]
             a, m, d, _ = near.pairs(positions[f], centers)
+            if present is not None:
+                here = np.flatnonzero(present[f, a])
+                a, m, d = a[here], m[here], d[here]
             keys = a.astype(np.int64) * m_count + m
             sensed = d <= sensor[a]
             self.spd[f, a[sensed & spd[m]]] = True
@@ -104,17 +109,20 @@ def nearest_obstacle(obstacles, positions, track, radius):
     return which.tolist(), (best - radius).tolist()
 
 
-def agent_pairs(positions, radius, sensor, tol):
+def agent_pairs(positions, radius, sensor, tol, present=None):
     """Per frame, the directed pairs (a, b) where a's sensor detects b, and where the bodies touch.
 
     Yields `(detect_keys, contact_keys, gaps)` with keys `a·N + b` and the surface gaps of the
     pairs examined; up to `neighbors.ALL_PAIRS_LIMIT` agents every pair is examined, beyond that the
-    pairs within the largest sensor reach."""
+    pairs within the largest sensor reach; only pairs of agents both `present` (T, N) in the frame."""
     n = positions.shape[1]
     search = neighbors.for_size(n)
     radius_query = np.inf if n <= neighbors.ALL_PAIRS_LIMIT else float(sensor.max() + radius.max())
-    for frame in positions:
+    for f, frame in enumerate(positions):
         i, j, _, dist2 = search.pairs(frame, radius_query)
+        if present is not None:
+            here = np.flatnonzero(present[f, i] & present[f, j])
+            i, j, dist2 = i[here], j[here], dist2[here]
         dist = np.sqrt(dist2)
         gap = dist - radius[i] - radius[j]
         seen_by_i, seen_by_j = dist - radius[j] <= sensor[i], dist - radius[i] <= sensor[j]
@@ -130,13 +138,16 @@ def transitions(states: np.ndarray):
     return np.nonzero(states & ~before), np.nonzero(~states & before)
 
 
-def agent_metrics(times, positions, starts, goals, radius, sensor, within, names, obstacle_names, obstacle_gaps, agent_gap, no_way):
+def agent_metrics(times, positions, starts, goals, radius, sensor, within, names, obstacle_names, obstacle_gaps, agent_gap, no_way, exits=None):
     """The per-agent figures of the paper (|V|, unit vector) and of a simulation (path, arrival,
-    clearance), and how each run ended (`STATUSES`); `within` (T, N) says who had arrived when."""
+    clearance), and how each run ended (`STATUSES`); `within` (T, N) says who had arrived when,
+    `exits` (N,) the exit each agent left by (None: it did not leave; a leaver counts as within its
+    goal region from its last frame on, and its status is "left")."""
     final = positions[-1]
     steps = _lengths(positions[1:] - positions[:-1])
     left = _lengths(final - goals)
-    status = end_status(times, positions, radius, sensor, within[-1], no_way)
+    exits = [None] * len(names) if exits is None else exits
+    status = ["left" if e is not None else state for e, state in zip(exits, end_status(times, positions, radius, sensor, within[-1], no_way))]
     v = final - starts
     v_norm = np.sqrt(np.einsum("ij,ij->i", v, v))
     unit = np.where(v_norm[:, None] > 0, v / np.where(v_norm > 0, v_norm, 1.0)[:, None], v)
@@ -144,13 +155,13 @@ def agent_metrics(times, positions, starts, goals, radius, sensor, within, names
     entered = np.where(outside.any(axis=0), len(times) - np.argmax(outside[::-1], axis=0), 0)  # the final stretch in the goal region
     path = np.ascontiguousarray(steps.T).sum(axis=1)
     rows = zip(names, radius.tolist(), *map(_vectors, (starts, goals, final, v, unit)), _numbers(v_norm), _numbers(path),
-               times[np.minimum(entered, len(times) - 1)].tolist(), within[-1].tolist(), _numbers(left), obstacle_gaps, agent_gap.tolist(), status)
+               times[np.minimum(entered, len(times) - 1)].tolist(), within[-1].tolist(), _numbers(left), obstacle_gaps, agent_gap.tolist(), status, exits)
     return tuple(
         AgentMetrics(name=name, radius=r, start=start, goal=goal, final=end, V=vector, V_norm=norm, unit=direction, path_length=length,
-                     arrival_time=arrival if reached else None, reached=reached, status=state, final_distance=distance,
+                     arrival_time=arrival if reached else None, reached=reached, status=state, final_distance=distance, exit=taken,
                      min_clearance={"obstacles": {obstacle_names[m]: _round(g) for m, g in sorted(gaps.items())},
                                     "agents": _round(gap) if np.isfinite(gap) else None})
-        for name, r, start, goal, end, vector, direction, norm, length, arrival, reached, distance, gaps, gap, state in rows)
+        for name, r, start, goal, end, vector, direction, norm, length, arrival, reached, distance, gaps, gap, state, taken in rows)
 
 
 def _vectors(array) -> list[list[float]]:

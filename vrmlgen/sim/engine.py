@@ -11,7 +11,13 @@ ending with the speed limit; agents pushed by a moving obstacle push on) and (4)
 SPD/SSD: an agent whose step would still penetrate a static obstacle or another agent takes half of
 it, then less, and at last none, until none does. Previous positions were valid, so no such overlap
 can appear. Only a moving obstacle that pins an agent against something can overlap it, and that
-contact is recorded. Each step ends with the arrivals and, now and then, the routes brought up to date.
+contact is recorded. Each step ends with the arrivals, the departures and, now and then, the routes
+brought up to date.
+
+An agent sent to an exit walks at full speed to the exit's point (no slowing near it) and leaves
+once its body reaches the exit (`exits.Exits`): from then on it is `gone`, inactive, left out of
+every agent pair and agent-obstacle pair, and parked for the neighbour searches at a spot of its own
+far away (`PARK`), while `positions` keeps where it left and `exit_step` the step it left after.
 """
 
 from __future__ import annotations
@@ -22,6 +28,7 @@ import numpy as np
 
 from ..scenario.model import Scenario
 from . import fields, kernels, neighbors
+from .exits import Exits
 from .navigation import Navigation
 from .obstacles import ObstacleSet
 
@@ -33,6 +40,7 @@ STANDING = 0.1  # m/s: slower than this over a step, an agent stands
 GATHER = 0.5  # a gap below this share of the smaller radius: two people stand together
 NO_PAIRS = (np.empty(0, int), np.empty(0, int), np.empty(0), np.empty((0, 3)))  # (agent, obstacle, d, n) without obstacles
 SHORTEST = 1 / 8  # a step that still penetrates is halved down to this share of it, then undone
+PARK = 1e7  # m: gone agents wait out the run for the neighbour searches at x = PARK + k·spacing, z = PARK, out of everyone's reach
 MIN_SLOPE = 0.04  # a ground agent pushed out along a surface this steep (|n_xz|² below it) moves at most 25 x the depth
 
 
@@ -78,7 +86,12 @@ class Simulation:
         self._sides = (np.empty(0, np.int64), np.empty(0))  # the side each agent passes each obstacle in range on: keys a·M + m, sides
         self.goal_radius = np.array([a.goal_radius or fp.arrival_tolerance for a in agents], float)
         self.goal_id = np.unique(self.goals, axis=0, return_inverse=True)[1].reshape(-1)  # one id per goal point
-        self._shared = np.bincount(self.goal_id, minlength=self.n)[self.goal_id] > 1  # (N,) shares its goal with someone
+        self.exits = Exits(scenario)
+        self._leaving = self.exits.of >= 0  # (N,) heads for an exit: walks through its point, never gathers at it
+        self.gone = np.zeros(self.n, bool)  # (N,) has left by its exit: out of the simulation
+        self.exit_step = np.full(self.n, -1)  # (N,) the step after which it left (0: at the start), -1 while in
+        self._steps = 0
+        self._shared = (np.bincount(self.goal_id, minlength=self.n)[self.goal_id] > 1) & ~self._leaving  # (N,) gathers with others at its goal
         self._shared_goals = bool(self._shared.any())
         gap = self.goals - self.positions
         self.arrived = np.einsum("ij,ij->i", gap, gap) <= self.goal_radius**2  # in the goal region, or standing in the crowd gathered at a shared goal
@@ -96,6 +109,9 @@ class Simulation:
         # agent has none among the static obstacles (its way is clear or routed round them), and the
         # sidestep could only push it at a wall: it is kept for the moving obstacles the route ignores
         self._routed_past = self.ground & fp.navigation
+        spacing = 2 * self.reach + 4 * max(1.0, getattr(self.search, "skin", 0.0))  # beyond any search's reach and skin
+        self._parking = np.column_stack([PARK + spacing * np.arange(self.n), self.positions[:, 1], np.full(self.n, PARK)])
+        self._leave()
 
     def _navigation(self, scenario, static):
         obstacles = self.obstacles
@@ -117,18 +133,41 @@ class Simulation:
         before = self.positions
         for _ in range(self.substeps):
             self._substep()
+        self._steps += 1
         self._arrive(before)
+        self._leave()
         if self.navigation is not None:
             self.navigation.refresh(self.positions, self._refresh_every)
+
+    def _leave(self) -> None:
+        """Take out of the simulation the agents whose bodies reach their exits now."""
+        if not self.exits.any:
+            return
+        left = self.exits.reached(self.positions, self.radius, np.flatnonzero(self._leaving & ~self.gone))
+        self.gone[left], self.exit_step[left] = True, self._steps
+        if self.navigation is not None:
+            self.navigation.forget(left)
+
+    def _in_play(self) -> np.ndarray:
+        """`positions` with every gone agent at its parking spot (what the neighbour searches see)."""
+        return np.where(self.gone[:, None], self._parking, self.positions) if self.gone.any() else self.positions
+
+    def _present(self, pairs, *columns):
+        """`pairs` (a tuple of arrays) without those where an agent of the `columns` (indices into it) is gone."""
+        if not self.gone.any():
+            return pairs
+        keep = np.flatnonzero(~np.logical_or.reduce([self.gone[pairs[c]] for c in columns]))
+        return tuple(array[keep] for array in pairs)
 
     def _substep(self) -> None:
         t1 = self.t + self.h
         centers = self.obstacles.centers(t1)
-        previous = pos = self.positions  # free of any overlap with static obstacles and agents
-        near = self.near_obstacles.pairs(pos, centers) if len(self.obstacles) else NO_PAIRS  # (agent, obstacle, d, n) within the obstacle reach
+        start = self.positions
+        previous = pos = self._in_play()  # free of any overlap with static obstacles and agents
+        near = self._present(self.near_obstacles.pairs(pos, centers), 0) if len(self.obstacles) else NO_PAIRS  # (agent, obstacle, d, n) within the obstacle reach
         gap = self.goals - pos
         settled = np.einsum("ij,ij->i", gap, gap) <= self.field.arrival_tolerance**2  # at the goal: stands
-        active = self.start_time <= self.t + 1e-12
+        active = (self.start_time <= self.t + 1e-12) & ~self.gone
         movable = active & ~settled
         if self._any_dynamic:
             a, _, d, normal = near
@@ -138,8 +177,8 @@ class Simulation:
                 self._push_out(pos, a, depth, normal)
                 movable = movable.copy()
                 movable[a[depth > 0]] = True  # pushed agents may push on in the relaxation
-                near = self.near_obstacles.pairs(pos, centers)
-        i, j, delta, dist2 = self.search.pairs(pos, self.reach)
+                near = self._present(self.near_obstacles.pairs(pos, centers), 0)
+        i, j, delta, dist2 = self._present(self.search.pairs(pos, self.reach), 0, 1)
         velocity = self._velocity(pos, near, movable, i, j, delta, dist2)
         # only these pairs can touch within one relaxed step (at most `cap` long)
         a, m, d, _ = near
@@ -151,7 +190,8 @@ class Simulation:
         new = self._relax(pos, pos + velocity * self.h, centers, movable, touch, i, j, target)
         static = self._static[touch[1]]
         new = self._keep_valid(previous, new, centers, (touch[0][static], touch[1][static]), i, j)
-        moved = new - previous
+        new[self.gone] = start[self.gone]  # back from the parking spots (which a bound may have clipped)
+        moved = new - start
         turning = np.einsum("ij,ij->i", moved, moved) > 1e-18
         self.headings = np.where(turning, np.arctan2(-moved[:, 2], moved[:, 0]), self.headings)
         self.positions = new
@@ -184,7 +224,7 @@ class Simulation:
         fields (eq. 6; other people only steer), no faster than the gap ahead allows within the
         time gap (`fields.headway`), then no faster towards any body than keeps it apart (`_contacts`)."""
         fp = self.field
-        direction, velocity, approach = fields.attraction(pos, self.goals, self.max_speed, fp.slowdown_distance, self.h, self._route)
+        direction, velocity, approach = fields.attraction(pos, self.goals, self.max_speed, fp.slowdown_distance, self.h, self._route, self._leaving)
         push = np.zeros_like(pos)
         a, m, d, normal = near
         if len(a):
@@ -337,7 +377,7 @@ class Simulation:
             self.arrived = region
             return
         may = region | self.arrived | standing  # who may count as arrived through a neighbour
-        i, j, _, dist2 = self.search.pairs(self.positions, self.reach)
+        i, j, _, dist2 = self.search.pairs(self._in_play(), self.reach)
         gathered = (self.goal_id[i] == self.goal_id[j]) & may[i] & may[j]
         gathered &= np.sqrt(dist2) - self.radius[i] - self.radius[j] <= GATHER * np.minimum(self.radius[i], self.radius[j])
         from scipy.sparse import coo_matrix

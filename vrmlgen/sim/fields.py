@@ -34,11 +34,12 @@ def right_of(normal):
     return right
 
 
-def attraction(positions, goals, max_speed, slowdown_distance, step, route=None):
+def attraction(positions, goals, max_speed, slowdown_distance, step, route=None, through=None):
     """Unit direction to the goal (or along the way `route(positions, straight)` gives), the
     attraction velocity (full speed, slowing inside `slowdown_distance`, never overshooting the goal
     within one step) and the approach factor `min(1, distance / slowdown_distance)` that scales the
-    repulsions near the goal."""
+    repulsions near the goal. The agents `through` (N,) bool head for an exit: they keep full speed
+    and the full repulsions up to it (they leave on reaching it, before its point)."""
     to_goal = goals - positions
     dist = np.sqrt(np.einsum("ij,ij->i", to_goal, to_goal))
     direction = to_goal / np.maximum(dist, 1e-12)[:, None]
@@ -46,6 +47,9 @@ def attraction(positions, goals, max_speed, slowdown_distance, step, route=None)
         direction = route(positions, direction)
     approach = np.minimum(dist / slowdown_distance, 1.0)
     speed = np.minimum(max_speed * approach, dist / step)
+    if through is not None:
+        approach = np.where(through, 1.0, approach)
+        speed = np.where(through, max_speed, speed)
     return direction, direction * speed[:, None], approach
 
 

@@ -36,7 +36,7 @@ class Navigation:
         static obstacles (or None)."""
         self.static_surface, self.goals, self.radius, self.sensor = static_surface, goals, radius, sensor
         self.world_bounds = world_bounds
-        self.ground = ground
+        self.ground = ground.copy()
         walkers = np.flatnonzero(ground)
         self.grid = _Grid.around(np.vstack([starts[walkers], goals[walkers]]), bounded_extent, float(sensor[walkers].max()) + 1.0,
                                  float(radius[walkers].min()), world_bounds)
@@ -76,6 +76,11 @@ class Navigation:
         self.direct[routed] = False
         tried = routed[self._aligned[routed]]
         self.direct[tried] = ~self._way(tried, positions)[0]
+
+    def forget(self, agents) -> None:
+        """Route `agents` no more: they have left the world."""
+        self.ground[agents] = False
+        self.routed[agents] = self._local[agents] = self.direct[agents] = False
 
     def blocked(self, agents, positions) -> np.ndarray:
         """Those of `agents` whose straight way from `positions` to the goal meets a static obstacle."""

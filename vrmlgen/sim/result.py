@@ -17,7 +17,7 @@ from ..errors import ResultError, shown
 
 _ARRAYS = ("times", "positions", "headings", "obstacle_positions", "spd_detect", "ssd_detect")
 EVENT_KINDS = ("detect_start", "detect_end", "contact_start", "contact_end", "pushed")
-STATUSES = ("arrived", "held back", "stopped", "en route", "no way")
+STATUSES = ("arrived", "left", "held back", "stopped", "en route", "no way")
 CSV_CHUNK_ROWS = 1 << 18  # rows of the CSV formatted at a time (about 15 MB of text)
 NPZ_LEVEL = 1  # deflate level of the archive's entries: as small as level 6 on results (within 3 %), twice as fast
 NPZ_STORED_ABOVE = 4 << 20  # bytes: floating-point arrays larger than this are stored, not deflated
@@ -47,11 +47,12 @@ class AgentMetrics:
     V_norm: float
     unit: list[float]  # V / |V| (its norm is 1; its components do not add to 1)
     path_length: float
-    arrival_time: float | None  # when it last entered the goal region and stayed in it to the end
-    reached: bool  # in the goal region at the end
+    arrival_time: float | None  # when it last entered the goal region and stayed in it to the end; or when it left by its exit
+    reached: bool  # in the goal region at the end, or left by its exit
     min_clearance: dict  # {"obstacles": {name: gap}, "agents": gap}; gaps surface to surface, m
     status: str = "arrived"  # one of STATUSES, at the end of the run
     final_distance: float = 0.0  # from the goal at the end, m
+    exit: str | None = None  # the exit it left by (status "left"), None if it did not leave
 
 
 @dataclass(frozen=True, eq=False)
@@ -79,19 +80,38 @@ class SimResult:
 
     def present(self) -> np.ndarray:
         """(T, N) bool: whether each agent is in the world in each frame."""
-        index, spans = np.arange(len(self.times))[:, None], self.spans()
+        return self.present_in(self.spans(), len(self.times))
+
+    @staticmethod
+    def present_in(spans: np.ndarray, count: int) -> np.ndarray:
+        """(count, N) bool: within each agent's span (N, 2) of first and last frame."""
+        index = np.arange(count)[:, None]
         return (index >= spans[:, 0]) & (index <= spans[:, 1])
+
+    def departures(self) -> dict[str, list[float]]:
+        """Per exit (by name, in order of the first to leave by it), the times people left by it, in order."""
+        times: dict[str, list[float]] = {}
+        for m in sorted((m for m in self.metrics if m.exit is not None), key=lambda m: m.arrival_time):
+            times.setdefault(m.exit, []).append(m.arrival_time)
+        return times
 
     def __repr__(self) -> str:
         return (f"SimResult({self.name!r}: {len(self.agent_names)} agents, {len(self.times)} frames over {float(self.times[-1]):g} s, "
                 f"{len(self.events)} events)")
 
     def metrics_json(self) -> dict:
-        return {"agents": [asdict(m) for m in self.metrics]}
+        return {"agents": [asdict(m) for m in self.metrics]} | self._exits_json()
 
     def metrics_text(self) -> str:
         """The `.metrics.json` text: `metrics_json()` with an indent of 2 and a final newline."""
-        return json.dumps({"agents": [_fields(m) for m in self.metrics]}, indent=2, allow_nan=False) + "\n"
+        return json.dumps({"agents": [_fields(m) for m in self.metrics]} | self._exits_json(), indent=2, allow_nan=False) + "\n"
+
+    def _exits_json(self) -> dict:
+        """`{"exits": [{name, left, first, last, times}]}`: who left by each exit when; nothing without departures."""
+        gone = self.departures()
+        if not gone:
+            return {}
+        return {"exits": [{"name": name, "left": len(t), "first": t[0], "last": t[-1], "times": t} for name, t in gone.items()]}
 
     def to_csv(self) -> str:
         """`t,name,x,y,z` rows, time-major, of the agents present, to the micrometre (numbers formatted in bulk); names

@@ -25,11 +25,16 @@ def simulate(scenario: Scenario, search=None, progress=None) -> SimResult:
         if progress is not None:
             progress(k, steps)
     times = np.round(np.arange(steps + 1) * scenario.world.time_step, 9)
+    # who left is in the world up to the frame of its step out (its position held there after it)
+    frames = np.column_stack([np.zeros(sim.n, int), np.where(sim.gone, sim.exit_step, steps)]) if sim.exits.any else None
+    present = None if frames is None else SimResult.present_in(frames, len(times))
+    if frames is not None:  # who left counts as within its goal region from its exit frame on
+        arrived |= np.arange(len(times))[:, None] >= np.where(sim.gone, sim.exit_step, len(times))
 
     obstacles = sim.obstacles
     track = obstacles.track(times)  # the moving obstacles' centres (T, M_dynamic, 3)
     names = tuple(a.name for a in scenario.agents)
-    found = analysis.Detections(times, positions, track, obstacles, sim.radius, sim.sensor, scenario.field.contact_tolerance, names)
+    found = analysis.Detections(times, positions, track, obstacles, sim.radius, sim.sensor, scenario.field.contact_tolerance, names, present)
     no_way = np.zeros(sim.n, bool) if sim.navigation is None else sim.navigation.unreachable
     events = found.events + analysis.pushed_events(times, positions, sim.max_speed, names, obstacles, track)
     order = {"detect_start": 0, "contact_start": 1, "pushed": 2, "contact_end": 3, "detect_end": 4}
@@ -40,5 +45,13 @@ def simulate(scenario: Scenario, search=None, progress=None) -> SimResult:
         obstacle_positions=track, spd_detect=found.spd, ssd_detect=found.ssd,
         events=tuple(sorted(events, key=lambda e: (e.time, e.agent, order[e.kind], e.other))),
         metrics=analysis.agent_metrics(times, positions, positions[0], sim.goals, sim.radius, sim.sensor, arrived, names,
-                                       obstacles.names, found.obstacle_gaps, found.agent_gap, no_way),
+                                       obstacles.names, found.obstacle_gaps, found.agent_gap, no_way, _exits_taken(sim)),
+        frames=frames,
     )
+
+
+def _exits_taken(sim) -> list[str | None] | None:
+    """The exit each agent left by (None: it did not leave), or None without exits."""
+    if not sim.exits.any:
+        return None
+    return [sim.exits.names[sim.exits.of[a]] if sim.gone[a] else None for a in range(sim.n)]

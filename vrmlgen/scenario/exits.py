@@ -1,0 +1,83 @@
+"""`[[exits]]`: the door lines and areas people leave the world by, and the goals of those sent there.
+
+An agent or a group gives `exit = "Name"` instead of a `goal`; its goal becomes the exit's point:
+the middle of a door line, the centroid of an area (or the area's point nearest to it, for a
+concave area whose centroid lies outside). One point per exit keeps one navigation field per exit
+(fields are shared per goal point), and the middle of a door is where routes through it keep
+farthest from its posts.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+
+import numpy as np
+
+from ..errors import ScenarioError
+from .groups import ground_shape
+from .model import MIN_LENGTH, Exit, Scenario
+
+
+def shape(exit_: Exit, where: str):
+    """The exit as a shapely geometry on the ground (x, z): a line or a polygon."""
+    from shapely.geometry import LineString
+
+    if (exit_.segment is None) == (exit_.area is None):
+        raise ScenarioError(f"exit '{exit_.name}': expected either a segment or an area", field=f"{where}.segment")
+    if exit_.area is not None:
+        return ground_shape(exit_.area, f"{where}.area")
+    line = LineString(exit_.segment)
+    if line.length < MIN_LENGTH:
+        raise ScenarioError(f"exit '{exit_.name}': expected two ends at least {MIN_LENGTH:g} m apart, got {[list(p) for p in exit_.segment]}", field=f"{where}.segment")
+    return line
+
+
+def point(geometry) -> tuple[float, float]:
+    """Where people head for: the middle of a line, the centroid of an area (or its nearest point of the area)."""
+    from shapely.ops import nearest_points
+
+    middle = geometry.interpolate(0.5, normalized=True) if geometry.geom_type == "LineString" else geometry.centroid
+    if not geometry.buffer(1e-9).contains(middle):
+        middle = nearest_points(geometry, middle)[0]
+    return float(middle.x), float(middle.y)
+
+
+def resolve(scenario: Scenario) -> Scenario:
+    """The scenario with every agent and group that names an exit given the exit's point as its goal
+    (at its own height); ScenarioError for an unknown exit, a goal besides one, or neither."""
+    from ..sim.obstacles import ObstacleSet
+
+    points: dict[str, tuple[float, float]] = {}
+    for k, exit_ in enumerate(scenario.exits):
+        if exit_.name in points:
+            raise ScenarioError(f"expected a unique name, '{exit_.name}' is also an earlier exit", field=f"exits[{k}].name")
+        points[exit_.name] = point(shape(exit_, f"exits[{k}]"))
+    obstacles = ObstacleSet(scenario.obstacles, scenario.field.obstacle_repulsion)
+    agents = tuple(_aimed(a, f"agents[{k}]", a.start[1], a.radius, points, obstacles) for k, a in enumerate(scenario.agents))
+    groups = tuple(_aimed(g, f"groups[{k}]", g.y, g.radius.high, points, obstacles) for k, g in enumerate(scenario.groups))
+    return dataclasses.replace(scenario, agents=agents, groups=groups)
+
+
+def _aimed(who, where: str, y: float, radius: float, points: dict, obstacles):
+    """`who` (an agent or a group) with the goal of its exit, checked."""
+    if who.exit is None:
+        if who.goal is None:
+            raise ScenarioError("expected a goal or an exit", field=f"{where}.goal")
+        return who
+    if who.exit not in points:
+        hint = difflib.get_close_matches(who.exit, list(points), n=1)
+        known = f" (did you mean '{hint[0]}'?)" if hint else f"; exits: {', '.join(points)}" if points else "; the scenario has no [[exits]]"
+        raise ScenarioError(f"no exit named '{who.exit}'{known}", field=f"{where}.exit")
+    for key in ("goal", "goal_radius"):
+        if getattr(who, key) is not None:
+            raise ScenarioError(f"expected either a {key} or an exit (one leaves by an exit, it has no goal region), got both", field=f"{where}.{key}")
+    x, z = points[who.exit]
+    goal = (x, y, z)
+    if len(obstacles):
+        _, which, d, _ = obstacles.within(np.array([goal]), obstacles.start, radius, ~obstacles.dynamic)
+        if (d < radius).any():
+            m = int(which[np.argmin(d)])
+            raise ScenarioError(f"exit '{who.exit}' lies inside obstacle '{obstacles.names[m]}': its point ({x:g}, {z:g}) is {float(d.min()):.3g} m "
+                                f"from its surface, less than the radius {radius:g} m", field=f"{where}.exit")
+    return dataclasses.replace(who, goal=goal)
