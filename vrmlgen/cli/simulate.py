@@ -43,4 +43,11 @@ def metrics_table(result) -> str:
         rows.append((m.name, "yes" if m.reached else "no", "-" if m.arrival_time is None else f"{m.arrival_time:.2f}",
                      f"{m.V_norm:.3f}", f"{m.path_length:.3f}", f"{min(gaps):.3f}" if gaps else "-", m.status))
     widths = [max(len(row[c]) for row in rows) for c in range(len(rows[0]))]
-    return "\n".join("  ".join(cell.ljust(w) if c == 0 else cell.rjust(w) for c, (cell, w) in enumerate(zip(row, widths))) for row in rows)
+    table = ["  ".join(cell.ljust(w) if c == 0 else cell.rjust(w) for c, (cell, w) in enumerate(zip(row, widths))) for row in rows]
+    return "\n".join(table + exits_lines(result))
+
+
+def exits_lines(result) -> list[str]:
+    """A line per exit: how many left by it, the first and the last when."""
+    return [f"left by {name}: {len(times)} of {len(result.agent_names)}, the first at {times[0]:.2f} s, the last at {times[-1]:.2f} s"
+            for name, times in result.departures().items()]

@@ -1,5 +1,6 @@
 """The figures: paths on the ground plane (the paper's Fig. 10), coordinates against time (Fig. 11),
-distance to the nearest obstacle against time, and overlays of several runs per agent (Figs. 12, 13).
+distance to the nearest obstacle against time, overlays of several runs per agent (Figs. 12, 13),
+and for runs people left by exits the evacuation curve (people out against time).
 
 Figures are `matplotlib.figure.Figure` objects (no pyplot state, no display needed); `to_files`
 renders them to PNG and SVG bytes, the same bytes for the same runs.
@@ -24,13 +25,14 @@ from .runs import Run, obstacle_distances
 FORMATS = ("png", "svg")
 MAX_PANELS = 16  # overlays draw at most this many agents, one panel each
 ZOOM_FROM = 0.05  # m: overlays zoom in where one agent's paths lie at least this far apart
-KINDS = ("paths", "coordinates", "clearance")
+KINDS = ("paths", "coordinates", "clearance", "evacuation")
 _RC = {"svg.hashsalt": "vrmlgen", "svg.fonttype": "none", "font.size": 10, "axes.titlesize": 11, "axes.labelsize": 10, "legend.fontsize": 8}
 
 
 def figures(runs: list[Run], formats=FORMATS) -> dict[str, bytes]:
-    """`{file name: bytes}`: every run's paths, coordinates and (with obstacles) clearance; several
-    runs of the same agents also get `overlay-paths` and `overlay-clearance`."""
+    """`{file name: bytes}`: every run's paths, coordinates, (with obstacles) clearance and (when
+    people left by exits) evacuation curve; several runs of the same agents also get
+    `overlay-paths` and `overlay-clearance`."""
     endings = [f"-{kind}.{fmt}" for kind in KINDS for fmt in formats]
     stems = unique_stems(["overlay", *(r.label for r in runs)], endings)[1:]
     made = {}
@@ -39,6 +41,8 @@ def figures(runs: list[Run], formats=FORMATS) -> dict[str, bytes]:
         made[f"{stem}-coordinates"] = coordinates_figure(run)
         if run.scenario.obstacles:
             made[f"{stem}-clearance"] = clearance_figure(run)
+        if run.result.departures():
+            made[f"{stem}-evacuation"] = evacuation_figure(run)
     if len(runs) > 1 and len({r.result.agent_names for r in runs}) == 1:
         made["overlay-paths"] = overlay_figure(runs)
         if runs[0].scenario.obstacles:
@@ -64,6 +68,7 @@ def paths_figure(run: Run) -> Figure:
         ax = figure.add_subplot()
         _ground(ax, run)
         _obstacles(ax, run)
+        _exits(ax, run)
         for a, agent in enumerate(run.scenario.agents):
             _path(ax, run.result.positions[:, a], agent.color, agent.name, agent.goal)
         _finish_ground(ax, f"{run.label}: paths on the ground plane")
@@ -102,6 +107,28 @@ def clearance_figure(run: Run) -> Figure:
         ax.set_title(f"{run.label}: distance to the nearest obstacle")
         _clearance_axes(ax)
         ax.legend(loc="best")
+    return figure
+
+
+def evacuation_figure(run: Run) -> Figure:
+    """People out against time: a step up at each departure, by every exit together and (with more
+    than one) by each."""
+    gone = run.result.departures()
+    curves = ([("all exits", sorted(t for times in gone.values() for t in times))] if len(gone) > 1 else []) + list(gone.items())
+    end = float(run.result.times[-1])
+    with rc_context(_RC):
+        figure = Figure(figsize=(9, 5), layout="constrained")
+        ax = figure.add_subplot()
+        for label, times in curves:
+            ax.step([0.0, *times, end], [0, *range(1, len(times) + 1), len(times)], where="post", lw=1.6, label=f"{label}: {len(times)} out, the last at {times[-1]:g} s")
+        ax.set_xlim(0, end)
+        ax.set_ylim(0, len(run.result.agent_names) * 1.05)
+        ax.axhline(len(run.result.agent_names), color="0.35", ls=":", lw=1, label=f"everyone: {len(run.result.agent_names)}")
+        ax.set_title(f"{run.label}: people out against time")
+        ax.set_xlabel("time t (s)")
+        ax.set_ylabel("people out")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="lower right")
     return figure
 
 
@@ -234,6 +261,17 @@ def _obstacles(ax, run: Run) -> None:
             ax.plot(track[:, 0], track[:, 2], ":", color=edge, lw=1.2)
             ax.add_patch(_footprint(shape, track[-1, 0], track[-1, 2], facecolor="none", edgecolor=edge, ls="--"))
         ax.annotate(shape.name, (x, z), ha="center", va="center", fontsize=7, color="0.1")
+
+
+def _exits(ax, run: Run) -> None:
+    """Every exit's line or outline, dashed green, with its name."""
+    from ..scenario.exits import point, shape
+
+    for k, exit_ in enumerate(run.scenario.exits):
+        geometry = shape(exit_, f"exits[{k}]")
+        x, z = (geometry.exterior if geometry.geom_type == "Polygon" else geometry).xy
+        ax.plot(x, z, "--", color="#009e73", lw=2)
+        ax.annotate(exit_.name, point(geometry), ha="left", va="bottom", fontsize=7, color="#00573f")
 
 
 def _footprint(shape, x: float, z: float, **style):

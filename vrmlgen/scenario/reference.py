@@ -10,12 +10,12 @@ import types
 import typing
 from pathlib import Path
 
-from .model import OBSTACLE_KINDS, Agent, Area, Color, Field, Group, Motion, Obstacle, Placement, Response, Spread, World
+from .model import OBSTACLE_KINDS, Agent, Area, Color, Exit, Field, Group, Motion, Obstacle, Placement, Response, Spread, World
 from .schema import schema_fields
 
 BEGIN, END = "<!-- fields:begin -->", "<!-- fields:end -->"
 
-SECTIONS = [("[world]", World), ("[world.environment_placement]", Placement), ("[field]", Field), ("[response]", Response), ("[[agents]]", Agent), ("[[groups]]", Group), ("area (of a group)", Area),
+SECTIONS = [("[world]", World), ("[world.environment_placement]", Placement), ("[field]", Field), ("[response]", Response), ("[[agents]]", Agent), ("[[groups]]", Group), ("area (of a group or an exit)", Area), ("[[exits]]", Exit),
             ("[[obstacles]] (every type)", Obstacle)] + [
     (f'[[obstacles]] type = "{kind}"', cls) for kind, cls in OBSTACLE_KINDS.items()] + [("motion (of an obstacle)", Motion)]
 
@@ -66,6 +66,8 @@ def _type(hint) -> str:
     if origin is tuple:
         if len(args) == 2 and args[1] is Ellipsis:
             return f"list of {_type(args[0])}"
+        if all(typing.get_origin(a) is tuple for a in args):
+            return f"{len(args)} points"
         return "vector" if args == (float, float, float) else f"{len(args)} numbers"
     if isinstance(hint, type) and issubclass(hint, Obstacle):
         return "obstacle"
