@@ -146,10 +146,11 @@ def test_an_exit_that_cannot_be_used_is_refused_in_one_line_and_nothing_is_writt
 def test_the_evacuation_curve_counts_people_out_against_time():
     from vrmlgen.plots import Run, evacuation_figure, figures
 
-    scenario = from_dict({"world": {"duration": 8.0}, "exits": [DOOR], "agents": [walker(exit="Door"), walker("B", start_time=2.0, exit="Door")]})
+    scenario = from_dict({"world": {"duration": 8.0}, "exits": [DOOR], "agents": [walker(exit="Door"), walker("B", start=[-2, 0, 0], exit="Door")]})
     run = Run("two", scenario, simulate(scenario))
     line = evacuation_figure(run).axes[0].lines[0]
-    # A leaves at step 96 (x = 4.80); B, setting off 2 s later 2 m behind (out of its reach), at step 136
+    # A leaves at step 96 (x = 4.80); B, 2 m behind it all along (out of each other's reach), at step 136
     assert list(line.get_xdata()) == [0.0, 4.8, 6.8, 8.0] and list(line.get_ydata()) == [0, 1, 2, 2]
     assert "two-evacuation.png" in figures([run], ("png",))
-    assert "straight-evacuation.png" not in figures([Run("straight", scenario, simulate(from_dict({"agents": [walker(goal=[3, 0, 0])]})))], ("png",))
+    nobody_leaves = from_dict({"world": {"duration": 2.0}, "agents": [walker(goal=[3, 0, 0])]})
+    assert "stay-evacuation.png" not in figures([Run("stay", nobody_leaves, simulate(nobody_leaves))], ("png",))
