@@ -89,7 +89,8 @@ HAND_METRICS = """{
         "agents": null
       },
       "status": "arrived",
-      "final_distance": 0.0
+      "final_distance": 0.0,
+      "exit": null
     },
     {
       "name": "B\\u00e9",
@@ -128,7 +129,8 @@ HAND_METRICS = """{
         "agents": 1.2
       },
       "status": "en route",
-      "final_distance": 3.5
+      "final_distance": 3.5,
+      "exit": null
     }
   ]
 }

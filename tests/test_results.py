@@ -12,7 +12,7 @@ from vrmlgen import SimResult
 
 from .support import EXAMPLES, run_cli
 
-KEYS = ["name", "radius", "start", "goal", "final", "V", "V_norm", "unit", "path_length", "arrival_time", "reached", "min_clearance", "status", "final_distance"]
+KEYS = ["name", "radius", "start", "goal", "final", "V", "V_norm", "unit", "path_length", "arrival_time", "reached", "min_clearance", "status", "final_distance", "exit"]
 
 
 @pytest.fixture(scope="module")
