@@ -95,7 +95,9 @@ def test_nobody_meets_a_person_after_it_left():
     assert not [e for e in runs["left"].events if "A" in (e.agent, e.other) and e.time > 4.8]
 
 
-def test_a_room_of_twenty_with_one_exit_empties_with_no_overlap_and_nobody_in_a_wall():
+def test_a_room_of_twenty_with_one_exit_empties_with_no_overlap_and_nobody_in_a_wall(tmp_path):
+    import vrmlgen
+
     scenario = from_dict(room(20, 40.0))
     result = simulate(scenario)
     assert [m.status for m in result.metrics] == ["left"] * 20
@@ -107,6 +109,17 @@ def test_a_room_of_twenty_with_one_exit_empties_with_no_overlap_and_nobody_in_a_
         p = result.positions[f, present[f]][:, [0, 2]]
         gap = np.linalg.norm(p[:, None] - p[None], axis=-1) + np.eye(len(p)) * 9
         assert (gap >= 2 * 0.22 - 1e-9).all(), f
+    # each person's CSV rows end at its exit time, and the exported world hides it from the next frame on
+    last = {}
+    for row in csv.DictReader(io.StringIO(result.to_csv())):
+        last[row["name"]] = float(row["t"])
+    assert last == {m.name: m.arrival_time for m in result.metrics}
+    tree = etree.parse(str(vrmlgen.export(vrmlgen.build_world(scenario, result), tmp_path / "room.x3d")), etree.XMLParser(no_network=True, huge_tree=True))
+    for m in result.metrics:
+        node = tree.xpath(f"//PositionInterpolator[@DEF='{m.name.replace('-', '_')}_VIS']")[0]
+        key, value = (np.array(node.get(k).replace(",", " ").split(), float) for k in ("key", "keyValue"))
+        scale = np.interp(result.times / 40.0, key, value.reshape(-1, 3)[:, 0])
+        assert np.array_equal(scale, np.where(result.times <= m.arrival_time, 1.0, HIDDEN)), m.name
     walls = ObstacleSet(scenario.obstacles, 1.0)
     _, _, d, _ = walls.within(result.positions[present], walls.start, 0.22)
     assert (d >= 0.22 - 1e-9).all()  # no body inside a wall

@@ -6,7 +6,7 @@ The names load on first use, so that the command line can find an example withou
 from importlib import import_module
 
 _LAZY = {"load_scenario": ".load", "from_dict": ".load", "example": ".examples", "Scenario": ".model", "World": ".model",
-         "Field": ".model", "Response": ".model", "Agent": ".model", "Obstacle": ".model", "Motion": ".model"}
+         "Field": ".model", "Response": ".model", "Agent": ".model", "Exit": ".model", "Obstacle": ".model", "Motion": ".model"}
 _RENAMED = {"example": "find"}
 __all__ = list(_LAZY)
 
