@@ -53,7 +53,7 @@ def resolve(scenario: Scenario) -> Scenario:
         if exit_.name in points:
             raise ScenarioError(f"expected a unique name, '{exit_.name}' is also an earlier exit", field=f"exits[{k}].name")
         points[exit_.name] = point(shape(exit_, f"exits[{k}]"))
-    obstacles = ObstacleSet(scenario.obstacles, scenario.field.obstacle_repulsion)
+    obstacles = ObstacleSet(scenario.obstacles if points else (), scenario.field.obstacle_repulsion)  # only exits are checked against them
     agents = tuple(_aimed(a, f"agents[{k}]", a.start[1], a.radius, points, obstacles) for k, a in enumerate(scenario.agents))
     groups = tuple(_aimed(g, f"groups[{k}]", g.y, g.radius.high, points, obstacles) for k, g in enumerate(scenario.groups))
     return dataclasses.replace(scenario, agents=agents, groups=groups)
