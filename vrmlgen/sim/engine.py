@@ -37,6 +37,7 @@ RELAX_ITERATIONS = 16  # passes at most; a pass that pushes nothing ends the rel
 CONTACT_PASSES = 500  # Gauss-Seidel passes over the contact constraints at most (most sub-steps converge in a few)
 REFRESH = 0.25  # s: how often each agent's way is looked at again
 STANDING = 0.1  # m/s: slower than this over a step, an agent stands
+REST = 2.0  # s: standing this long in the crowd at a shared goal, an agent stops pressing on it
 GATHER = 0.5  # a gap below this share of the smaller radius: two people stand together
 NO_PAIRS = (np.empty(0, int), np.empty(0, int), np.empty(0), np.empty((0, 3)))  # (agent, obstacle, d, n) without obstacles
 SHORTEST = 1 / 8  # a step that still penetrates is halved down to this share of it, then undone
@@ -95,6 +96,8 @@ class Simulation:
         self._shared_goals = bool(self._shared.any())
         gap = self.goals - self.positions
         self.arrived = np.einsum("ij,ij->i", gap, gap) <= self.goal_radius**2  # in the goal region, or standing in the crowd gathered at a shared goal
+        self._at_rest = np.zeros(self.n, bool)  # (N,) arrived and standing in the crowd at a shared goal for REST: stands until something moves it
+        self._still = np.zeros(self.n)  # (N,) s: how long each agent has stood
         self.time_gap = fp.time_gap
         self._r_max, self._v_max = float(self.radius.max(initial=0.0)), float(self.max_speed.max(initial=0.0))
         self.search = search or neighbors.for_size(self.n)
@@ -166,7 +169,7 @@ class Simulation:
         previous = pos = self._in_play()  # free of any overlap with static obstacles and agents
         near = self._present(self.near_obstacles.pairs(pos, centers), 0) if len(self.obstacles) else NO_PAIRS  # (agent, obstacle, d, n) within the obstacle reach
         gap = self.goals - pos
-        settled = np.einsum("ij,ij->i", gap, gap) <= self.field.arrival_tolerance**2  # at the goal: stands
+        settled = (np.einsum("ij,ij->i", gap, gap) <= self.field.arrival_tolerance**2) | self._at_rest  # at the goal: stands
         active = (self.start_time <= self.t + 1e-12) & ~self.gone
         movable = active & ~settled
         if self._any_dynamic:
@@ -370,11 +373,12 @@ class Simulation:
             return
         moved = self.positions - before
         standing = np.einsum("ij,ij->i", moved, moved) <= (STANDING * self.dt) ** 2
+        self._still = np.where(standing, self._still + self.dt, 0.0)
         # of a shared goal, one on the goal point or beside it (the point within GATHER of its
         # radius from its body: a ring of people round it that nobody can enter) is at it too
         region |= self._shared & (left2 <= ((1 + GATHER) * self.radius + self.field.arrival_tolerance) ** 2)
         if not region.any():
-            self.arrived = region
+            self.arrived, self._at_rest = region, region
             return
         may = region | self.arrived | standing  # who may count as arrived through a neighbour
         i, j, _, dist2 = self.search.pairs(self._in_play(), self.reach)
@@ -386,6 +390,9 @@ class Simulation:
         graph = coo_matrix((np.ones(int(gathered.sum())), (i[gathered], j[gathered])), shape=(self.n, self.n))
         _, label = connected_components(graph, directed=False)
         self.arrived = np.isin(label, label[region]) & may
+        # the gathered crowd, once it has settled, stands still instead of pressing on its goal
+        # (which costs contacts and moves no one)
+        self._at_rest = self.arrived & self._shared & (self._still >= REST)
 
     def _keep_valid(self, pos, new, centers, walls, i, j) -> np.ndarray:
         """Undo the step of every agent that would penetrate a static obstacle (of the pairs `walls`)
