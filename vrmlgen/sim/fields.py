@@ -131,8 +131,8 @@ def headway(way, velocity, delta, dist2, radius, i, j, time_gap, left, passed=No
     each waiting for the next forms; one in the way of an agent that goes first is pushed aside by
     the contacts. Nobody waits for one coming towards it (its `velocity` against the way): the two
     pass each other or the contacts sort them out. Where `passed` (per pair) is true for the
-    pair's first or second agent, it does not wait for the other: that one stands for good (it has
-    arrived at a goal of its own), and the agent walks round it."""
+    pair's first or second agent, it does not wait for the other: that one has arrived, and the
+    agent walks round it (or, bound for the same goal, joins the crowd there)."""
     reach2 = (radius[i] + radius[j]) ** 2
     i_first = (left[i] < left[j]) | ((left[i] == left[j]) & (i < j))
     i_waits, j_waits = ~i_first, i_first
