@@ -6,6 +6,7 @@ One regression test per defect found by mutating scenario files (issue 10)."""
 import csv
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -241,18 +242,29 @@ def _slow_export(tmp_path):
     return [sys.executable, "-m", "vrmlgen", "export", str(path), "--out", str(tmp_path / "out"), "--tolerance", "0", "--quiet"]
 
 
-@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT, signal.SIGKILL])
-def test_a_signal_leaves_no_temporary_file(tmp_path, sig):
+def _signalled_while_writing(tmp_path, sig):
+    """Run the slow export and send `sig` once its temporary files exist: (the process, its stderr),
+    or None when it finished before the signal could land (a loaded machine: try again)."""
+    out = tmp_path / "out"
     process = subprocess.Popen(_slow_export(tmp_path), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=default_interrupt)
     deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and process.poll() is None:  # wait until the files are being written
-        if (tmp_path / "out").exists():
-            break
-        time.sleep(0.01)
+    while time.monotonic() < deadline and process.poll() is None and not (out.exists() and any(out.glob(".*.tmp"))):
+        time.sleep(0.005)
     assert process.poll() is None, process.communicate()
-    time.sleep(0.05)
     process.send_signal(sig)
     _, err = process.communicate(timeout=60)
+    finished = out.exists() and sorted(p.name for p in out.iterdir()) == ["scenario.html", "scenario.wrl", "scenario.x3d"]
+    return None if finished and process.returncode in (0, -sig) else (process, err)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT, signal.SIGKILL])
+def test_a_signal_leaves_no_temporary_file(tmp_path, sig):
+    for _ in range(3):
+        if (signalled := _signalled_while_writing(tmp_path, sig)) is not None:
+            break
+        shutil.rmtree(tmp_path / "out")
+    assert signalled is not None, "the export finished before every signal"
+    process, err = signalled
     if sig == signal.SIGKILL:  # nothing can run at a kill: the next write of the same files removes what it left
         subprocess.run(_slow_export(tmp_path)[:-3] + ["--quiet"], check=True, capture_output=True, timeout=300)
     else:
