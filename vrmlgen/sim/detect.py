@@ -14,6 +14,8 @@ from enum import IntEnum
 
 import numpy as np
 
+from . import kernels
+
 _EPS = 1e-12
 
 
@@ -69,13 +71,16 @@ def sphere_distance(points, centers, radii):
 
 
 def box_distance(points, centers, half_sizes, yaws):
-    """SPD against boxes rotated by `yaw` about +Y: distance to the nearest point, face by face."""
-    cos, sin = np.cos(yaws), np.sin(yaws)
-    v = np.asarray(points, float) - np.asarray(centers, float)
-    local = np.stack([cos * v[..., 0] - sin * v[..., 2], v[..., 1], sin * v[..., 0] + cos * v[..., 2]], axis=-1)
-    d, n_local = _rounded_sdf(np.abs(local) - np.asarray(half_sizes, float), np.sign(local))
-    n = np.stack([cos * n_local[..., 0] + sin * n_local[..., 2], n_local[..., 1], -sin * n_local[..., 0] + cos * n_local[..., 2]], axis=-1)
-    return d, n
+    """SPD against boxes rotated by `yaw` about +Y: distance to the nearest point, face by face
+    (the six planes of eq. 3 in the box's frame: outside, the distance to the nearest point of its
+    faces; inside, to the nearest face). Compiled per pair (`kernels.box_distance`)."""
+    points, centers, half_sizes = (np.asarray(a, float) for a in (points, centers, half_sizes))
+    yaws = np.asarray(yaws, float)
+    shape = np.broadcast_shapes(points.shape[:-1], centers.shape[:-1], half_sizes.shape[:-1], yaws.shape)
+    flat = [np.ascontiguousarray(np.broadcast_to(a, (*shape, 3)).reshape(-1, 3)) for a in (points, centers, half_sizes)]
+    d, n = np.empty(len(flat[0])), np.empty((len(flat[0]), 3))
+    kernels.box_distance(*flat, np.ascontiguousarray(np.broadcast_to(yaws, shape).reshape(-1)), d, n)
+    return d.reshape(shape), n.reshape(*shape, 3)
 
 
 def cylinder_distance(points, centers, radii, half_heights):

@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import kernels
+
 BIAS = 0.2  # |lateral share of the normal| below which an obstacle counts as dead ahead
 HOLD = 0.75  # the largest share of the attraction's speed that repulsions may take back
 ALONGSIDE = 0.1  # an object the way passes by steers by the share of its repulsion the way turns towards it, beyond this cos (6 degrees)
@@ -88,20 +90,14 @@ def obstacle_field(agent, d, normal, reach, k, direction, tangential, side, radi
 
 def pair_field(delta, dist, radius, reach, k, direction, i, j, tangential):
     """Summed repulsion (N, 3) between agents over the pairs (i, j) with offsets `delta = p_j - p_i`:
-    each agent feels the other's body. Works per component on flat arrays (the hot loop of crowds)."""
-    inv = 1.0 / np.maximum(dist, 1e-12)
-    ux, uy, uz = delta[:, 0] * inv, delta[:, 1] * inv, delta[:, 2] * inv  # unit vector from i towards j
-    w_i = repulsion_magnitude(dist - radius[j], reach[i], k[j])
-    w_j = repulsion_magnitude(dist - radius[i], reach[j], k[i])
-    d_i, d_j = direction[i], direction[j]
-    side_i = tangential * w_i * np.maximum(ux * d_i[:, 0] + uy * d_i[:, 1] + uz * d_i[:, 2], 0.0)
-    side_j = tangential * w_j * np.maximum(-(ux * d_j[:, 0] + uy * d_j[:, 1] + uz * d_j[:, 2]), 0.0)
-    n = len(direction)
-    # on i: -w_i·u - side_i·right(u); on j: +w_j·u + side_j·right(u); right(u) = (u_z, 0, -u_x)
-    fx = np.bincount(j, w_j * ux + side_j * uz, n) - np.bincount(i, w_i * ux + side_i * uz, n)
-    fy = np.bincount(j, w_j * uy, n) - np.bincount(i, w_i * uy, n)
-    fz = np.bincount(j, w_j * uz - side_j * ux, n) - np.bincount(i, w_i * uz - side_i * ux, n)
-    return np.stack([fx, fy, fz], axis=-1)
+    each agent feels the other's body (eq. 6 with d the gap to its surface), and sidesteps to its
+    right by the share `tangential` (one number, or one per pair) where the other lies ahead. The
+    hot loop of crowds: compiled (`kernels.pair_field`)."""
+    force = np.zeros_like(direction, dtype=float)
+    tangential = np.broadcast_to(np.asarray(tangential, float), len(i))
+    kernels.pair_field(np.ascontiguousarray(delta, float), np.asarray(dist, float), radius, reach, np.asarray(k, float), direction,
+                       np.asarray(i, np.int64), np.asarray(j, np.int64), np.ascontiguousarray(tangential), force)
+    return force
 
 
 def keep_progress(push, attraction, share=HOLD):
@@ -133,15 +129,9 @@ def headway(way, velocity, delta, dist2, radius, i, j, time_gap, left, passed=No
     pass each other or the contacts sort them out. Where `passed` (per pair) is true for the
     pair's first or second agent, it does not wait for the other: that one has arrived, and the
     agent walks round it (or, bound for the same goal, joins the crowd there)."""
-    reach2 = (radius[i] + radius[j]) ** 2
-    i_first = (left[i] < left[j]) | ((left[i] == left[j]) & (i < j))
-    i_waits, j_waits = ~i_first, i_first
-    if passed is not None:
-        i_waits, j_waits = i_waits & ~passed[0], j_waits & ~passed[1]
     cap = np.full(len(way), np.inf)
-    for a, b, along, waits in ((i, j, np.einsum("ij,ij->i", delta, way[i]), i_waits), (j, i, -np.einsum("ij,ij->i", delta, way[j]), j_waits)):
-        coming = np.einsum("ij,ij->i", velocity[b], way[a]) < 0
-        k = np.flatnonzero(waits & ~coming & (along > 0) & (dist2 - along**2 < IN_WAY**2 * reach2))  # the other stands in a's way
-        gap = along[k] - np.sqrt(np.maximum(reach2[k] - (dist2[k] - along[k] ** 2), 0.0))
-        np.minimum.at(cap, a[k], np.maximum(gap, 0.0) / time_gap)
+    no = np.zeros(len(i), bool)
+    passed_i, passed_j = (no, no) if passed is None else (np.asarray(passed[0], bool), np.asarray(passed[1], bool))
+    kernels.headway(way, velocity, np.ascontiguousarray(delta, float), dist2, radius, np.asarray(i, np.int64), np.asarray(j, np.int64),
+                    float(time_gap), left, passed_i, passed_j, IN_WAY, cap)
     return cap

@@ -51,3 +51,77 @@ def _cap(velocity, i, limit):
         velocity[i, 0] *= scale
         velocity[i, 1] *= scale
         velocity[i, 2] *= scale
+
+
+@njit(cache=True)
+def headway(way, velocity, delta, dist2, radius, i, j, time_gap, left, passed_i, passed_j, in_way, cap):
+    """`fields.headway` over the pairs, into `cap` (N,), in one pass: for each pair, each agent that
+    waits for the other (the one with more `left` to go, ties to the higher index; not one whose
+    `passed_*` flag is set) and has it in its way ahead, not coming towards it, is held to
+    `gap / time_gap`."""
+    for k in range(len(i)):
+        p, q = i[k], j[k]
+        reach2 = (radius[p] + radius[q]) ** 2
+        p_first = left[p] < left[q] or (left[p] == left[q] and p < q)
+        for me, other, sign, waits in ((p, q, 1.0, not p_first and not passed_i[k]), (q, p, -1.0, p_first and not passed_j[k])):
+            if not waits:
+                continue
+            along = sign * (delta[k, 0] * way[me, 0] + delta[k, 1] * way[me, 1] + delta[k, 2] * way[me, 2])
+            if along <= 0.0:
+                continue
+            off2 = dist2[k] - along * along
+            if off2 >= in_way * in_way * reach2:
+                continue
+            if velocity[other, 0] * way[me, 0] + velocity[other, 1] * way[me, 1] + velocity[other, 2] * way[me, 2] < 0.0:
+                continue  # coming towards it
+            gap = along - np.sqrt(max(reach2 - off2, 0.0))
+            cap[me] = min(cap[me], max(gap, 0.0) / time_gap)
+
+
+@njit(cache=True)
+def pair_field(delta, dist, radius, reach, k, direction, i, j, tangential, force):
+    """`fields.pair_field` over the pairs, added into `force` (N, 3)."""
+    for p in range(len(i)):
+        a, b = i[p], j[p]
+        inv = 1.0 / max(dist[p], 1e-12)
+        ux, uy, uz = delta[p, 0] * inv, delta[p, 1] * inv, delta[p, 2] * inv  # from a towards b
+        w_a = k[b] * max(reach[a] - (dist[p] - radius[b]), 0.0) / reach[a]
+        w_b = k[a] * max(reach[b] - (dist[p] - radius[a]), 0.0) / reach[b]
+        side_a = tangential[p] * w_a * max(ux * direction[a, 0] + uy * direction[a, 1] + uz * direction[a, 2], 0.0)
+        side_b = tangential[p] * w_b * max(-(ux * direction[b, 0] + uy * direction[b, 1] + uz * direction[b, 2]), 0.0)
+        # on a: -w_a·u - side_a·right(u); on b: +w_b·u + side_b·right(u); right(u) = (u_z, 0, -u_x)
+        force[a, 0] -= w_a * ux + side_a * uz
+        force[a, 1] -= w_a * uy
+        force[a, 2] -= w_a * uz - side_a * ux
+        force[b, 0] += w_b * ux + side_b * uz
+        force[b, 1] += w_b * uy
+        force[b, 2] += w_b * uz - side_b * ux
+
+
+@njit(cache=True)
+def box_distance(points, centers, half, yaw, d, n):
+    """`detect.box_distance` for P (point, box) pairs, into `d` (P,) and `n` (P, 3)."""
+    for p in range(len(points)):
+        cos, sin = np.cos(yaw[p]), np.sin(yaw[p])
+        vx, vy, vz = points[p, 0] - centers[p, 0], points[p, 1] - centers[p, 1], points[p, 2] - centers[p, 2]
+        local = (cos * vx - sin * vz, vy, sin * vx + cos * vz)
+        out2, deepest, face = 0.0, -np.inf, 0
+        q = np.empty(3)
+        for axis in range(3):
+            q[axis] = abs(local[axis]) - half[p, axis]
+            if q[axis] > 0.0:
+                out2 += q[axis] * q[axis]
+            if q[axis] > deepest:
+                deepest, face = q[axis], axis
+        out_len = np.sqrt(out2)
+        d[p] = out_len + min(deepest, 0.0)
+        m = np.zeros(3)
+        for axis in range(3):
+            sign = 1.0 if local[axis] >= 0.0 else -1.0
+            if out_len > 1e-12:
+                m[axis] = max(q[axis], 0.0) * sign / out_len
+            elif axis == face:
+                m[axis] = sign
+        n[p, 0] = cos * m[0] + sin * m[2]
+        n[p, 1] = m[1]
+        n[p, 2] = -sin * m[0] + cos * m[2]

@@ -53,6 +53,7 @@ class Navigation:
         self._room = np.zeros(len(starts))  # (N,) how far it may stray from that way before it is measured again
         self._beyond = np.zeros(len(starts))  # (N,) and how far it may walk along it
         self._blocked_for = np.zeros(len(starts))  # (N,) how far it may move before a blocked whole way can be clear
+        self._blocked_at = np.full(len(starts), np.nan)  # (N,) how far along its way the agent's way was last found blocked (m)
         self._calls = 0
         self.route(self.blocked(walkers, starts), starts)
 
@@ -86,7 +87,7 @@ class Navigation:
         """Those of `agents` whose straight way from `positions` to the goal meets a static obstacle."""
         agents = np.asarray(agents, int)
         radius = self.radius[agents]
-        nearest, _ = _clearances(self.static_surface, positions[agents], self.goals[agents], radius, 3 * float(radius.max(initial=0.0)))
+        nearest, _, _ = _clearances(self.static_surface, positions[agents], self.goals[agents], radius, 3 * float(radius.max(initial=0.0)))
         return agents[nearest < radius]
 
     def _way(self, agents, positions, ahead=None):
@@ -106,13 +107,17 @@ class Navigation:
         still = np.linalg.norm(p - start, axis=1) < self._blocked_for[agents]
         blocked[still] = True
         due = ~((stray < self._room[agents]) & (along * np.linalg.norm(way, axis=1) <= self._beyond[agents])) & ~still
+        due = np.flatnonzero(due)
+        limit = float(np.maximum(self.sensor + 1.25 * self.radius, 3 * self.radius).max())
+        probed = self._probe(agents[due], positions, ahead, limit)  # found blocked where it was before: nothing more to measure
+        blocked[due[probed[0]]], here[due[probed[0]]] = True, probed[1]
+        due = np.delete(due, probed[0])
         a = agents[due]
         if len(a):
             starts, ends, radius = positions[a], self.goals[a], self.radius[a]
-            limit = float(np.maximum(self.sensor + 1.25 * self.radius, 3 * self.radius).max())
             beyond = np.full(len(a), np.inf)
             if ahead is None:
-                nearest, here[due] = _clearances(self.static_surface, starts, ends, radius, limit)
+                nearest, here[due], where = _clearances(self.static_surface, starts, ends, radius, limit)
                 measured = nearest
             else:  # the way ahead decides; the sensor range past it gives the room to walk on
                 beyond = self.sensor[a]
@@ -120,13 +125,41 @@ class Navigation:
                 length = np.maximum(np.linalg.norm(way, axis=1), 1e-12)
                 middle = starts + way * np.minimum(1.0, ahead[a] / length)[:, None]
                 end = starts + way * np.minimum(1.0, (ahead[a] + beyond) / length)[:, None]
-                both, at = _clearances(self.static_surface, np.vstack([starts, middle]), np.vstack([middle, end]), np.tile(radius, 2), limit)
-                nearest, measured, here[due] = both[: len(a)], np.minimum(both[: len(a)], both[len(a) :]), at[: len(a)]
+                both, at, where = _clearances(self.static_surface, np.vstack([starts, middle]), np.vstack([middle, end]), np.tile(radius, 2), limit)
+                nearest, measured, here[due], where = both[: len(a)], np.minimum(both[: len(a)], both[len(a) :]), at[: len(a)], where[: len(a)]
             blocked[due] = nearest < radius
-            # no point of what was measured is nearer than `measured - r/4`: straying less than this keeps the way clear
-            self._checked_at[a], self._room[a], self._beyond[a] = starts, np.minimum(measured, limit) - 1.25 * radius, beyond
-            self._blocked_for[a] = np.maximum(radius - nearest, 0.0) if ahead is None else 0.0
+            self._blocked_at[a] = np.where(blocked[due], where, np.nan)
+            self._measured(a, starts, measured, nearest, beyond, ahead is None, limit)
         return blocked, here
+
+    def _measured(self, a, starts, measured, nearest, beyond, whole, limit) -> None:
+        """Remember for agents `a` where their ways were measured and what that lets them do unmeasured."""
+        radius = self.radius[a]
+        # no point of what was measured is nearer than `measured - r/4`: straying less than this keeps the way clear
+        self._checked_at[a], self._room[a], self._beyond[a] = starts, np.minimum(measured, limit) - 1.25 * radius, beyond
+        self._blocked_for[a] = np.maximum(radius - nearest, 0.0) if whole else 0.0
+
+    def _probe(self, agents, positions, ahead, limit):
+        """Of `agents`, those whose way was last found blocked and still is where it was (as far
+        along the way, within the way ahead that decides), measured at that one point instead of
+        all along the way: (their indices into `agents`, the clearance where each stands)."""
+        at = self._blocked_at[agents]
+        if ahead is not None:
+            at = np.where(at <= ahead[agents], at, np.nan)
+        k = np.flatnonzero(np.isfinite(at))
+        if not len(k):
+            return k, np.empty(0)
+        a = agents[k]
+        p = positions[a]
+        way = self.goals[a] - p
+        length = np.maximum(np.linalg.norm(way, axis=1), 1e-12)
+        point = p + way * np.minimum(1.0, at[k] / length)[:, None]
+        d = _measured(self.static_surface, np.vstack([point, p]), limit)
+        nearest, here = d[: len(a)], d[len(a) :]
+        still = nearest < self.radius[a]
+        a = a[still]
+        self._measured(a, p[still], nearest[still], nearest[still], np.where(ahead is None, np.inf, self.sensor[a]), ahead is None, limit)
+        return k[still], here[still]
 
     def route(self, agents, positions, local=False) -> None:
         """Give each of `agents` the field of its (goal, radius, height, sensor) over the whole grid;
@@ -184,12 +217,14 @@ def unreachable_agents(scenario) -> list[str]:
 
 def _clearances(static_surface, starts, goals, radius, limit):
     """The smallest clearance along each straight way from start to goal, as far as it decides
-    whether the way keeps the body's radius from every static obstacle, and the clearance at the
-    start; +inf beyond `limit` (which must exceed 3r for stretches to be skipped). The way is
-    sampled at most r/2 apart (no point of the way is more than r/4 nearer than the value given),
-    every `COARSE`-th sample first: a stretch between two of those that no obstacle can come within
-    r of (the samples' clearance less half the stretch) is not sampled further."""
+    whether the way keeps the body's radius from every static obstacle, the clearance at the
+    start, and how far along the way (m) the nearest sample lies; +inf beyond `limit` (which must
+    exceed 3r for stretches to be skipped). The way is sampled at most r/2 apart (no point of the
+    way is more than r/4 nearer than the value given), every `COARSE`-th sample first: a stretch
+    between two of those that no obstacle can come within r of (the samples' clearance less half
+    the stretch) is not sampled further."""
     nearest, here = np.full(len(starts), np.inf), np.full(len(starts), np.inf)
+    sampled, where = np.full(len(starts), np.inf), np.full(len(starts), np.nan)  # the nearest sample's clearance and distance along
     length = np.linalg.norm(goals - starts, axis=1)
     intervals = np.maximum(np.ceil(length / (radius / 2)).astype(int), 1)  # fine samples 0..intervals along each way
     stretches = -(-intervals // COARSE)
@@ -202,6 +237,7 @@ def _clearances(static_surface, starts, goals, radius, limit):
         k = np.arange(len(owner)) - np.repeat(first, stretches[ways] + 1)
         index = np.minimum(k * COARSE, intervals[owner])
         d = _measured(static_surface, _along(starts, goals, owner, index / intervals[owner]), limit)
+        _nearest_sample(sampled, where, owner, d, index / intervals[owner] * length[owner])
         np.minimum.at(nearest, owner, d)
         here[ways] = d[first]
         s = np.flatnonzero(owner[1:] == owner[:-1])  # the stretches between neighbouring coarse samples
@@ -214,8 +250,22 @@ def _clearances(static_surface, starts, goals, radius, limit):
         inner = index[doubt + 1] - index[doubt] - 1  # fine samples inside each doubtful stretch
         fine_owner = np.repeat(owner[doubt], inner)
         fine_index = np.repeat(index[doubt], inner) + 1 + np.arange(inner.sum()) - np.repeat(np.cumsum(inner) - inner, inner)
-        np.minimum.at(nearest, fine_owner, _measured(static_surface, _along(starts, goals, fine_owner, fine_index / intervals[fine_owner]), limit))
-    return nearest, here
+        d = _measured(static_surface, _along(starts, goals, fine_owner, fine_index / intervals[fine_owner]), limit)
+        _nearest_sample(sampled, where, fine_owner, d, fine_index / intervals[fine_owner] * length[fine_owner])
+        np.minimum.at(nearest, fine_owner, d)
+    return nearest, here, where
+
+
+def _nearest_sample(sampled, where, owner, d, along) -> None:
+    """Keep in `sampled` and `where` (per way) the smallest of the clearances `d` of samples of the
+    ways `owner`, and how far along its way it lies."""
+    if not len(owner):
+        return
+    order = np.lexsort((d, owner))
+    first = order[np.flatnonzero(np.diff(owner[order], prepend=-1))]  # each way's nearest sample
+    ways = owner[first]
+    better = d[first] < sampled[ways]
+    sampled[ways[better]], where[ways[better]] = d[first][better], along[first][better]
 
 
 def _along(starts, goals, ways, w) -> np.ndarray:
