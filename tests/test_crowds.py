@@ -8,7 +8,10 @@ rooms and corridors, so that what the benchmark tuned is checked on scenes it ne
 from __future__ import annotations
 
 import csv
+import functools
 import math
+import tempfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -81,12 +84,13 @@ def smallest_gap(xyz, radius):
     return float(d.min())
 
 
-def door_scene(width, seed, agent_repulsion=None):
+def door_scene(width, seed, repulsion=None):
     """100 people in a 7 m x 9 m room (x -7..0, z -4.5..4.5) leave by a door `width` wide in its
-    east wall into a hall (x 0.2..16, z -8..8); their goal lies 14 m past the door."""
+    east wall into a hall (x 0.2..16, z -8..8); their goal lies 14 m past the door; `repulsion`
+    is (agent_repulsion, obstacle_repulsion) or the defaults."""
     room, door, hall = (-7.0, 0.0, -4.5, 4.5), (0.0, 0.2, -width / 2, width / 2), (0.2, 16.0, -8.0, 8.0)
     starts = scatter(np.random.default_rng(seed), 100, (-6.7, -0.4), (-4.2, 4.2), 0.45)
-    field = {} if agent_repulsion is None else {"agent_repulsion": agent_repulsion}
+    field = {} if repulsion is None else {"agent_repulsion": repulsion[0], "obstacle_repulsion": repulsion[1]}
     return {"world": {"duration": 100.0, "time_step": 0.05}, "field": field,
             "agents": people(starts, (14.0, 0.0, 0.0)), "obstacles": walls_round(room, door, hall)}
 
@@ -98,9 +102,20 @@ def door_flow(times, xyz, width, line=0.1):
     return t, (hi - lo) / (t[hi] - t[lo]) / width
 
 
-@pytest.mark.parametrize("width, seed, k", [(1.0, 11, None), (2.0, 12, None), (1.0, 13, 5.0)])
-def test_a_hundred_people_leave_by_a_door_at_the_experiments_flow(tmp_path, width, seed, k):
-    times, _, xyz = simulated_csv(tmp_path, door_scene(width, seed, k))
+@functools.cache
+def door_run(width, seed, repulsion=None):
+    """The door scene simulated by `vrmlgen simulate`, read from its CSV (each run once per test process)."""
+    with tempfile.TemporaryDirectory() as folder:
+        times, _, xyz = simulated_csv(Path(folder), door_scene(width, seed, repulsion))
+    return times, xyz
+
+
+DOORS = [(1.0, 11, None), (2.0, 12, None), (1.0, 13, (5.0, 10.0)), (1.2, 14, (10.0, 1.0))]  # width, seed, (agent, obstacle) repulsion
+
+
+@pytest.mark.parametrize("width, seed, repulsion", DOORS)
+def test_a_hundred_people_leave_by_a_door_at_the_experiments_flow(width, seed, repulsion):
+    times, xyz = door_run(width, seed, repulsion)
     crossed, flow = door_flow(times, xyz, width)
     assert len(crossed) == 100  # everyone out
     assert EXPERIMENTS[0] <= flow <= EXPERIMENTS[1]
@@ -116,12 +131,8 @@ def test_a_hundred_people_leave_by_a_door_at_the_experiments_flow(tmp_path, widt
 
 
 def test_a_wider_door_lets_more_people_through():
-    flows = {}
-    for width in (1.0, 2.0):
-        result = simulate(from_dict(door_scene(width, 21)))
-        _, flows[width] = door_flow(result.times, result.positions, width)
+    flows = {width: door_flow(*door_run(width, seed), width)[1] for width, seed, _ in DOORS[:2]}
     assert flows[2.0] * 2.0 >= flows[1.0] * 1.0  # persons per second
-    assert all(EXPERIMENTS[0] <= f <= EXPERIMENTS[1] for f in flows.values())
 
 
 def test_everyone_goes_round_a_corner():

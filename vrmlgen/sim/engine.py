@@ -245,7 +245,12 @@ class Simulation:
                                       np.where(joining, 0.0, fp.tangential))
             # other people steer an agent, no faster sideways than the headway lets it walk on (one
             # held in a queue keeps its place in it); how fast it may go is the headway's to say
-            push += fields.keep_progress(crowd - np.einsum("ij,ij->i", crowd, direction)[:, None] * direction, fields.clamp(velocity, cap))
+            crowd = crowd - np.einsum("ij,ij->i", crowd, direction)[:, None] * direction
+            if len(a):  # nor into a wall beside it: one pressed there by others stays off the door post
+                beside = np.flatnonzero(self._static[m] & (d < 1.5 * self.radius[a]))
+                into = np.minimum(np.einsum("ij,ij->i", crowd[a[beside]], normal[beside]), 0.0)
+                np.subtract.at(crowd, a[beside], into[:, None] * normal[beside])
+            push += fields.keep_progress(crowd, fields.clamp(velocity, cap))
         # repulsions fade over the last `slowdown_distance` so that a goal beside an object is reachable
         velocity = (velocity + push * approach[:, None]) * self.axes
         if fp.jitter:
