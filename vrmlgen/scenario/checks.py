@@ -18,21 +18,22 @@ MEMORY_BUDGET_GIB = 4.0  # default budget; the environment variable VRMLGEN_MEMO
 
 
 def agent_where(agent: Agent, k: int) -> str:
-    """The file's place of `agents[k]`: its `[[agents]]` entry, or the group it is a person of."""
-    return f"agents[{k}]" if agent.group is None else f"groups[{agent.group}]"
+    """The file's place of `agents[k]`: its `[[agents]]` entry, or the group or source it is a person of."""
+    return f"groups[{agent.group}]" if agent.group is not None else f"sources[{agent.source}]" if agent.source is not None else f"agents[{k}]"
 
 
 def _field(scenario: Scenario, k: int, key: str) -> str:
-    """The file's field of the agent's `key`: a person's start is its group's area."""
+    """The file's field of the agent's `key`: a person's start is its group's or source's area."""
     agent = scenario.agents[k]
-    return f"{agent_where(agent, k)}.{'area' if agent.group is not None and key == 'start' else key}"
+    crowd = agent.group is not None or agent.source is not None
+    return f"{agent_where(agent, k)}.{'area' if crowd and key == 'start' else key}"
 
 
 def check(scenario: Scenario) -> None:
     """Raise ScenarioError for the first inconsistency."""
     world = scenario.world
     if not scenario.agents:
-        raise ScenarioError("expected at least one agent (in [[agents]] or [[groups]])", field="agents")
+        raise ScenarioError("expected at least one agent (in [[agents]], [[groups]] or [[sources]])", field="agents")
     _check_run_size(scenario)
     seen: dict[str, str] = {}
     for where, item in [(agent_where(a, k), a) for k, a in enumerate(scenario.agents)] + [
@@ -119,7 +120,8 @@ def _check_geometry(scenario: Scenario) -> None:
                 what = "overlaps" if key == "start" else "lies inside"
                 raise ScenarioError(f"the agent {what} obstacle '{obstacles.names[m]}' (centre {gap:.3g} m from its surface, radius {radius[a]:g} m)", field=_field(scenario, a, key))
     i, j, _, dist2 = neighbors.for_size(len(agents)).pairs(starts, 2 * float(radius.max()))
-    overlap = np.flatnonzero(np.sqrt(dist2) < radius[i] + radius[j] - tol)
+    released = np.array([a.source is not None for a in agents])  # they enter once their spot is free
+    overlap = np.flatnonzero((np.sqrt(dist2) < radius[i] + radius[j] - tol) & ~released[i] & ~released[j])
     if len(overlap):
         a, b = i[overlap[0]], j[overlap[0]]
         raise ScenarioError(f"the agent overlaps agent '{agents[a].name}' at the start ({np.sqrt(dist2[overlap[0]]):.3g} m apart, radii {radius[a]:g} + {radius[b]:g} m)", field=_field(scenario, b, "start"))

@@ -1,10 +1,11 @@
 """`[[exits]]`: the door lines and areas people leave the world by, and the goals of those sent there.
 
-An agent or a group gives `exit = "Name"` instead of a `goal`; its goal becomes the exit's point:
-the middle of a door line, the centroid of an area (or the area's point nearest to it, for a
+An agent, a group or a source gives `exit = "Name"` instead of a `goal`; its goal becomes the exit's
+point: the middle of a door line, the centroid of an area (or the area's point nearest to it, for a
 concave area whose centroid lies outside). One point per exit keeps one navigation field per exit
 (fields are shared per goal point), and the middle of a door is where routes through it keep
-farthest from its posts.
+farthest from its posts. `exit = ["A", "B"]` leaves the choice among them to the simulation
+(`sim.choice`); the goal is the first one's point until then.
 """
 
 from __future__ import annotations
@@ -17,6 +18,8 @@ import numpy as np
 from ..errors import ScenarioError
 from .groups import ground_shape
 from .model import MIN_LENGTH, Exit, Scenario
+
+FLOW = 1.3  # persons/s per metre of an exit's width: its default capacity (the specific flow through a door)
 
 
 def shape(exit_: Exit, where: str):
@@ -43,8 +46,24 @@ def point(geometry) -> tuple[float, float]:
     return float(middle.x), float(middle.y)
 
 
+def capacity(exit_: Exit, geometry) -> float:
+    """People out by the exit per second: its `capacity`, or FLOW per metre of its width (a line's
+    length, an area's smallest enclosing rectangle's shorter side)."""
+    if exit_.capacity is not None:
+        return exit_.capacity
+    if geometry.geom_type == "LineString":
+        return FLOW * geometry.length
+    corners = np.asarray(geometry.minimum_rotated_rectangle.exterior.coords)
+    return FLOW * float(np.linalg.norm(np.diff(corners[:3], axis=0), axis=1).min())
+
+
+def names(exit_) -> tuple[str, ...]:
+    """The exits an agent's `exit` names: one, or the list it chooses among."""
+    return (exit_,) if isinstance(exit_, str) else tuple(exit_)
+
+
 def resolve(scenario: Scenario) -> Scenario:
-    """The scenario with every agent and group that names an exit given the exit's point as its goal
+    """The scenario with every agent, group and source that names an exit given the exit's point as its goal
     (at its own height); ScenarioError for an unknown exit, a goal besides one, or neither."""
     from ..sim.obstacles import ObstacleSet
 
@@ -56,28 +75,36 @@ def resolve(scenario: Scenario) -> Scenario:
     obstacles = ObstacleSet(scenario.obstacles if points else (), scenario.field.obstacle_repulsion)  # only exits are checked against them
     agents = tuple(_aimed(a, f"agents[{k}]", a.start[1], a.radius, points, obstacles) for k, a in enumerate(scenario.agents))
     groups = tuple(_aimed(g, f"groups[{k}]", g.y, g.radius.high, points, obstacles) for k, g in enumerate(scenario.groups))
-    return dataclasses.replace(scenario, agents=agents, groups=groups)
+    sources = tuple(_aimed(s, f"sources[{k}]", s.y, s.radius.high, points, obstacles) for k, s in enumerate(scenario.sources))
+    return dataclasses.replace(scenario, agents=agents, groups=groups, sources=sources)
 
 
 def _aimed(who, where: str, y: float, radius: float, points: dict, obstacles):
-    """`who` (an agent or a group) with the goal of its exit, checked."""
+    """`who` (an agent, a group or a source) with the goal of its (first) exit, every exit it names checked."""
     if who.exit is None:
         if who.goal is None:
             raise ScenarioError("expected a goal or an exit", field=f"{where}.goal")
         return who
-    if who.exit not in points:
-        hint = difflib.get_close_matches(who.exit, list(points), n=1)
-        known = f" (did you mean '{hint[0]}'?)" if hint else f"; exits: {', '.join(points)}" if points else "; the scenario has no [[exits]]"
-        raise ScenarioError(f"no exit named '{who.exit}'{known}", field=f"{where}.exit")
+    chosen = names(who.exit)
+    if not chosen:
+        raise ScenarioError("expected an exit's name or a list of one or more", field=f"{where}.exit")
+    for k, name in enumerate(chosen):
+        if name not in points:
+            hint = difflib.get_close_matches(name, list(points), n=1)
+            known = f" (did you mean '{hint[0]}'?)" if hint else f"; exits: {', '.join(points)}" if points else "; the scenario has no [[exits]]"
+            raise ScenarioError(f"no exit named '{name}'{known}", field=f"{where}.exit")
+        if name in chosen[:k]:
+            raise ScenarioError(f"expected each exit once, got '{name}' twice", field=f"{where}.exit")
     for key in ("goal", "goal_radius"):
         if getattr(who, key) is not None:
             raise ScenarioError(f"expected either a {key} or an exit (one leaves by an exit, it has no goal region), got both", field=f"{where}.{key}")
-    x, z = points[who.exit]
-    goal = (x, y, z)
-    if len(obstacles):
-        _, which, d, _ = obstacles.within(np.array([goal]), obstacles.start, radius, ~obstacles.dynamic)
-        if (d < radius).any():
-            m = int(which[np.argmin(d)])
-            raise ScenarioError(f"exit '{who.exit}' lies inside obstacle '{obstacles.names[m]}': its point ({x:g}, {z:g}) is {float(d.min()):.3g} m "
-                                f"from its surface, less than the radius {radius:g} m", field=f"{where}.exit")
-    return dataclasses.replace(who, goal=goal)
+    for name in chosen:
+        x, z = points[name]
+        if len(obstacles):
+            _, which, d, _ = obstacles.within(np.array([(x, y, z)]), obstacles.start, radius, ~obstacles.dynamic)
+            if (d < radius).any():
+                m = int(which[np.argmin(d)])
+                raise ScenarioError(f"exit '{name}' lies inside obstacle '{obstacles.names[m]}': its point ({x:g}, {z:g}) is {float(d.min()):.3g} m "
+                                    f"from its surface, less than the radius {radius:g} m", field=f"{where}.exit")
+    x, z = points[chosen[0]]
+    return dataclasses.replace(who, goal=(x, y, z))

@@ -40,10 +40,10 @@ def people(group: Group, k: int, scenario: Scenario, obstacles, placed) -> list[
     where = f"groups[{k}]"
     rng = np.random.default_rng(group.seed)
     area = ground_shape(group.area, f"{where}.area")
-    _inside_bounds(area, scenario.world.bounds, f"{where}.area", group.name)
+    inside_bounds(area, scenario.world.bounds, f"{where}.area", f"group '{group.name}'")
     n = _count(group, area, where, scenario.field.contact_tolerance)
     radius, speed = draw(group.radius, rng, n), draw(group.max_speed, rng, n)
-    xz = _place(area, group, n, float(radius.max()), rng, _Blocked(obstacles, placed, group.y, scenario.field.contact_tolerance), where)
+    xz = _place(area, group, n, float(radius.max()), rng, Blocked(obstacles, placed, group.y, scenario.field.contact_tolerance), where)
     digits = max(4, len(str(n)))
     defaults = {name: getattr(group, name) for name in SHARED}
     return [Agent(**defaults, name=f"{group.name}-{p + 1:0{digits}d}", start=(float(x), group.y, float(z)), radius=float(r), max_speed=float(v), group=k)
@@ -88,11 +88,12 @@ def draw(spread: Spread, rng, n: int) -> np.ndarray:
     return np.clip(spread.mean + spread.sd * ndtri(rng.uniform(a, b, n)), spread.low, spread.high)
 
 
-def _inside_bounds(area, bounds, where: str, name: str) -> None:
+def inside_bounds(area, bounds, where: str, who: str) -> None:
+    """ScenarioError (`who`: "group 'G01'") unless the area lies inside the world's bounds."""
     from shapely.geometry import box
 
     if bounds is not None and not box(bounds[0], bounds[2], bounds[1], bounds[3]).buffer(1e-9).contains(area):
-        raise ScenarioError(f"group '{name}': expected an area inside world.bounds {list(bounds)}, got one reaching {[round(v, 3) for v in area.bounds]} (xmin, zmin, xmax, zmax)", field=where)
+        raise ScenarioError(f"{who}: expected an area inside world.bounds {list(bounds)}, got one reaching {[round(v, 3) for v in area.bounds]} (xmin, zmin, xmax, zmax)", field=where)
 
 
 def _count(group: Group, area, where: str, tol: float) -> int:
@@ -111,7 +112,7 @@ def _count(group: Group, area, where: str, tol: float) -> int:
     return n
 
 
-class _Blocked:
+class Blocked:
     """Which candidate centres are too near an obstacle or an agent placed before, for a body of a given reach."""
 
     def __init__(self, obstacles, placed, y: float, tol: float):
@@ -137,7 +138,7 @@ class _Blocked:
         return blocked, by
 
 
-def _place(area, group: Group, n: int, reach: float, rng, blocked: _Blocked, where: str) -> np.ndarray:
+def _place(area, group: Group, n: int, reach: float, rng, blocked: Blocked, where: str) -> np.ndarray:
     """`n` centres (n, 2) in the area, at least `2·(reach + tol)` apart and clear of what `blocked` tells."""
     import shapely
 
@@ -146,7 +147,7 @@ def _place(area, group: Group, n: int, reach: float, rng, blocked: _Blocked, whe
     offset = rng.uniform(0, 1, 2)
     while True:  # each try's spacing at most SLACK times the last, down to the closest
         jitter = (spacing - closest) / 2
-        sites = _lattice(area.bounds, spacing, offset)
+        sites = lattice(area.bounds, spacing, offset)
         inside = shapely.contains_xy(area, sites[:, 0], sites[:, 1]) & (shapely.distance(area.boundary, shapely.points(sites)) >= reach + jitter)
         sites = sites[inside]
         stopped, by = blocked(sites, reach + jitter)
@@ -161,7 +162,7 @@ def _place(area, group: Group, n: int, reach: float, rng, blocked: _Blocked, whe
     return chosen + np.column_stack([np.cos(angle), np.sin(angle)]) * distance[:, None]
 
 
-def _lattice(bounds, spacing: float, offset) -> np.ndarray:
+def lattice(bounds, spacing: float, offset) -> np.ndarray:
     """The sites of a hexagonal lattice (rows along x, every other row shifted by half a spacing)
     covering `bounds` (xmin, zmin, xmax, zmax), shifted by `offset` (fractions of a cell)."""
     xmin, zmin, xmax, zmax = bounds

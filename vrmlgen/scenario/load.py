@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ScenarioError
-from . import exits, groups, schema
+from . import exits, groups, schema, sources
 from .checks import agent_where, check
 from .model import Agent, Mesh, MeshObstacle, PlaneObstacle, Scenario, WallObstacle
 
@@ -91,13 +91,13 @@ def from_dict(data: dict, source: Path | None = None) -> Scenario:
     obstacles = tuple(_finish_obstacle(o, k, base) for k, o in enumerate(scenario.obstacles))
     scenario = exits.resolve(dataclasses.replace(scenario, obstacles=obstacles))  # who leaves by an exit heads for its point
     meshes: dict[Path, Mesh] = {}  # a group's mesh read once for all its people
-    agents = tuple(_load_agent_mesh(a, k, base, meshes) for k, a in enumerate(groups.expand(scenario)))
+    agents = tuple(_load_agent_mesh(a, k, base, meshes) for k, a in enumerate(_people(scenario)))
     loaded = None
     if world.environment:
         loaded, agents = _environment(world, base, agents, {o.name for o in obstacles})
         shapes = tuple(o for o in loaded.obstacles if o is not None)
         obstacles += shapes
-        if scenario.groups and shapes:  # placed again, clear of the environment's shapes too
+        if (scenario.groups or scenario.sources) and shapes:  # placed again, clear of the environment's shapes too
             agents = _regrouped(dataclasses.replace(scenario, agents=agents[: len(scenario.agents)], obstacles=obstacles), loaded, base, meshes)
     scenario = dataclasses.replace(scenario, world=world, agents=agents, obstacles=obstacles, source=source, loaded_environment=loaded)
     check(scenario)
@@ -117,12 +117,17 @@ def _environment(world, base: Path, agents, names: set[str]):
         raise ScenarioError(error.reason, file=error.file or str(path), field=error.field) from None
 
 
+def _people(scenario: Scenario) -> tuple[Agent, ...]:
+    """The listed agents, then the groups' people, then the sources'."""
+    return groups.expand(scenario) + sources.expand(scenario)
+
+
 def _regrouped(scenario: Scenario, loaded, base: Path, meshes: dict) -> tuple[Agent, ...]:
-    """The listed agents and the groups' people placed among every obstacle, standing on the environment's ground."""
+    """The listed agents and the groups' and sources' people placed among every obstacle, standing on the environment's ground."""
     from ..environment.ground import on_ground
 
     listed = len(scenario.agents)
-    people = tuple(_load_agent_mesh(a, 0, base, meshes) for a in groups.expand(scenario)[listed:])
+    people = tuple(_load_agent_mesh(a, 0, base, meshes) for a in _people(scenario)[listed:])
     return scenario.agents + on_ground(people, loaded.pieces, scenario.world.motion)
 
 

@@ -99,7 +99,7 @@ class Agent:
     name: str = spec(doc="Unique name; becomes the DEF name in exported worlds.")
     start: Vec3 = spec(doc="Start position of the centre.", unit="m")
     goal: Vec3 | None = spec(None, doc="Goal position of the centre; give it or `exit`.", unit="m")
-    exit: str | None = spec(None, doc="Name of the `[[exits]]` entry the agent leaves by, instead of a `goal`: it walks to the exit's point (`goal` is set to it) and leaves the simulation once its body reaches the exit.")
+    exit: str | tuple[str, ...] | None = spec(None, doc="Name of the `[[exits]]` entry the agent leaves by, instead of a `goal`: it walks to the exit's point (`goal` is set to it) and leaves the simulation once its body reaches the exit; or a list of names: it leaves by the one of them it expects to be out soonest by (route, speed and the queue there), decided again every second.")
     goal_radius: float | None = spec(None, doc="Radius of the goal region: inside it the agent has arrived, and walks on towards the goal until it stops there or is held back; default `field.arrival_tolerance` (not with an `exit`).", unit="m", ge=MIN_LENGTH)
     motion: Literal["ground", "free"] | None = spec(None, doc="`ground` or `free`; default `world.motion`.")
     shape: Literal["sphere", "cylinder", "mesh"] = spec("sphere", doc="Drawn shape; collisions always use the bounding sphere of `radius`.")
@@ -114,6 +114,7 @@ class Agent:
     repulsive: bool = spec(True, doc="Whether other agents are repelled by this one.")
     loaded_mesh: Mesh | None = dataclasses.field(default=None, compare=False, repr=False)
     group: int | None = dataclasses.field(default=None, compare=False, repr=False)  # index of the `[[groups]]` entry it is a person of
+    source: int | None = dataclasses.field(default=None, compare=False, repr=False)  # index of the `[[sources]]` entry that releases it (at its start_time, once its start is free)
 
 
 @dataclass(frozen=True)
@@ -144,6 +145,7 @@ class Exit:
     name: str = spec(doc="Unique name, which agents and groups give as their `exit`.")
     segment: tuple[tuple[float, float], tuple[float, float]] | None = spec(None, doc="A line `[[x1, z1], [x2, z2]]` (a door): a body that reaches it (its centre within its radius of the line, from either side) has left.", unit="m")
     area: Area | None = spec(None, doc="Or an area (a table with `rectangle`, `center` and `radius`, or `polygon`): a body that reaches it (its centre within its radius of the area, or inside it) has left.")
+    capacity: float | None = spec(None, doc="How many people pass it per second, for those who choose among exits; default 1.3 persons/s per metre of the segment's length (of an area: of the shorter side of the smallest rectangle round it).", unit="1/s", gt=0)
 
 
 SPEED = Spread(0.5, 2.0, 1.34, 0.26)  # Weidmann's free walking speeds
@@ -152,10 +154,12 @@ DRAWN = ("radius", "max_speed")  # the agent fields a group draws per person
 
 
 def _with_agent_fields(cls):
-    """Give a group every file field of Agent but its name, its start and the drawn ones, with the
-    agent's type, default and documentation: the defaults of its people."""
+    """Give a group (or a source) every file field of Agent but its name, its start, the drawn ones
+    and those it defines itself, with the agent's type, default and documentation: the defaults of
+    its people."""
+    own = set(cls.__annotations__)
     for f in dataclasses.fields(Agent):
-        if "doc" in f.metadata and f.name not in ("name", "start", *DRAWN):
+        if "doc" in f.metadata and f.name not in ("name", "start", *DRAWN) and f.name not in own:
             cls.__annotations__[f.name] = Agent.__annotations__[f.name]
             setattr(cls, f.name, dataclasses.field(default=f.default, metadata=f.metadata))
     return dataclass(frozen=True, kw_only=True)(cls)
@@ -173,6 +177,23 @@ class Group:
     seed: int = spec(0, doc="Seed of the draws of the people's places, radii and speeds.", ge=0)
     radius: Spread = spec(RADIUS, doc="Radius of each person's body, drawn: a number, a range `[low, high]` (uniform) or `{mean, sd, min, max}` (normal, truncated to min..max; these default to mean -/+ 3 sd).", unit="m", ge=MIN_LENGTH)
     max_speed: Spread = spec(SPEED, doc="Maximum (walking) speed of each person, drawn as `radius` is; default Weidmann's 1.34 +/- 0.26 m/s within 0.5..2.", unit="m/s", gt=0)
+
+
+@_with_agent_fields
+class Source:
+    """People released into an area over time, named `<name>-0001`, `<name>-0002`, ... in the order they are released."""
+
+    name: str = spec(doc="Unique name; its people are named after it, `<name>-0001` on (as many digits as the count has, at least four).")
+    area: Area = spec(doc="Where the people enter: a table with `rectangle`, `center` and `radius`, or `polygon`.")
+    rate: float | None = spec(None, doc="People released per second, from `start_time` on (with `count` or `end_time`); or give `schedule`.", unit="1/s", gt=0)
+    start_time: float = spec(0.0, doc="Time of the first release at `rate`.", unit="s", ge=0)
+    end_time: float | None = spec(None, doc="Releases at `rate` stop before this time.", unit="s", gt=0)
+    count: int | None = spec(None, doc="Number of people released at `rate` (or give `end_time`).", ge=1)
+    schedule: tuple[tuple[float, int], ...] | None = spec(None, doc="Releases `[[time, people], ...]` instead of a rate: that many people at each time.")
+    y: float = spec(0.0, doc="Height of the people's centres.", unit="m")
+    seed: int = spec(0, doc="Seed of the draws of the people's entry spots, radii and speeds.", ge=0)
+    radius: Spread = spec(RADIUS, doc="Radius of each person's body, drawn as a group's.", unit="m", ge=MIN_LENGTH)
+    max_speed: Spread = spec(SPEED, doc="Maximum (walking) speed of each person, drawn as a group's; default Weidmann's 1.34 +/- 0.26 m/s within 0.5..2.", unit="m/s", gt=0)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -260,8 +281,9 @@ class Scenario:
     world: World = spec(World(), doc="World settings.")
     field: Field = spec(Field(), doc="Potential-field parameters.")
     response: Response = spec(Response(), doc="Colour response to detections.")
-    agents: tuple[Agent, ...] = spec((), doc="The moving agents listed one by one (with the groups' people: at least one); the loaded scenario's `agents` holds the groups' people after them.")
+    agents: tuple[Agent, ...] = spec((), doc="The moving agents listed one by one (with the groups' and sources' people: at least one); the loaded scenario's `agents` holds the groups' people after them, then the sources'.")
     groups: tuple[Group, ...] = spec((), doc="Crowds placed in an area, each expanded to agents.")
+    sources: tuple[Source, ...] = spec((), doc="People released into an area over time, each expanded to agents that enter at their release.")
     exits: tuple[Exit, ...] = spec((), doc="Where people leave the world (door lines and areas on the ground).")
     obstacles: tuple[Obstacle, ...] = spec((), doc="Static and dynamic obstacles.")
     source: Path | None = dataclasses.field(default=None, compare=False, repr=False)

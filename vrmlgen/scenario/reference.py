@@ -10,12 +10,12 @@ import types
 import typing
 from pathlib import Path
 
-from .model import OBSTACLE_KINDS, Agent, Area, Color, Exit, Field, Group, Motion, Obstacle, Placement, Response, Spread, World
+from .model import OBSTACLE_KINDS, Agent, Area, Color, Exit, Field, Group, Motion, Obstacle, Placement, Response, Source, Spread, World
 from .schema import schema_fields
 
 BEGIN, END = "<!-- fields:begin -->", "<!-- fields:end -->"
 
-SECTIONS = [("[world]", World), ("[world.environment_placement]", Placement), ("[field]", Field), ("[response]", Response), ("[[agents]]", Agent), ("[[groups]]", Group), ("area (of a group or an exit)", Area), ("[[exits]]", Exit),
+SECTIONS = [("[world]", World), ("[world.environment_placement]", Placement), ("[field]", Field), ("[response]", Response), ("[[agents]]", Agent), ("[[groups]]", Group), ("[[sources]]", Source), ("area (of a group, a source or an exit)", Area), ("[[exits]]", Exit),
             ("[[obstacles]] (every type)", Obstacle)] + [
     (f'[[obstacles]] type = "{kind}"', cls) for kind, cls in OBSTACLE_KINDS.items()] + [("motion (of an obstacle)", Motion)]
 
@@ -62,7 +62,7 @@ def _type(hint) -> str:
     if origin is typing.Literal:
         return " \\| ".join(f'`"{a}"`' for a in args)
     if origin in (typing.Union, types.UnionType):
-        return _type(next(a for a in args if a is not type(None)))
+        return " or ".join(_type(a) for a in args if a is not type(None))
     if origin is tuple:
         if len(args) == 2 and args[1] is Ellipsis:
             return f"list of {_type(args[0])}"

@@ -57,8 +57,9 @@ def schema_fields(cls) -> dict[str, tuple[object, dict, bool]]:
 def _convert(hint, value, where: str, meta):
     origin, args = typing.get_origin(hint), typing.get_args(hint)
     if origin in (typing.Union, types.UnionType):
-        inner = next(a for a in args if a is not type(None))
-        return None if value is None else _convert(inner, value, where, meta)
+        options = [a for a in args if a is not type(None)]
+        listed = isinstance(value, (list, tuple)) and next((a for a in options if typing.get_origin(a) is tuple), None)
+        return None if value is None else _convert(listed or options[0], value, where, meta)
     if origin is typing.Literal:
         if not isinstance(value, str) or value not in args:
             hint_ = difflib.get_close_matches(value, [str(a) for a in args], n=1) if isinstance(value, str) else None

@@ -18,6 +18,12 @@ An agent sent to an exit walks at full speed to the exit's point (no slowing nea
 once its body reaches the exit (`exits.Exits`): from then on it is `gone`, inactive, left out of
 every agent pair and agent-obstacle pair, and parked for the neighbour searches at a spot of its own
 far away (`PARK`), while `positions` keeps where it left and `exit_step` the step it left after.
+Someone who may leave by any of several exits heads for the one `choice.ExitChoice` picks, picked
+again every `choice.EVERY` seconds.
+
+A person released by a source is `waiting` until its release time has come and no body (nor
+moving obstacle) stands on its spot: out of the simulation as the gone are, at its spot in
+`positions`; `enter_step` is the step it entered after.
 """
 
 from __future__ import annotations
@@ -27,7 +33,7 @@ import math
 import numpy as np
 
 from ..scenario.model import Scenario
-from . import fields, kernels, neighbors
+from . import choice, fields, kernels, neighbors
 from .exits import Exits
 from .navigation import Navigation
 from .obstacles import ObstacleSet
@@ -91,6 +97,9 @@ class Simulation:
         self._leaving = self.exits.of >= 0  # (N,) heads for an exit: walks through its point, never gathers at it
         self.gone = np.zeros(self.n, bool)  # (N,) has left by its exit: out of the simulation
         self.exit_step = np.full(self.n, -1)  # (N,) the step after which it left (0: at the start), -1 while in
+        self.waiting = np.array([a.source is not None for a in agents], bool).reshape(-1)  # (N,) released by a source, not in yet
+        self.enter_step = np.zeros(self.n, int)  # (N,) the step after which it entered (0: in from the start)
+        self._out = self.gone | self.waiting  # (N,) out of the simulation: left, or not in yet
         self._steps = 0
         self._shared = (np.bincount(self.goal_id, minlength=self.n)[self.goal_id] > 1) & ~self._leaving  # (N,) gathers with others at its goal
         self._shared_goals = bool(self._shared.any())
@@ -114,7 +123,13 @@ class Simulation:
         self._routed_past = self.ground & fp.navigation
         spacing = 2 * self.reach + 4 * max(1.0, getattr(self.search, "skin", 0.0))  # beyond any search's reach and skin
         self._parking = np.column_stack([PARK + spacing * np.arange(self.n), self.positions[:, 1], np.full(self.n, PARK)])
+        self.choice = None
+        if self.exits.choosing.any():
+            self.choice = choice.ExitChoice(self.exits, self.radius, self.sensor, self.max_speed, self.ground, self.navigation)
+        self._choose_every = max(1, round(choice.EVERY / self.dt))
+        self._enter()
         self._leave()
+        self._choose(np.arange(self.n))
 
     def _navigation(self, scenario, static):
         obstacles = self.obstacles
@@ -128,7 +143,9 @@ class Simulation:
             lo = (obstacles.start[finite] - obstacles.bound[finite, None]).min(axis=0)
             hi = (obstacles.start[finite] + obstacles.bound[finite, None]).max(axis=0)
             extent = (lo[0], hi[0], lo[2], hi[2])
-        return Navigation(static_surface, extent, self.positions, self.goals, self.radius, self.sensor, self.ground, scenario.world.bounds)
+        # the grid covers every exit's point where people choose among exits
+        targets = np.insert(self.exits.points, 1, self.positions[0, 1], axis=1) if self.exits.choosing.any() else None
+        return Navigation(static_surface, extent, self.positions, self.goals, self.radius, self.sensor, self.ground, scenario.world.bounds, targets)
 
     def step(self) -> None:
         """Advance one time step (several sub-steps if the speeds demand it); then bring the routes up
@@ -139,6 +156,9 @@ class Simulation:
         self._steps += 1
         self._arrive(before)
         self._leave()
+        entered = self._enter()
+        if self._steps % self._choose_every == 0 or self.exits.choosing[entered].any():
+            self._choose(entered)
         if self.navigation is not None:
             self.navigation.refresh(self.positions, self._refresh_every)
 
@@ -146,20 +166,58 @@ class Simulation:
         """Take out of the simulation the agents whose bodies reach their exits now."""
         if not self.exits.any:
             return
-        left = self.exits.reached(self.positions, self.radius, np.flatnonzero(self._leaving & ~self.gone))
-        self.gone[left], self.exit_step[left] = True, self._steps
+        left = self.exits.reached(self.positions, self.radius, np.flatnonzero(self._leaving & ~self._out))
+        self.gone[left], self._out[left], self.exit_step[left] = True, True, self._steps
         if self.navigation is not None:
             self.navigation.forget(left)
 
+    def _enter(self) -> np.ndarray:
+        """Let in, in the order of release, the released people whose spot is free: no body within
+        `contact_tolerance` of theirs, nor a moving obstacle; the indices let in."""
+        due = np.flatnonzero(self.waiting & (self.start_time <= self.t + 1e-12))
+        if not len(due):
+            return due
+        tol = self.field.contact_tolerance
+        if self._any_dynamic:  # a moving obstacle on the spot keeps it taken
+            rows, _, d, _ = self.obstacles.within(self.positions[due], self.obstacles.centers(self.t), self.radius[due] + tol, self.obstacles.dynamic)
+            due = np.delete(due, rows[d < self.radius[due[rows]] + tol])
+        inside = np.flatnonzero(~self._out)
+        centres, radii, entered = self.positions[inside], self.radius[inside], []
+        for a in due:
+            gap = np.sqrt(np.einsum("ij,ij->i", centres - self.positions[a], centres - self.positions[a])) - radii - self.radius[a]
+            if (gap >= tol).all():
+                entered.append(a)
+                centres, radii = np.vstack([centres, self.positions[a : a + 1]]), np.append(radii, self.radius[a])
+        entered = np.array(entered, int)
+        self.waiting[entered], self._out[entered], self.enter_step[entered] = False, False, self._steps
+        return entered
+
+    def _choose(self, fresh) -> None:
+        """Send everyone in who chooses among exits to the one `choice` picks; those `fresh`
+        (indices: just in) choose anew, the others keep to their exit unless another gains `choice.SWITCH`."""
+        if self.choice is None:
+            return
+        who = np.flatnonzero(self._leaving & ~self._out)
+        picked = self.choice.decide(who, self.positions, np.where(np.isin(who, fresh), 0.0, choice.SWITCH))
+        changed = np.flatnonzero(picked != self.exits.of[who])
+        if not len(changed):
+            return
+        agents = who[changed]
+        self.exits.of[agents] = picked[changed]
+        self.goals[agents, 0], self.goals[agents, 2] = self.exits.points[picked[changed]].T
+        self.goal_id = np.unique(self.goals, axis=0, return_inverse=True)[1].reshape(-1)
+        if self.navigation is not None:
+            self.navigation.retarget(agents, self.positions)
+
     def _in_play(self) -> np.ndarray:
-        """`positions` with every gone agent at its parking spot (what the neighbour searches see)."""
-        return np.where(self.gone[:, None], self._parking, self.positions) if self.gone.any() else self.positions
+        """`positions` with every agent out (gone, or not in yet) at its parking spot (what the neighbour searches see)."""
+        return np.where(self._out[:, None], self._parking, self.positions) if self._out.any() else self.positions
 
     def _present(self, pairs, *columns):
-        """`pairs` (a tuple of arrays) without those where an agent of the `columns` (indices into it) is gone."""
-        if not self.gone.any():
+        """`pairs` (a tuple of arrays) without those where an agent of the `columns` (indices into it) is out."""
+        if not self._out.any():
             return pairs
-        keep = np.flatnonzero(~np.logical_or.reduce([self.gone[pairs[c]] for c in columns]))
+        keep = np.flatnonzero(~np.logical_or.reduce([self._out[pairs[c]] for c in columns]))
         return tuple(array[keep] for array in pairs)
 
     def _substep(self) -> None:
@@ -170,7 +228,7 @@ class Simulation:
         near = self._present(self.near_obstacles.pairs(pos, centers), 0) if len(self.obstacles) else NO_PAIRS  # (agent, obstacle, d, n) within the obstacle reach
         gap = self.goals - pos
         settled = (np.einsum("ij,ij->i", gap, gap) <= self.field.arrival_tolerance**2) | self._at_rest  # at the goal: stands
-        active = (self.start_time <= self.t + 1e-12) & ~self.gone
+        active = (self.start_time <= self.t + 1e-12) & ~self._out
         movable = active & ~settled
         if self._any_dynamic:
             a, _, d, normal = near
@@ -193,7 +251,7 @@ class Simulation:
         new = self._relax(pos, pos + velocity * self.h, centers, movable, touch, i, j, target)
         static = self._static[touch[1]]
         new = self._keep_valid(previous, new, centers, (touch[0][static], touch[1][static]), i, j)
-        new[self.gone] = start[self.gone]  # back from the parking spots (which a bound may have clipped)
+        new[self._out] = start[self._out]  # back from the parking spots (which a bound may have clipped)
         moved = new - start
         turning = np.einsum("ij,ij->i", moved, moved) > 1e-18
         self.headings = np.where(turning, np.arctan2(-moved[:, 2], moved[:, 0]), self.headings)

@@ -5,18 +5,26 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..scenario.exits import shape
+from ..scenario.exits import capacity, names, point, shape
 
 
 class Exits:
-    """The scenario's exits and which of them each agent leaves by (`of`: index, -1 for none)."""
+    """The scenario's exits, which of them each agent may leave by (`choices`) and which it heads
+    for now (`of`: index, -1 for none)."""
 
     def __init__(self, scenario):
-        names = [e.name for e in scenario.exits]
-        self.names = tuple(names)
+        self.names = tuple(e.name for e in scenario.exits)
         self.shapes = [shape(e, f"exits[{k}]") for k, e in enumerate(scenario.exits)]
-        self.of = np.array([names.index(a.exit) if a.exit is not None else -1 for a in scenario.agents], int)
+        self.points = np.array([point(s) for s in self.shapes], float).reshape(-1, 2)  # (E, 2) x, z of each exit's point
+        self.capacity = np.array([capacity(e, s) for e, s in zip(scenario.exits, self.shapes)], float)  # (E,) persons/s
+        self.choices = np.zeros((len(scenario.agents), len(self.names)), bool)  # (N, E)
+        self.of = np.full(len(scenario.agents), -1)  # the first named, whose point the goal is until a choice
+        for a, agent in enumerate(scenario.agents):
+            if agent.exit is not None:
+                listed = [self.names.index(name) for name in names(agent.exit)]
+                self.choices[a, listed], self.of[a] = True, listed[0]
         self.any = bool((self.of >= 0).any())
+        self.choosing = self.choices.sum(axis=1) > 1  # (N,) left to choose among several
 
     def reached(self, positions, radius, candidates) -> np.ndarray:
         """Those of `candidates` (agent indices) whose body reaches its exit at `positions`."""

@@ -30,17 +30,20 @@ class Navigation:
     them one (checked at the start and again whenever an agent near a wall finds its way blocked),
     `directions(positions, straight)` applies them."""
 
-    def __init__(self, static_surface, bounded_extent, starts, goals, radius, sensor, ground, world_bounds=None):
+    def __init__(self, static_surface, bounded_extent, starts, goals, radius, sensor, ground, world_bounds=None, targets=None):
         """`static_surface(points, limit) -> (P,)` is the distance to the nearest static obstacle's
         surface (+inf beyond `limit`); `bounded_extent` the (xmin, xmax, zmin, zmax) of the bounded
-        static obstacles (or None)."""
+        static obstacles (or None); `targets` (K, 3) the goals agents may be given later (exits to
+        choose among), which the grid covers too. `goals` is the caller's array: a goal changed in
+        it is followed once `retarget` is told."""
         self.static_surface, self.goals, self.radius, self.sensor = static_surface, goals, radius, sensor
         self.world_bounds = world_bounds
         self.ground = ground.copy()
         walkers = np.flatnonzero(ground)
-        self.grid = _Grid.around(np.vstack([starts[walkers], goals[walkers]]), bounded_extent, float(sensor[walkers].max()) + 1.0,
-                                 float(radius[walkers].min()), world_bounds)
+        covered = [starts[walkers], goals[walkers]] + ([] if targets is None else [targets])
+        self.grid = _Grid.around(np.vstack(covered), bounded_extent, float(sensor[walkers].max()) + 1.0, float(radius[walkers].min()), world_bounds)
         self._clearances: dict[float, np.ndarray] = {}
+        self._times: dict[tuple, np.ndarray] = {}  # (goal, radius, sensor) -> the travel time over the grid (+inf where no way)
         self._fields = _Fields()
         self._shared: dict[tuple, int] = {}  # (goal, radius, sensor) -> its field over the whole grid
         self._field_of = np.full(len(starts), -1)  # (N,) each routed agent's field
@@ -76,6 +79,30 @@ class Navigation:
         self.direct[routed] = False
         tried = routed[self._aligned[routed]]
         self.direct[tried] = ~self._way(tried, positions)[0]
+
+    def retarget(self, agents, positions) -> None:
+        """Route `agents` afresh from `positions`: their goals have changed."""
+        self.routed[agents] = self._local[agents] = self.direct[agents] = self.unreachable[agents] = False
+        self._checked_at[agents] = np.nan
+        walkers = agents[self.ground[agents]]
+        self.route(self.blocked(walkers, positions), positions)
+
+    def travel_time(self, goal, radius: float, reach: float, points) -> np.ndarray:
+        """(P,) the time to walk at unit speed from each of `points` (P, 3) to `goal` round the static
+        obstacles (the route's length, longer where it runs close to them) for a body of `radius`
+        and sensor `reach`; +inf where no way leads (at the nearest cell; one field per goal)."""
+        key = (*np.round(goal, 6), float(radius), float(reach))
+        if key not in self._times:
+            gx, gy, gz = key[:3]
+            time = _Field.march(self.grid, self._clearance(gy), np.array([gx, gz]), radius, reach)
+            self._times[key] = np.ma.filled(time.astype(float), np.inf)
+        return self._times[key][self.grid.nearest(points)]
+
+    def _clearance(self, y: float) -> np.ndarray:
+        """The clearance of the whole grid's cells at height `y`."""
+        if y not in self._clearances:
+            self._clearances[y] = self.grid.distances(self.static_surface, y, self._limit(self.grid))
+        return self._clearances[y]
 
     def forget(self, agents) -> None:
         """Route `agents` no more: they have left the world."""
@@ -143,9 +170,7 @@ class Navigation:
                     continue
             if key not in self._shared:
                 gx, gy, gz, r, reach = key
-                if gy not in self._clearances:
-                    self._clearances[gy] = self.grid.distances(self.static_surface, gy, self._limit(self.grid))
-                self._shared[key] = self._fields.add(_Field.solve(self.grid, self._clearances[gy], np.array([gx, gz]), r, reach))
+                self._shared[key] = self._fields.add(_Field.solve(self.grid, self._clearance(gy), np.array([gx, gz]), r, reach))
             reaches = bool(self._fields.fields[self._shared[key]].reaches(positions[a : a + 1])[0])
             self.unreachable[a] = not reaches
             if reaches:
@@ -262,6 +287,11 @@ class _Grid:
         """Fractional (row, column) of ground points (P, 2)."""
         return (xz[:, 1] - self.z0) / self.cell, (xz[:, 0] - self.x0) / self.cell
 
+    def nearest(self, points):
+        """(rows, columns) of the cells nearest to `points` (P, 3), on the grid."""
+        rows, cols = self.locate(points[:, [0, 2]])
+        return np.clip(np.round(rows).astype(int), 0, self.shape[0] - 1), np.clip(np.round(cols).astype(int), 0, self.shape[1] - 1)
+
 
 class _Field:
     """The travel time to one goal and its downhill direction."""
@@ -285,6 +315,12 @@ class _Field:
 
     @classmethod
     def solve(cls, grid: _Grid, clearance: np.ndarray, goal_xz, radius: float, reach: float) -> _Field:
+        time = cls.march(grid, clearance, goal_xz, radius, reach)
+        return cls(grid, goal_xz, time, ~np.ma.getmaskarray(time))
+
+    @staticmethod
+    def march(grid: _Grid, clearance: np.ndarray, goal_xz, radius: float, reach: float) -> np.ma.MaskedArray:
+        """The travel time to the goal over the grid by fast marching, masked where no way leads."""
         import skfmm
 
         free = clearance >= radius - grid.cell  # within a cell of the body's reach: narrow gaps stay open
@@ -297,14 +333,10 @@ class _Field:
             time = skfmm.travel_time(np.ma.MaskedArray(phi, ~free), speed, dx=grid.cell)
         except ValueError:  # nothing to march from (the goal cell is walled in)
             time = np.ma.masked_all(grid.shape)
-        reached = ~np.ma.getmaskarray(time)
-        return cls(grid, goal_xz, time, reached)
+        return time
 
     def reaches(self, points) -> np.ndarray:
-        rows, cols = self.grid.locate(points[:, [0, 2]])
-        r = np.clip(np.round(rows).astype(int), 0, self.grid.shape[0] - 1)
-        c = np.clip(np.round(cols).astype(int), 0, self.grid.shape[1] - 1)
-        return self.reached[r, c]
+        return self.reached[self.grid.nearest(points)]
 
 
 class _Fields:

@@ -17,7 +17,7 @@ from ..errors import ResultError, shown
 
 _ARRAYS = ("times", "positions", "headings", "obstacle_positions", "spd_detect", "ssd_detect")
 EVENT_KINDS = ("detect_start", "detect_end", "contact_start", "contact_end", "pushed")
-STATUSES = ("arrived", "left", "held back", "stopped", "en route", "no way")
+STATUSES = ("arrived", "left", "held back", "stopped", "en route", "no way", "waiting")
 CSV_CHUNK_ROWS = 1 << 18  # rows of the CSV formatted at a time (about 15 MB of text)
 NPZ_LEVEL = 1  # deflate level of the archive's entries: as small as level 6 on results (within 3 %), twice as fast
 NPZ_STORED_ABOVE = 4 << 20  # bytes: floating-point arrays larger than this are stored, not deflated

@@ -25,8 +25,10 @@ def simulate(scenario: Scenario, search=None, progress=None) -> SimResult:
         if progress is not None:
             progress(k, steps)
     times = np.round(np.arange(steps + 1) * scenario.world.time_step, 9)
-    # who left is in the world up to the frame of its step out (its position held there after it)
-    frames = np.column_stack([np.zeros(sim.n, int), np.where(sim.gone, sim.exit_step, steps)]) if sim.exits.any else None
+    # who left is in the world up to the frame of its step out (its position held there after it), who
+    # was released from the frame of its step in (one still waiting at the end: the last frame)
+    timed = sim.exits.any or sim.enter_step.any() or sim.waiting.any()
+    frames = np.column_stack([np.where(sim.waiting, steps, sim.enter_step), np.where(sim.gone, sim.exit_step, steps)]) if timed else None
     present = None if frames is None else SimResult.present_in(frames, len(times))
     if frames is not None:  # who left counts as within its goal region from its exit frame on
         arrived |= np.arange(len(times))[:, None] >= np.where(sim.gone, sim.exit_step, len(times))
@@ -45,7 +47,7 @@ def simulate(scenario: Scenario, search=None, progress=None) -> SimResult:
         obstacle_positions=track, spd_detect=found.spd, ssd_detect=found.ssd,
         events=tuple(sorted(events, key=lambda e: (e.time, e.agent, order[e.kind], e.other))),
         metrics=analysis.agent_metrics(times, positions, positions[0], sim.goals, sim.radius, sim.sensor, arrived, names,
-                                       obstacles.names, found.obstacle_gaps, found.agent_gap, no_way, _exits_taken(sim)),
+                                       obstacles.names, found.obstacle_gaps, found.agent_gap, no_way, _exits_taken(sim), sim.waiting),
         frames=frames,
     )
 
