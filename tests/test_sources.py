@@ -67,6 +67,18 @@ def test_a_released_person_waits_until_its_spot_is_free_and_is_hidden_until_then
     assert np.array_equal(scale, np.where(np.arange(121) >= 71, 1.0, HIDDEN))
 
 
+def test_one_whose_spot_stays_taken_is_still_waiting_at_the_end_and_the_report_says_so(tmp_path):
+    stays = {"name": "B", "start": [0, 0, 0], "goal": [0, 0, 0], "radius": 0.25}
+    path = tmp_path / "taken.toml"
+    path.write_text(tomli_w.dumps({"world": {"duration": 3.0}, "agents": [stays],
+                                   "sources": [source(area=SPOT, schedule=[[0.5, 2]], radius=0.25, goal=[-5, 0, 0])]}))
+    done = run_cli("simulate", path, "--out", tmp_path / "out")
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.splitlines()[-1] == "still waiting to enter at the end: 2 ('S-0001', ...)"
+    rows = list(csv.DictReader(io.StringIO((tmp_path / "out" / "taken.csv").read_text())))
+    assert [(row["t"], row["name"]) for row in rows if row["name"] != "B"] == [("3", "S-0001"), ("3", "S-0002")]  # the last frame only
+
+
 def test_a_stream_released_faster_than_it_walks_off_never_overlaps_and_everyone_gets_out():
     # 4 persons/s into a 1.2 m x 1.2 m area next to an exit 3 m away: people wait for their spots
     scenario = loaded(source(area={"rectangle": [-0.6, 0.6, -0.6, 0.6]}, rate=4.0, count=16, goal=None, exit="Out"),

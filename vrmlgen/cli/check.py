@@ -29,14 +29,15 @@ def run(args) -> int:
 
 
 def _by_group(scenario, names) -> list[str]:
-    """The agents named, a group's people in one phrase ("7 of group 'North' ('North-0001', ...)")."""
+    """The agents named, a group's or a source's people in one phrase ("7 of group 'North' ('North-0001', ...)")."""
     agents = {a.name: a for a in scenario.agents}
-    lone, grouped = [], {}
+    lone, crowds = [], {}
     for name in names:
-        group = agents[name].group
-        if group is None:
-            lone.append(f"agent '{name}'")
+        agent = agents[name]
+        if agent.group is not None:
+            crowds.setdefault(f"group '{scenario.groups[agent.group].name}'", []).append(name)
+        elif agent.source is not None:
+            crowds.setdefault(f"source '{scenario.sources[agent.source].name}'", []).append(name)
         else:
-            grouped.setdefault(group, []).append(name)
-    return lone + [f"{len(people)} of group '{scenario.groups[g].name}' ('{people[0]}'{', ...' if len(people) > 1 else ''})"
-                   for g, people in grouped.items()]
+            lone.append(f"agent '{name}'")
+    return lone + [f"{len(people)} of {crowd} ('{people[0]}'{', ...' if len(people) > 1 else ''})" for crowd, people in crowds.items()]

@@ -44,7 +44,13 @@ def metrics_table(result) -> str:
                      f"{m.V_norm:.3f}", f"{m.path_length:.3f}", f"{min(gaps):.3f}" if gaps else "-", m.status))
     widths = [max(len(row[c]) for row in rows) for c in range(len(rows[0]))]
     table = ["  ".join(cell.ljust(w) if c == 0 else cell.rjust(w) for c, (cell, w) in enumerate(zip(row, widths))) for row in rows]
-    return "\n".join(table + exits_lines(result))
+    return "\n".join(table + exits_lines(result) + waiting_lines(result))
+
+
+def waiting_lines(result) -> list[str]:
+    """A line for the people released who never got in (their spot stayed taken), if any."""
+    waiting = [m.name for m in result.metrics if m.status == "waiting"]
+    return [f"still waiting to enter at the end: {len(waiting)} ('{waiting[0]}'{', ...' if len(waiting) > 1 else ''})"] if waiting else []
 
 
 def exits_lines(result) -> list[str]:
