@@ -438,7 +438,99 @@ def test_report_gives_pedpys_n_t_flow_density_and_speed_of_a_file_of_known_walke
     assert "| 10 | 1.1 s | 10.1 s |" in report and "| 0.5 1/m² |" in report
     for figure in ("n-t", "density", "speed", "fundamental-diagram"):
         assert (tmp_path / "out" / f"corridor.{figure}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert "give a --line, an --area or both" in refused(capsys, "report", source, "--out", tmp_path / "none")
+    assert "found no door" in refused(capsys, "report", source, "--out", tmp_path / "none")  # a corridor, and nobody leaves early
+    assert "--line: expected two different ends" in refused(capsys, "report", source, "--out", tmp_path / "none", "--line", "1,1,1,1")
+    assert not (tmp_path / "none").exists()
+
+
+BOTTLENECK = [(0, 0), (10, 0), (10, 3.4), (12, 3.4), (12, 0), (20, 0), (20, 8), (12, 8), (12, 4.6), (10, 4.6), (10, 8), (0, 8)]
+TWO_ROOMS = "POLYGON ((0 0, 6 0, 6 1.4, 6.2 1.4, 6.2 0, 12 0, 12 4, 6.2 4, 6.2 2.6, 6 2.6, 6 4, 0 4, 0 0))"  # a 1.2 m door in a 0.2 m wall
+
+
+def door_lines(area):
+    from vrmlgen.trajectories.places import _doors
+
+    return [tuple(np.round(np.array(line.coords).ravel(), 3)) for _, _, line in _doors(area)]  # to the millimetre
+
+
+def test_doors_are_the_passages_between_wider_parts_crossed_at_their_middle():
+    """A 2 m deep, 1.2 m wide passage between two rooms (JuPedSim's bottleneck), a 1.2 m door in a
+    thin wall, the doorway example's door; the 2 m gaps beside a pillar that split a room in two
+    are doors, a 1 m gap between a pillar and a wall of one room, a corner and a corridor are not."""
+    import shapely
+
+    from vrmlgen.scenario.load import load_scenario
+    from vrmlgen.trajectories.geometry import walkable_area
+
+    assert door_lines(shapely.Polygon(BOTTLENECK, holes=[[(4, 3), (5, 3), (5, 5), (4, 5)]])) == [(11, 3.4, 11, 4.6)]
+    assert door_lines(shapely.from_wkt(TWO_ROOMS)) == [(6.1, 1.4, 6.1, 2.6)]
+    assert door_lines(walkable_area(load_scenario("examples/doorway.toml"))) == [(-4, -0.6, -4, 0.6)]  # its west wall's door, in the plan
+    assert sorted(door_lines(shapely.from_wkt(AREA).geoms[0])) == [(5, 0, 5, 2), (5, 4, 5, 6)]
+    assert door_lines(shapely.Polygon([(0, 0), (10, 0), (10, 6), (0, 6)], holes=[[(4, 1), (6, 1), (6, 2), (4, 2)]])) == []  # the 4 m way round it
+    assert door_lines(shapely.box(0, 0, 40, 2)) == [] and door_lines(shapely.box(0, 0, 8, 6)) == []
+
+
+def two_rooms_file(path):
+    """Six people 0.4 s apart walk +x at 2 m/s through TWO_ROOMS' door (x = 6.1) and leave at x = 10:
+    person k (from 0) is at x = 3 at frame 4k (10 frames/s), past the door at frame 4k + 16
+    (x = 6.2), past x = 9.5 at frame 4k + 33 (x = 9.6); its last frame 4k + 35."""
+    paths = {k + 1: {f: (3 + 0.2 * (f - 4 * k), 1.6 + 0.16 * k) for f in range(4 * k, 4 * k + 36)} for k in range(6)}
+    return write_jupedsim(path, 2, paths, wkt=TWO_ROOMS, frames=56)
+
+
+def test_exits_are_where_people_leave_before_the_end_and_lines_face_the_way_they_come(tmp_path):
+    import shapely
+
+    from vrmlgen.trajectories import read_trajectories
+    from vrmlgen.trajectories.geometry import walkable_of
+    from vrmlgen.trajectories.places import find_places
+
+    imported = read_trajectories(two_rooms_file(tmp_path / "two.sqlite"))
+    door, exit_ = find_places(imported.result, walkable_of(imported))
+    assert door.name == "door 1" and np.allclose(door.line, (6.1, 1.4, 6.1, 2.6))
+    assert shapely.equals_exact(shapely.normalize(door.area), shapely.normalize(shapely.box(4.1, 1.4, 6.1, 2.6)), 1e-9)  # 2 m on the side they come from
+    # five leave early (the last one's frame ends the file): 0.5 m before x = 10, 0.5 m past the outermost (y 1.6 to 2.24)
+    assert exit_.name == "exit 1" and np.allclose(exit_.line, (9.5, 1.1, 9.5, 2.74))
+    assert shapely.equals_exact(shapely.normalize(exit_.area), shapely.normalize(shapely.box(7.5, 1.1, 9.5, 2.74)), 1e-9)
+
+
+def test_report_finds_the_door_and_the_exit_and_counts_each_crossing_by_pedpy(tmp_path):
+    """PedPy counts a person in the frame of its first position past the line; Voronoi speeds are
+    each person's 2 m/s."""
+    pytest.importorskip("pedpy")
+    import csv
+
+    assert run("report", two_rooms_file(tmp_path / "two.sqlite"), "--out", tmp_path / "out", "-q") == 0
+    with open(tmp_path / "out" / "two.n-t.csv") as file:
+        rows = list(csv.DictReader(file))
+    for place, after in (("door 1", 16), ("exit 1", 33)):
+        counts = [int(r["cumulative_pedestrians"]) for r in rows if r["place"] == place]
+        assert [f for f in range(1, len(counts)) if counts[f] > counts[f - 1]] == [4 * k + after for k in range(6)], place
+    with open(tmp_path / "out" / "two.area.csv") as file:
+        speeds = [float(r["speed"]) for r in csv.DictReader(file) if r["place"] == "door 1" and float(r["density"]) > 0]
+    assert speeds and np.allclose(speeds, 2.0)
+    report = (tmp_path / "out" / "two.report.md").read_text()
+    assert "| door 1 | (6.1, 1.4) - (6.1, 2.6) | 6 | 1.6 s | 3.6 s |" in report and "| exit 1 | (9.5, 1.1) - (9.5, 2.74) | 6 | 3.3 s | 5.3 s |" in report
+    assert sorted(p.name for p in (tmp_path / "out").glob("*.png")) == [f"two.{k}.png" for k in sorted(
+        ("density", "flow", "fundamental-diagram", "measurement-setup", "n-t", "speed"))]
+
+
+def test_report_of_a_scenario_measures_in_front_of_its_named_exit_parallel_to_it(tmp_path):
+    pytest.importorskip("pedpy")
+    import csv
+
+    scenario = tmp_path / "out.toml"
+    scenario.write_text('[world]\nduration = 8\ntime_step = 0.1\nground = [12, 6]\n[[exits]]\nname = "Out"\nsegment = [[3, -1.5], [4, 1.5]]\n'
+                        + "".join(f'[[agents]]\nname = "{n}"\nstart = [-4, 0, {z}]\nexit = "Out"\nradius = 0.25\n' for n, z in (("A", -0.5), ("B", 0.5))))
+    assert run("report", scenario, "--out", tmp_path / "out", "-q") == 0
+    with open(tmp_path / "out" / "out.n-t.csv") as file:
+        rows = [r for r in csv.DictReader(file)]
+    assert {r["place"] for r in rows} == {"Out"} and rows[-1]["cumulative_pedestrians"] == "2"
+    line = next(l for l in (tmp_path / "out" / "out.report.md").read_text().splitlines() if l.startswith("| Out |"))
+    (x1, y1), (x2, y2) = (tuple(map(float, p.strip("() ").split(","))) for p in line.split("|")[2].split(" - "))
+    assert abs(3 * (x2 - x1) + (y2 - y1)) < 0.02 * math.hypot(x2 - x1, y2 - y1)  # parallel to the exit's plan direction (1, -3)
+    side = [1 * (y - 1.5) + 3 * (x - 3) for x, y in ((x1, y1), (x2, y2), (-4, 0.5))]  # (1, -3) x (x - 3, y - 1.5)
+    assert np.sign(side).tolist() == [np.sign(side[2])] * 3  # in front of it, on the side they start
 
 
 def test_batch_exports_a_folder_of_trajectory_files_and_environment_places_a_world(tmp_path):
@@ -510,9 +602,18 @@ def test_the_sqlite_and_text_files_are_deterministic_and_keep_only_the_frames_pr
     assert read_trajectories(tmp_path / "r.txt").result.frames.tolist() == [[0, 1], [1, 2]]
 
 
-def test_plot_draws_a_trajectory_files_paths_and_distances_to_its_walls(tmp_path):
+def test_plot_draws_a_trajectory_files_paths_distances_to_its_walls_and_pedpys_analyses_at_its_doors_and_exit(tmp_path, monkeypatch):
+    """The file's area splits in two beside its pillar (two doors at x = 5); person 5 leaves early (an exit)."""
     pytest.importorskip("matplotlib")
-    assert run("plot", write_jupedsim(tmp_path / "walk.sqlite"), "--out", tmp_path / "fig", "--format", "svg", "-q") == 0
-    assert sorted(p.name for p in (tmp_path / "fig").iterdir()) == ["walk-clearance.svg", "walk-coordinates.svg", "walk-paths.svg"]
+    pytest.importorskip("pedpy")
+    source = write_jupedsim(tmp_path / "walk.sqlite")
+    assert run("plot", source, "--out", tmp_path / "fig", "--format", "svg", "-q") == 0
+    kinds = ("clearance", "coordinates", "paths", "measurement-setup", "n-t", "flow", "density", "speed", "fundamental-diagram")
+    assert sorted(p.name for p in (tmp_path / "fig").iterdir()) == sorted(f"walk-{kind}.svg" for kind in kinds)
     paths = etree.parse(str(tmp_path / "fig" / "walk-paths.svg"))
     assert paths.xpath("//*[local-name()='text' and contains(., 'P5')]")  # the legend names the people
+    n_t = etree.parse(str(tmp_path / "fig" / "walk-n-t.svg"))
+    assert all(n_t.xpath(f"//*[local-name()='text' and contains(., '{name}')]") for name in ("door 1", "door 2", "exit 1"))
+    monkeypatch.setitem(__import__("sys").modules, "pedpy", None)  # as if not installed: the figures of its own
+    assert run("plot", source, "--out", tmp_path / "without", "--format", "svg", "-q") == 0
+    assert sorted(p.name for p in (tmp_path / "without").iterdir()) == ["walk-clearance.svg", "walk-coordinates.svg", "walk-paths.svg"]

@@ -20,19 +20,21 @@ from matplotlib.path import Path
 from ..batch import unique_stems
 from ..scenario.model import BoxObstacle, CylinderObstacle, MeshObstacle, PlaneObstacle, SphereObstacle, WallObstacle
 from ..sim.obstacles import center_of
+from .crowd import CROWD_KINDS, run_figures
 from .runs import Run, obstacle_distances
 
 FORMATS = ("png", "svg")
 MAX_PANELS = 16  # overlays draw at most this many agents, one panel each
 ZOOM_FROM = 0.05  # m: overlays zoom in where one agent's paths lie at least this far apart
-KINDS = ("paths", "coordinates", "clearance", "evacuation")
+KINDS = ("paths", "coordinates", "clearance", "evacuation", *CROWD_KINDS)
 _RC = {"svg.hashsalt": "vrmlgen", "svg.fonttype": "none", "font.size": 10, "axes.titlesize": 11, "axes.labelsize": 10, "legend.fontsize": 8}
 
 
 def figures(runs: list[Run], formats=FORMATS) -> dict[str, bytes]:
-    """`{file name: bytes}`: every run's paths, coordinates, (with obstacles) clearance and (when
-    people left by exits) evacuation curve; several runs of the same agents also get
-    `overlay-paths` and `overlay-clearance`."""
+    """`{file name: bytes}`: every run's paths, coordinates, (with obstacles) clearance, (when
+    people left by exits) evacuation curve and (with PedPy installed) PedPy's analyses at its
+    doors and exits (`crowd.py`); several runs of the same agents also get `overlay-paths` and
+    `overlay-clearance`."""
     endings = [f"-{kind}.{fmt}" for kind in KINDS for fmt in formats]
     stems = unique_stems(["overlay", *(r.label for r in runs)], endings)[1:]
     made = {}
@@ -43,6 +45,7 @@ def figures(runs: list[Run], formats=FORMATS) -> dict[str, bytes]:
             made[f"{stem}-clearance"] = clearance_figure(run)
         if run.result.departures():
             made[f"{stem}-evacuation"] = evacuation_figure(run)
+        made |= {f"{stem}-{kind}": figure for kind, figure in run_figures(run).items()}
     if len(runs) > 1 and len({r.result.agent_names for r in runs}) == 1:
         made["overlay-paths"] = overlay_figure(runs)
         if runs[0].scenario.obstacles:

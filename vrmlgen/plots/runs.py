@@ -22,6 +22,7 @@ class Run:
     label: str
     scenario: Scenario
     result: SimResult
+    walkable: object | None = None  # a trajectory file's walkable area in the plan (shapely); else the scenario's
 
 
 def load_runs(where, scenario=None) -> list[Run]:
@@ -38,7 +39,7 @@ def load_runs(where, scenario=None) -> list[Run]:
             raise ExportError(f"{where}: a saved result needs --scenario SCENARIO for its obstacles")
         return [Run(where.stem, *_matched(load_scenario(scenario), where))]
     if is_trajectory_file(where):
-        return [_imported(where)]
+        return [imported_run(where)]
     loaded = load_scenario(where)
     return [Run(loaded.name, loaded, simulate(loaded))]
 
@@ -67,13 +68,15 @@ def _matched(scenario: Scenario, path: Path) -> tuple[Scenario, SimResult]:
     return scenario, SimResult.load_npz(path, scenario)
 
 
-def _imported(path: Path) -> Run:
-    """A trajectory file as a run: its people, and its walls as the obstacles."""
+def imported_run(path: Path, fps: float | None = None) -> Run:
+    """A trajectory file as a run: its people, its walls as the obstacles, its walkable area;
+    `fps` for a file that gives no frame rate."""
     from ..trajectories import read_trajectories
+    from ..trajectories.geometry import walkable_of
     from ..trajectories.scene import scenario_of
 
-    imported = read_trajectories(path)
-    return Run(path.stem, scenario_of(imported), imported.result)
+    imported = read_trajectories(path, fps=fps)
+    return Run(path.stem, scenario_of(imported), imported.result, walkable_of(imported))
 
 
 def _from_folder(folder: Path) -> list[Run]:

@@ -10,6 +10,8 @@
 | `pedpy_formats.py` | Vadere, Viswalk and Pathfinder files through PedPy's loaders |
 | `geometry.py` | plan geometry: a walkable area to floor and walls, a scenario to its walkable area |
 | `read.py` | a trajectory file of any of these kinds, by its content |
+| `places.py` | where to measure: a line across every door and in front of every exit, each with its area |
+| `analysis.py` | PedPy's analyses at those places: N-t, flow, Voronoi density and speed |
 | `scene.py` | imported trajectories as the scenario (people, walls) and floor a world is built from |
 | `write.py` | a run's trajectory files in the formats of `vrmlgen simulate --format` |
 """
