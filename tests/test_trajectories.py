@@ -146,6 +146,19 @@ def test_a_jupedsim_file_of_each_version_becomes_worlds_that_replay_every_frame_
     assert len(walls) == 8 and {float(numbers(w.get("size"))[1]) for w in walls} == {2.0}
 
 
+def test_a_trajectory_file_becomes_classic_encoded_and_gzipped_worlds_that_replay_it(tmp_path):
+    """As every export: X3D's classic encoding and the gzipped formats (read back by Castle's tovrmlx3d, and gzip + lxml)."""
+    import gzip
+
+    source = write_jupedsim(tmp_path / "walk.sqlite")
+    assert run("export", source, "--out", tmp_path / "out", "--format", "x3dv,x3dz,wrz", "-q") == 0
+    duration = (FRAMES - 1) / FPS
+    for name in ("walk.x3dv", "walk.wrz"):
+        check_world(wrl_tree(tmp_path / "out" / name), known_paths(), duration)
+    xml = gzip.decompress((tmp_path / "out" / "walk.x3dz").read_bytes())
+    check_world(etree.fromstring(xml, etree.XMLParser(no_network=True, load_dtd=False, resolve_entities=False)).getroottree(), known_paths(), duration)
+
+
 def test_the_wall_height_and_a_frame_offset_are_honoured(tmp_path):
     """Frames counted from 100 play from t = 0; --wall-height sets the walls' height."""
     source = write_jupedsim(tmp_path / "late.sqlite", 2, frame_offset=100)
@@ -412,6 +425,29 @@ def test_a_pathfinder_csv_comes_in_through_pedpys_loader(tmp_path):
     result = read_trajectories(source).result
     assert result.agent_names == ("P1", "P2") and result.frames.tolist() == [[0, 7], [2, 7]]
     assert np.allclose(result.times[1], 0.5) and np.allclose(result.positions[3, 1], (0.9, RADIUS, -2.0))
+
+
+def test_vadere_and_viswalk_files_come_in_through_pedpys_loaders(tmp_path):
+    """Vadere's events (a person at x = simTime - its start, every 0.4 s) resampled at --fps 10, and
+    Viswalk's rows every 0.5 s, as PedPy's loaders read them."""
+    pytest.importorskip("pedpy")
+    from vrmlgen.trajectories import read_trajectories
+
+    rows = ["pedestrianId simTime endTime-PID1 startX-PID1 startY-PID1 endX-PID1 endY-PID1"]
+    rows += [f"{pid} {t0 + 0.4 * k:.1f} {t0 + 0.4 * (k + 1):.1f} {0.4 * k:.1f} {y} {0.4 * (k + 1):.1f} {y}" for pid, y, t0 in ((1, 1.0, 0.0), (2, 3.0, 0.4))
+             for k in range(6)]
+    (tmp_path / "run.traj").write_text("\n".join(rows) + "\n")
+    vadere = read_trajectories(tmp_path / "run.traj", fps=10).result
+    assert vadere.agent_names == ("P1", "P2") and vadere.frames.tolist() == [[0, 20], [4, 24]]
+    assert np.allclose(vadere.positions[[5, 10], 0], [(0.5, RADIUS, -1.0), (1.0, RADIUS, -1.0)])  # between events, linearly
+    assert np.allclose(vadere.positions[9, 1], (0.5, RADIUS, -3.0))
+    lines = ["$VISION", "* Table: Pedestrians In Network", "*", "$PEDESTRIAN:SIMSEC;NO;COORDCENTX;COORDCENTY"]
+    lines += [f"{k * 0.5:.1f};{pid};{0.25 * k:.2f};{pid}.0" for k in range(6) for pid in (1, 2) if pid == 1 or k >= 2]
+    (tmp_path / "run.pp").write_text("\n".join(lines) + "\n")
+    viswalk = read_trajectories(tmp_path / "run.pp").result
+    assert viswalk.agent_names == ("P1", "P2") and viswalk.frames.tolist() == [[0, 5], [2, 5]]
+    assert np.allclose(viswalk.times, np.arange(6) * 0.5) and np.allclose(viswalk.positions[:, 0, 0], 0.25 * np.arange(6))
+    assert np.allclose(viswalk.positions[3, 1], (0.75, RADIUS, -2.0))
 
 
 # --- PedPy's analyses ---
