@@ -569,7 +569,7 @@ def test_report_of_a_scenario_measures_in_front_of_its_named_exit_parallel_to_it
     assert np.sign(side).tolist() == [np.sign(side[2])] * 3  # in front of it, on the side they start
 
 
-def test_batch_exports_a_folder_of_trajectory_files_and_environment_places_a_world(tmp_path):
+def test_batch_exports_a_folder_of_trajectory_files_environment_places_a_world_and_report_reads_the_folder(tmp_path):
     import json
 
     import shapely
@@ -598,6 +598,10 @@ def test_batch_exports_a_folder_of_trajectory_files_and_environment_places_a_wor
     assert tree.xpath("//Transform[@DEF='ENVIRONMENT']/Inline/@url")[0].endswith('town.x3d"')
     assert not tree.xpath("//Transform[starts-with(@DEF, 'WALL')]")
     check_world(tree, known_paths(), (FRAMES - 1) / FPS)
+    pytest.importorskip("pedpy")
+    assert run("report", tmp_path / "out", "--out", tmp_path / "report", "-q") == 0  # each file's doors and exit; the scenario has none
+    assert sorted(p.name for p in (tmp_path / "report").glob("*.report.md")) == ["a.report.md", "b.report.md"]
+    assert "| exit 1 |" in (tmp_path / "report" / "b.report.md").read_text()
 
 
 def test_our_csv_reads_back_names_a_spreadsheet_guard_or_quotes_changed(tmp_path):

@@ -46,11 +46,12 @@ def run(args) -> int:
     for one, stem in zip(runs, unique_stems([safe_stem(r.label) for r in runs], [".report.md"])):
         with stage(args, "analyse"):
             analysis = analyse_run(one, given)
-        if analysis is None:
-            raise ResultError(f"{args.input}: found no door (a passage 0.4 to 2.4 m wide between wider parts) and no exit (nobody leaves "
-                              "before the end) to measure at; give a --line or an --area")
-        with stage(args, "figures"):
-            made |= _files(one, analysis, stem, plots, Path(args.input).name)
+        if analysis is not None:  # of a folder's runs, those with a door or an exit
+            with stage(args, "figures"):
+                made |= _files(one, analysis, stem, plots, Path(args.input).name)
+    if not made:
+        raise ResultError(f"{args.input}: found no door (a passage 0.4 to 2.4 m wide between wider parts) and no exit (nobody leaves "
+                          "before the end) to measure at; give a --line or an --area")
     with stage(args, "write"):
         write_files({args.out / name: data for name, data in made.items()})
     for name in sorted(made):

@@ -3,6 +3,7 @@ the folders `vrmlgen batch` and `vrmlgen sweep` write."""
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -80,6 +81,8 @@ def imported_run(path: Path, fps: float | None = None) -> Run:
 
 
 def _from_folder(folder: Path) -> list[Run]:
+    from ..trajectories import is_trajectory_file
+
     manifest = read_manifest(folder)
     if manifest is None:
         raise ExportError(f"{folder}: no {MANIFEST}: expected a folder written by `vrmlgen batch` or `vrmlgen sweep`")
@@ -88,6 +91,9 @@ def _from_folder(folder: Path) -> list[Run]:
         source = folder / entry["input"]  # relative to the manifest's folder (an absolute path stays itself)
         if not source.is_file() or sha256_file(source) != entry["sha256"]:
             raise ExportError(f"{folder / MANIFEST}: {source} is missing or changed since the run; run it again")
+        if is_trajectory_file(source):  # a batch exports trajectory files as they are: read them again
+            runs.append(dataclasses.replace(imported_run(source), label=entry["name"]))
+            continue
         variant = (("world.name", entry["name"]), *entry["set"].items()) if "set" in entry else ()  # as sweep.variants built it
         scenario = sweep.build(sweep.changed(read_data(source), source, variant), source)
         runs.append(Run(entry["name"], *_matched(scenario, folder / f"{entry['stem']}{RESULT_ENDING}")))
