@@ -41,28 +41,33 @@ def crowd_figures(analysis, label: str) -> dict[str, Figure]:
     """`{kind: Figure}`: `measurement-setup`, and where anything was measured `n-t`, `flow`,
     `density`, `speed` and `fundamental-diagram`."""
     pp = pedpy()
-    at_lines = [(k, m) for k, m in enumerate(analysis.measured) if m.n_t is not None]
-    in_areas = [(k, m) for k, m in enumerate(analysis.measured) if m.density is not None]
-    made = {"measurement-setup": _figure(lambda ax: _setup(ax, analysis), f"{label}: where PedPy measures")}
-
-    def curves(kind, title, draw):
-        made[kind] = _figure(lambda ax: [draw(ax, m, f"C{k % 10}") for k, m in (at_lines if kind in ("n-t", "flow") else in_areas)],
-                             f"{label}: {title}", legend=True)
-
-    if at_lines:
-        curves("n-t", "people across each line (N-t)", lambda ax, m, c: pp.plot_nt(nt=m.n_t, axes=ax, color=c, label=m.place.name))
-        curves("flow", f"flow across each line, per {FLOW_WINDOW:g} s", lambda ax, m, c: _flow(ax, m, c))
-    if in_areas:
-        fps = analysis.frame_rate
-        curves("density", "Voronoi density in each area", lambda ax, m, c: pp.plot_density(
-            density=m.density, axes=ax, color=c, label=m.place.name, x_axis="time", framerate=fps, x_label="t / s"))
-        curves("speed", "Voronoi speed in each area", lambda ax, m, c: pp.plot_speed(
-            speed=m.speed, axes=ax, color=c, label=m.place.name, x_axis="time", framerate=fps, x_label="t / s"))
-        curves("fundamental-diagram", "fundamental diagram (Voronoi), a point a frame", lambda ax, m, c: _diagram(ax, m, c))
+    fps = analysis.frame_rate
+    at_lines = [(m, f"C{k % 10}") for k, m in enumerate(analysis.measured) if m.n_t is not None]
+    in_areas = [(m, f"C{k % 10}") for k, m in enumerate(analysis.measured) if m.density is not None]
+    kinds = {"n-t": (at_lines, "people across each line (N-t)", lambda ax, m, c: pp.plot_nt(nt=m.n_t, axes=ax, color=c, label=m.place.name)),
+             "flow": (at_lines, f"flow across each line, per {FLOW_WINDOW:g} s", _flow),
+             "density": (in_areas, "Voronoi density in each area", lambda ax, m, c: pp.plot_density(
+                 density=m.density, axes=ax, color=c, label=m.place.name, x_axis="time", framerate=fps, x_label="t / s")),
+             "speed": (in_areas, "Voronoi speed in each area", lambda ax, m, c: pp.plot_speed(
+                 speed=m.speed, axes=ax, color=c, label=m.place.name, x_axis="time", framerate=fps, x_label="t / s")),
+             "fundamental-diagram": (in_areas, "fundamental diagram (Voronoi), a point a frame", _diagram)}
+    made = {"measurement-setup": _figure(f"{label}: where PedPy measures", lambda ax: _setup(ax, analysis))}
+    for kind, (places, title, draw) in kinds.items():
+        if places:
+            made[kind] = _figure(f"{label}: {title}", _each(places, draw), legend=True)
     return made
 
 
-def _figure(draw, title: str, legend: bool = False) -> Figure:
+def _each(places, draw):
+    """A drawing of every (Measured, colour) of `places` by `draw(axes, measured, colour)`."""
+    def draw_all(ax):
+        for measured, color in places:
+            draw(ax, measured, color)
+    return draw_all
+
+
+def _figure(title: str, draw, legend: bool = False) -> Figure:
+    """A figure of one axes that `draw` draws on."""
     with rc_context(_RC):
         figure = Figure(figsize=(8, 5), layout="constrained")
         ax = figure.add_subplot()

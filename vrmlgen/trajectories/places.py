@@ -33,24 +33,34 @@ class Place:
 
 def find_places(result, walkable, exits=()) -> list[Place]:
     """The doors of `walkable` (a shapely Polygon) and the exits of `result` (a SimResult), each
-    with its line and area: doors first, in the order of their lines, then exits in the order of
-    the first to leave by each. `exits`: the scenario's `Exit`s; a door line's is parallel to it."""
-    import shapely
-
+    with its line and area: doors first, from the left, then exits in the order of the first to
+    leave by each. `exits`: the scenario's `Exit`s; the line of one that is a line is parallel to it."""
     plan = np.stack([result.positions[..., 0], -result.positions[..., 2]], axis=-1)  # (T, N, 2)
-    first, last = result.spans().T
+    return _door_places(result, plan, walkable) + _exit_places(result, plan, walkable, {e.name: e.segment for e in exits})
+
+
+def _door_places(result, plan, walkable) -> list[Place]:
+    """Each door's place, its area on the side where most people start."""
+    first = result.spans()[:, 0]
     starts = plan[first, np.arange(len(first))]
-    segments = {e.name: e.segment for e in exits}
     places = []
     for k, (middle, way, line) in enumerate(sorted(_doors(walkable), key=lambda d: d[2].bounds)):
         ahead = (starts - middle) @ way
-        if (ahead > 0).sum() > (ahead < 0).sum():  # most people start beyond it: they come from the other side
-            way = -way
-        places.append(_place(f"door {k + 1}", line, way, walkable))
+        places.append(_place(f"door {k + 1}", line, -way if (ahead > 0).sum() > (ahead < 0).sum() else way, walkable))
+    return places
+
+
+def _exit_places(result, plan, walkable, segments: dict) -> list[Place]:
+    """Each exit's place: its line SETBACK before the first place anyone left by it, at right
+    angles to the way they walked in over their last LAST_STEP (or parallel to the exit's
+    segment), MARGIN past the outermost of them, cut at the walls."""
+    import shapely
+
+    first, last = result.spans().T
+    places = []
     for name, who in _leavers(result, plan[last, np.arange(len(last))]).items():
-        back = plan[np.maximum(first[who], last[who] - max(1, round(LAST_STEP / _step(result)))), who]
         ends = plan[last[who], who]
-        way = (_unit(ends - back)).sum(axis=0)
+        way = _unit(ends - plan[np.maximum(first[who], last[who] - max(1, round(LAST_STEP / _step(result)))), who]).sum(axis=0)
         if np.hypot(*way) < TOUCH:
             continue  # they stood still as they left: no way to cross
         way = way / np.hypot(*way)
@@ -61,11 +71,16 @@ def find_places(result, walkable, exits=()) -> list[Place]:
         across = np.array([-way[1], way[0]])
         along, side = (ends @ way).min() - SETBACK, ends @ across
         line = shapely.LineString([along * way + (side.min() - MARGIN) * across, along * way + (side.max() + MARGIN) * across])
-        middle = shapely.Point(along * way + (side.min() + side.max()) / 2 * across)
-        pieces = [g for g in getattr(line.intersection(walkable), "geoms", [line.intersection(walkable)]) if g.geom_type == "LineString" and g.length]
-        if pieces:
-            places.append(_place(name, min(pieces, key=middle.distance), way, walkable))
+        piece = _piece_near(line, walkable, shapely.Point(along * way + (side.min() + side.max()) / 2 * across))
+        if piece is not None:
+            places.append(_place(name, piece, way, walkable))
     return places
+
+
+def _piece_near(line, walkable, point):
+    """The piece of `line` inside `walkable` nearest `point`, or None."""
+    cut = line.intersection(walkable)
+    return min((g for g in getattr(cut, "geoms", [cut]) if g.geom_type == "LineString" and g.length), key=point.distance, default=None)
 
 
 def _doors(walkable):
@@ -92,8 +107,7 @@ def _doors(walkable):
         way = _unit(b - a)
         centre = np.array(middle.coords[0])
         across = np.array([-way[1], way[0]]) * 2 * high
-        cut = shapely.LineString([centre - across, centre + across]).intersection(walkable)
-        line = min((g for g in getattr(cut, "geoms", [cut]) if g.geom_type == "LineString"), key=middle.distance, default=None)
+        line = _piece_near(shapely.LineString([centre - across, centre + across]), walkable, middle)
         if line is not None and low <= line.length <= high + 2 * TOUCH:
             yield centre, way, line
 
