@@ -525,9 +525,9 @@ def test_exits_are_where_people_leave_before_the_end_and_lines_face_the_way_they
     door, exit_ = find_places(imported.result, walkable_of(imported))
     assert door.name == "door 1" and np.allclose(door.line, (6.1, 1.4, 6.1, 2.6))
     assert shapely.equals_exact(shapely.normalize(door.area), shapely.normalize(shapely.box(4.1, 1.4, 6.1, 2.6)), 1e-9)  # 2 m on the side they come from
-    # five leave early (the last one's frame ends the file): 0.5 m before x = 10, 0.5 m past the outermost (y 1.6 to 2.24)
-    assert exit_.name == "exit 1" and np.allclose(exit_.line, (9.5, 1.1, 9.5, 2.74))
-    assert shapely.equals_exact(shapely.normalize(exit_.area), shapely.normalize(shapely.box(7.5, 1.1, 9.5, 2.74)), 1e-9)
+    # five leave early; the last one's frame ends the file where they left: 0.5 m before x = 10, 0.5 m past the outermost (y 1.6 to 2.4)
+    assert exit_.name == "exit 1" and np.allclose(exit_.line, (9.5, 1.1, 9.5, 2.9))
+    assert shapely.equals_exact(shapely.normalize(exit_.area), shapely.normalize(shapely.box(7.5, 1.1, 9.5, 2.9)), 1e-9)
 
 
 def test_report_finds_the_door_and_the_exit_and_counts_each_crossing_by_pedpy(tmp_path):
@@ -546,7 +546,7 @@ def test_report_finds_the_door_and_the_exit_and_counts_each_crossing_by_pedpy(tm
         speeds = [float(r["speed"]) for r in csv.DictReader(file) if r["place"] == "door 1" and float(r["density"]) > 0]
     assert speeds and np.allclose(speeds, 2.0)
     report = (tmp_path / "out" / "two.report.md").read_text()
-    assert "| door 1 | (6.1, 1.4) - (6.1, 2.6) | 6 | 1.6 s | 3.6 s |" in report and "| exit 1 | (9.5, 1.1) - (9.5, 2.74) | 6 | 3.3 s | 5.3 s |" in report
+    assert "| door 1 | (6.1, 1.4) - (6.1, 2.6) | 6 | 1.6 s | 3.6 s |" in report and "| exit 1 | (9.5, 1.1) - (9.5, 2.9) | 6 | 3.3 s | 5.3 s |" in report
     assert sorted(p.name for p in (tmp_path / "out").glob("*.png")) == [f"two.{k}.png" for k in sorted(
         ("density", "flow", "fundamental-diagram", "measurement-setup", "n-t", "speed"))]
 

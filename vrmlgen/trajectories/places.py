@@ -114,9 +114,11 @@ def _doors(walkable):
 
 def _leavers(result, ends) -> dict[str, np.ndarray]:
     """{exit name: the people who left by it}: a vrmlgen run's `[[exits]]` by its metrics, else
-    the people whose frames end before the last, grouped where they left (within EXIT_GAP of
-    one another), named `exit 1`, `exit 2`, ... in the order of the first to leave by each."""
+    the people whose frames end before the last (and those in the last within EXIT_GAP of where
+    one of them left), grouped where they left (within EXIT_GAP of one another), named `exit 1`,
+    `exit 2`, ... in the order of the first to leave by each."""
     from scipy.cluster.hierarchy import fclusterdata
+    from scipy.spatial.distance import cdist
 
     last = result.spans()[:, 1]
     by_metrics = {m.exit for m in result.metrics if m.exit is not None}
@@ -124,7 +126,11 @@ def _leavers(result, ends) -> dict[str, np.ndarray]:
         names = np.array([m.exit if m.exit is not None else "" for m in result.metrics], object)
         groups = {name: np.flatnonzero(names == name) for name in by_metrics}
         return {name: who for name, who in sorted(groups.items(), key=lambda g: last[g[1]].min())}
-    gone = np.flatnonzero(last < len(result.times) - 1)
+    early = last < len(result.times) - 1
+    near = np.zeros_like(early)
+    if early.any():  # still there at the end where others left: the run ended as they left (as JuPedSim's do)
+        near = ~early & (cdist(ends, ends[early]).min(axis=1) < EXIT_GAP)
+    gone = np.flatnonzero(early | near)
     if len(gone) < 2:
         labels = np.ones(len(gone), int)
     else:
