@@ -3,6 +3,7 @@ the folders `vrmlgen batch` and `vrmlgen sweep` write."""
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -22,6 +23,7 @@ class Run:
     label: str
     scenario: Scenario
     result: SimResult
+    walkable: object | None = None  # a trajectory file's walkable area in the plan (shapely); else the scenario's
 
 
 def load_runs(where, scenario=None) -> list[Run]:
@@ -38,7 +40,7 @@ def load_runs(where, scenario=None) -> list[Run]:
             raise ExportError(f"{where}: a saved result needs --scenario SCENARIO for its obstacles")
         return [Run(where.stem, *_matched(load_scenario(scenario), where))]
     if is_trajectory_file(where):
-        return [_imported(where)]
+        return [imported_run(where)]
     loaded = load_scenario(where)
     return [Run(loaded.name, loaded, simulate(loaded))]
 
@@ -67,16 +69,20 @@ def _matched(scenario: Scenario, path: Path) -> tuple[Scenario, SimResult]:
     return scenario, SimResult.load_npz(path, scenario)
 
 
-def _imported(path: Path) -> Run:
-    """A trajectory file as a run: its people, and its walls as the obstacles."""
+def imported_run(path: Path, fps: float | None = None) -> Run:
+    """A trajectory file as a run: its people, its walls as the obstacles, its walkable area;
+    `fps` for a file that gives no frame rate."""
     from ..trajectories import read_trajectories
+    from ..trajectories.geometry import walkable_of
     from ..trajectories.scene import scenario_of
 
-    imported = read_trajectories(path)
-    return Run(path.stem, scenario_of(imported), imported.result)
+    imported = read_trajectories(path, fps=fps)
+    return Run(path.stem, scenario_of(imported), imported.result, walkable_of(imported))
 
 
 def _from_folder(folder: Path) -> list[Run]:
+    from ..trajectories import is_trajectory_file
+
     manifest = read_manifest(folder)
     if manifest is None:
         raise ExportError(f"{folder}: no {MANIFEST}: expected a folder written by `vrmlgen batch` or `vrmlgen sweep`")
@@ -85,6 +91,9 @@ def _from_folder(folder: Path) -> list[Run]:
         source = folder / entry["input"]  # relative to the manifest's folder (an absolute path stays itself)
         if not source.is_file() or sha256_file(source) != entry["sha256"]:
             raise ExportError(f"{folder / MANIFEST}: {source} is missing or changed since the run; run it again")
+        if is_trajectory_file(source):  # a batch exports trajectory files as they are: read them again
+            runs.append(dataclasses.replace(imported_run(source), label=entry["name"]))
+            continue
         variant = (("world.name", entry["name"]), *entry["set"].items()) if "set" in entry else ()  # as sweep.variants built it
         scenario = sweep.build(sweep.changed(read_data(source), source, variant), source)
         runs.append(Run(entry["name"], *_matched(scenario, folder / f"{entry['stem']}{RESULT_ENDING}")))
