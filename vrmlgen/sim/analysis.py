@@ -9,37 +9,58 @@ from .result import AgentMetrics, Event
 
 
 REDUCE_EVERY = 64  # frames of pair gaps gathered before they are reduced to the smallest per pair
+KINDS = ("detect_start", "contact_start", "pushed", "contact_end", "detect_end")  # the order of one agent's events at one time
+
+
+class EventLog:
+    """Events gathered as columns: frame, agent, other (an agent's index, or N + an obstacle's) and
+    kind (its index in KINDS); made Events, in order, at the end."""
+
+    def __init__(self):
+        self._pieces = []
+
+    def add(self, frame, agent, other, kind: str) -> None:
+        self._pieces.append((frame, agent, other, np.full(len(frame), KINDS.index(kind))))
+
+    def events(self, times, agent_names, obstacle_names, methods) -> tuple[Event, ...]:
+        """The Events in order of time, agent, KINDS and other (names are unique: no two tie)."""
+        if not self._pieces:
+            return ()
+        frame, agent, other, kind = (np.concatenate(column) for column in zip(*self._pieces))
+        names = [*agent_names, *obstacle_names]
+        rank = np.empty(len(names), np.int64)
+        rank[sorted(range(len(names)), key=names.__getitem__)] = np.arange(len(names))
+        order = np.lexsort((rank[other], kind, rank[agent], times[frame]))
+        frame, agent, other, kind = frame[order], agent[order], other[order], kind[order]
+        name, method = np.array(names, object), np.array(["SSD"] * len(agent_names) + list(methods), object)
+        return tuple(map(Event, times[frame].tolist(), name[agent].tolist(), name[other].tolist(), np.array(KINDS, object)[kind].tolist(),
+                         method[other].tolist()))
 
 
 class Detections:
     """One pass over the recorded frames: each agent's sensor states (SPD-like and SSD-like objects),
-    every start and end of a detection or contact, and the smallest gaps, from the pairs within
-    reach only (obstacles through `NearObstacles`, agents through the neighbour search): memory
-    grows with frames x agents and the events, never with the number of obstacles. An agent outside
-    its frames (`present`, (T, N) bool; None: always present) detects and touches nothing, and
-    nothing detects it."""
+    every start and end of a detection or contact (`log`), and the smallest gaps, from the pairs
+    within reach only (obstacles through `NearObstacles`, agents through the neighbour search, runs
+    of frames at a time): memory grows with frames x agents and the events, never with the number
+    of obstacles. An agent outside its frames (`present`, (T, N) bool; None: always present)
+    detects and touches nothing, and nothing detects it."""
 
-    def __init__(self, times, positions, track, obstacles, radius, sensor, tol, agent_names, present=None):
+    def __init__(self, times, positions, track, obstacles, radius, sensor, tol, present=None):
         """`track (T, M_dynamic, 3)`: the moving obstacles' centres in each frame."""
         t_count, n = positions.shape[:2]
         self.spd = np.zeros((t_count, n), bool)
         self.ssd = np.zeros((t_count, n), bool)
-        self.events: list[Event] = []
+        self.log = EventLog()
         self.agent_gap = np.full(n, np.inf)
+        if n > 1:
+            self._agent_pairs(positions, radius, sensor, tol, present)
         spd = np.array([method == "SPD" for method in obstacles.methods], bool)
         m_count = len(obstacles)
         near = neighbors.NearObstacles(obstacles, np.maximum(sensor, radius + tol)) if m_count else None
-        pairs = agent_pairs(positions, radius, sensor, tol, present)
         centers = obstacles.start.copy()
         seen, gaps = [], []  # (agent, obstacle) keys and gaps, reduced every REDUCE_EVERY frames
-        agents_before = obstacles_before = (np.empty(0, np.int64),) * 2  # the last frame's detect and contact keys
-        for f, (detect_keys, contact_keys, (i, j, gap)) in enumerate(pairs):
-            self.ssd[f, detect_keys // n] = True
-            np.minimum.at(self.agent_gap, i, gap)
-            np.minimum.at(self.agent_gap, j, gap)
-            agents_before = self._changes(times[f], (detect_keys, contact_keys), agents_before, agent_names, agent_names, None)
-            if near is None:
-                continue
+        before = (np.empty(0, np.int64),) * 2  # the last frame's detect and contact keys
+        for f in range(t_count if near is not None else 0):
             centers[obstacles.dynamic] = track[f]
             a, m, d, _ = near.pairs(positions[f], centers)
             if present is not None:
@@ -49,8 +70,11 @@ class Detections:
             sensed = d <= sensor[a]
             self.spd[f, a[sensed & spd[m]]] = True
             self.ssd[f, a[sensed & ~spd[m]]] = True
-            obstacles_before = self._changes(times[f], (keys[sensed], keys[d <= radius[a] + tol]), obstacles_before,
-                                             agent_names, obstacles.names, obstacles.methods)
+            now = (keys[sensed], keys[d <= radius[a] + tol])
+            for state, keys_now, keys_before in zip(("detect", "contact"), now, before):
+                for suffix, changed in (("start", _missing(keys_now, keys_before)), ("end", _missing(keys_before, keys_now))):
+                    self.log.add(np.full(len(changed), f), changed // m_count, n + changed % m_count, f"{state}_{suffix}")
+            before = now
             seen.append(keys), gaps.append(d - radius[a])
             if len(seen) >= REDUCE_EVERY:
                 keys, smallest = _smallest(seen, gaps)
@@ -64,15 +88,58 @@ class Detections:
             for a, m, gap in zip(alone, *nearest_obstacle(obstacles, positions[:, alone], track, radius[alone])):
                 self.obstacle_gaps[a][m] = gap
 
-    def _changes(self, time, now, before, agent_names, other_names, methods):
-        """The events of the keyed (`a·count + other`) detect and contact sets `now` against the last
-        frame's (`before`); `now`, for the next frame."""
-        count = len(other_names)
-        for state, keys_now, keys_before in zip(("detect", "contact"), now, before):
-            for suffix, keys in (("start", np.setdiff1d(keys_now, keys_before, True)), ("end", np.setdiff1d(keys_before, keys_now, True))):
-                self.events += [Event(float(time), agent_names[k // count], other_names[k % count], f"{state}_{suffix}",
-                                      "SSD" if methods is None else methods[k % count]) for k in keys.tolist()]
-        return now
+    def _agent_pairs(self, positions, radius, sensor, tol, present):
+        """The directed pairs (a, b) where a's sensor detects b, and where the bodies touch
+        (`pair_states.pair_changes`), over runs of frames that share one list of candidate pairs:
+        up to `neighbors.ALL_PAIRS_LIMIT` agents every pair, beyond that the pairs within the largest
+        sensor reach; only pairs of agents both `present` in the frame."""
+        from .pair_states import pair_changes
+
+        n = positions.shape[1]
+        search = neighbors.for_size(n)
+        reach = np.inf if n <= neighbors.ALL_PAIRS_LIMIT else float(sensor.max() + radius.max())
+        present = np.zeros((0, n), bool) if present is None else present
+        keys, states = np.empty(0, np.int64), np.zeros((3, 0), bool)  # the candidates before and their states in the frame before
+        for first, stop, i, j in _runs(positions, search, reach):
+            now = i.astype(np.int64) * n + j
+            at = np.minimum(np.searchsorted(keys, now), max(len(keys) - 1, 0))
+            kept = keys[at] == now if len(keys) else np.zeros(len(now), bool)
+            dropped = np.ones(len(keys), bool)
+            dropped[at[kept]] = False  # out of reach now: whatever they did ends
+            state, c = np.nonzero(states[:, dropped])
+            self._changes(np.full(len(c), first), keys[dropped][c] // n, keys[dropped][c] % n, state, np.zeros(len(c), bool))
+            carried = np.zeros((3, len(now)), bool)
+            carried[:, kept] = states[:, at[kept]]
+            changes = pair_changes(positions[first:stop], first, i, j, radius, sensor, tol, reach, present, carried, self.ssd, self.agent_gap)
+            frame, c, state, on = changes.T
+            self._changes(frame, i[c], j[c], state, on.astype(bool))
+            keys, states = now, carried
+
+    def _changes(self, frame, i, j, state, on):
+        """Events of agent pairs (i, j) whose `state` (0 i detects j, 1 j detects i, 2 they touch) turns `on` or off in `frame`."""
+        for suffix, turned in (("start", on), ("end", ~on)):
+            for number, kind, agent, other in ((0, "detect", i, j), (1, "detect", j, i), (2, "contact", i, j), (2, "contact", j, i)):
+                k = np.flatnonzero(turned & (state == number))
+                self.log.add(frame[k], agent[k], other[k], f"{kind}_{suffix}")
+
+
+def _runs(positions, search, reach):
+    """(first, stop, i, j): runs of frames that share one list of candidate agent pairs (i, j) of `search`."""
+    first, found = 0, None
+    for f, frame in enumerate(positions):
+        now = search.candidates(frame, reach)
+        if found is not None and now[0] is not found[0]:
+            yield first, f, *found
+            first = f
+        found = now
+    yield first, len(positions), *found
+
+
+def _missing(keys, among):
+    """Those of the sorted `keys` that are not in the sorted `among`."""
+    if len(among) == 0:
+        return keys
+    return keys[among[np.minimum(np.searchsorted(among, keys), len(among) - 1)] != keys]
 
 
 def _smallest(keys, gaps):
@@ -107,29 +174,6 @@ def nearest_obstacle(obstacles, positions, track, radius):
                 missing[agent] = False
             reach *= 2
     return which.tolist(), (best - radius).tolist()
-
-
-def agent_pairs(positions, radius, sensor, tol, present=None):
-    """Per frame, the directed pairs (a, b) where a's sensor detects b, and where the bodies touch.
-
-    Yields `(detect_keys, contact_keys, gaps)` with keys `a·N + b` and the surface gaps of the
-    pairs examined; up to `neighbors.ALL_PAIRS_LIMIT` agents every pair is examined, beyond that the
-    pairs within the largest sensor reach; only pairs of agents both `present` (T, N) in the frame."""
-    n = positions.shape[1]
-    search = neighbors.for_size(n)
-    radius_query = np.inf if n <= neighbors.ALL_PAIRS_LIMIT else float(sensor.max() + radius.max())
-    for f, frame in enumerate(positions):
-        i, j, _, dist2 = search.pairs(frame, radius_query)
-        if present is not None:
-            here = np.flatnonzero(present[f, i] & present[f, j])
-            i, j, dist2 = i[here], j[here], dist2[here]
-        dist = np.sqrt(dist2)
-        gap = dist - radius[i] - radius[j]
-        seen_by_i, seen_by_j = dist - radius[j] <= sensor[i], dist - radius[i] <= sensor[j]
-        detect = np.concatenate([i[seen_by_i] * n + j[seen_by_i], j[seen_by_j] * n + i[seen_by_j]])
-        touching = gap <= tol
-        contact = np.concatenate([i[touching] * n + j[touching], j[touching] * n + i[touching]])
-        yield detect, contact, (i, j, gap)
 
 
 def transitions(states: np.ndarray):
@@ -194,21 +238,19 @@ def end_status(times, positions, radius, sensor, reached, no_way) -> list[str]:
             else "held back" if near[a] else "stopped" for a in range(n)]
 
 
-def pushed_events(times, positions, max_speed, agent_names, obstacles, track) -> list[Event]:
-    """A `pushed` event where an agent's step beats its max_speed (only a moving obstacle can make
-    it): at the first frame of each such stretch, naming the nearest moving obstacle."""
+def pushed(times, positions, max_speed, obstacles, track):
+    """(frame, agent, N + obstacle) where an agent's step beats its max_speed (only a moving obstacle
+    can make it): at the first frame of each such stretch, naming the nearest moving obstacle."""
+    n = positions.shape[1]
     if not obstacles.dynamic.any() or len(times) < 2:
-        return []
+        return (np.empty(0, int),) * 3
     step = _lengths(positions[1:] - positions[:-1])
     fast = step > max_speed[None] * np.diff(times)[:, None] * (1 + 1e-6) + 1e-9
-    on, _ = transitions(fast)
+    (frame, agent), _ = transitions(fast)
     dynamic = np.flatnonzero(obstacles.dynamic)
-    events = []
-    for f, a in zip(*on):
-        gaps = [obstacles.surface_of(m, positions[f + 1, a][None] - (track[f + 1, k] - obstacles.start[m]))[0] for k, m in enumerate(dynamic)]
-        m = dynamic[int(np.argmin(gaps))]
-        events.append(Event(float(times[f + 1]), agent_names[a], obstacles.names[m], "pushed", obstacles.methods[m]))
-    return events
+    nearest = [dynamic[int(np.argmin([obstacles.surface_of(m, positions[f + 1, a][None] - (track[f + 1, k] - obstacles.start[m]))[0]
+                                       for k, m in enumerate(dynamic)]))] for f, a in zip(frame, agent)]
+    return frame + 1, agent, n + np.array(nearest, int)
 
 
 def displacement(start, end):

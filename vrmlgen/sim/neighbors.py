@@ -26,11 +26,15 @@ class AllPairs:
     def __init__(self):
         self._triu: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
-    def pairs(self, points: np.ndarray, radius: float):
+    def candidates(self, points: np.ndarray, radius: float):
+        """(i, j): every pair, keys `i·N + j` ascending (the same arrays for every call at one N)."""
         n = len(points)
         if n not in self._triu:
             self._triu[n] = np.triu_indices(n, 1)
-        return _keep_within(points, *self._triu[n], radius)
+        return self._triu[n]
+
+    def pairs(self, points: np.ndarray, radius: float):
+        return _keep_within(points, *self.candidates(points, radius), radius)
 
 
 class KDTreePairs:
@@ -43,11 +47,16 @@ class KDTreePairs:
         self.skin = skin
         self._built = None  # (points at build, radius, candidate i, candidate j)
 
-    def pairs(self, points: np.ndarray, radius: float):
+    def candidates(self, points: np.ndarray, radius: float):
+        """(i, j): pairs that hold every pair of `points` within `radius`, keys `i·N + j` ascending;
+        the same arrays until the list is built again."""
         built = self._built
         if built is None or built[1] != radius or _moved_beyond(points, built[0], self.skin / 2):
             built = self._built = (points.copy(), radius, *self._query(points, radius + self.skin))
-        return _keep_within(points, built[2], built[3], radius)
+        return built[2], built[3]
+
+    def pairs(self, points: np.ndarray, radius: float):
+        return _keep_within(points, *self.candidates(points, radius), radius)
 
     @staticmethod
     def _query(points, radius):

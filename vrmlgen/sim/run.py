@@ -34,16 +34,15 @@ def simulate(scenario: Scenario, search=None, progress=None) -> SimResult:
     obstacles = sim.obstacles
     track = obstacles.track(times)  # the moving obstacles' centres (T, M_dynamic, 3)
     names = tuple(a.name for a in scenario.agents)
-    found = analysis.Detections(times, positions, track, obstacles, sim.radius, sim.sensor, scenario.field.contact_tolerance, names, present)
+    found = analysis.Detections(times, positions, track, obstacles, sim.radius, sim.sensor, scenario.field.contact_tolerance, present)
+    found.log.add(*analysis.pushed(times, positions, sim.max_speed, obstacles, track), "pushed")
     no_way = np.zeros(sim.n, bool) if sim.navigation is None else sim.navigation.unreachable
-    events = found.events + analysis.pushed_events(times, positions, sim.max_speed, names, obstacles, track)
-    order = {"detect_start": 0, "contact_start": 1, "pushed": 2, "contact_end": 3, "detect_end": 4}
     return SimResult(
         name=scenario.name, times=times, positions=positions, headings=headings, agent_names=names,
         obstacle_names=tuple(obstacles.names),
         dynamic_names=tuple(name for name, dyn in zip(obstacles.names, obstacles.dynamic) if dyn),
         obstacle_positions=track, spd_detect=found.spd, ssd_detect=found.ssd,
-        events=tuple(sorted(events, key=lambda e: (e.time, e.agent, order[e.kind], e.other))),
+        events=found.log.events(times, names, obstacles.names, obstacles.methods),
         metrics=analysis.agent_metrics(times, positions, positions[0], sim.goals, sim.radius, sim.sensor, arrived, names,
                                        obstacles.names, found.obstacle_gaps, found.agent_gap, no_way, _exits_taken(sim)),
         frames=frames,
