@@ -54,9 +54,10 @@ def detection_states(result) -> np.ndarray:
     """(T, N) every agent's state in every frame (OWN, SPD, SSD, AGENT): the first that holds of
     SPD, another agent (from the detection events), SSD."""
     agents = {name: k for k, name in enumerate(result.agent_names)}
+    turns = {"detect_start": 1, "detect_end": -1}
+    found = [e for e in result.events if e.kind in turns and e.other in agents]
     changes = np.zeros((len(result.times) + 1, len(agents)), int)
-    for e in result.events:
-        if e.kind in ("detect_start", "detect_end") and e.other in agents:
-            changes[np.searchsorted(result.times, e.time), agents[e.agent]] += 1 if e.kind == "detect_start" else -1
+    frame = np.searchsorted(result.times, np.array([e.time for e in found], float))
+    np.add.at(changes, (frame, np.array([agents[e.agent] for e in found], int)), np.array([turns[e.kind] for e in found], int))
     sees_agent = np.cumsum(changes, axis=0)[:-1] > 0
     return np.where(result.spd_detect, SPD, np.where(sees_agent, AGENT, np.where(result.ssd_detect, SSD, OWN)))
