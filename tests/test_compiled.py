@@ -1,0 +1,58 @@
+"""The compiled loops (numba, cache=True) are compiled once and loaded from numba's cache by later runs."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+# an export of two people who meet head on: the contact constraints, the agent pairs' states and the
+# keyframe reduction all run; then how each compiled loop was had, from numba's own counters
+RUN = """
+import json, sys
+from vrmlgen.cli import main
+from vrmlgen.sim import kernels, pair_states
+from vrmlgen.world import rdp
+
+main(["export", sys.argv[1], "--out", sys.argv[2], "--format", "x3d", "--quiet"])
+loops = {"speculative_contacts": kernels.speculative_contacts, "pair_changes": pair_states.pair_changes,
+         "ramer_douglas_peucker": rdp.ramer_douglas_peucker}
+print(json.dumps({name: [len(f.signatures), sum(f.stats.cache_hits.values()), sum(f.stats.cache_misses.values())]
+                  for name, f in loops.items()}))
+"""
+
+SCENARIO = """
+[world]
+name = "head_on"
+duration = 6
+time_step = 0.1
+ground = [12, 4]
+
+[[agents]]
+name = "A"
+start = [-3, 0, 0]
+goal = [3, 0, 0]
+max_speed = 1.5
+
+[[agents]]
+name = "B"
+start = [3, 0, 0.05]
+goal = [-3, 0, 0.05]
+max_speed = 1.5
+"""
+
+
+def loops_of_a_run(scenario, out) -> dict:
+    """{loop: [signatures compiled or loaded, cache hits, cache misses]} of one `vrmlgen export` in a fresh process."""
+    done = subprocess.run([sys.executable, "-c", RUN, str(scenario), str(out)], capture_output=True, text=True, timeout=300, check=True)
+    return json.loads(done.stdout.splitlines()[-1])
+
+
+def test_a_later_run_loads_every_compiled_loop_from_the_cache(tmp_path):
+    scenario = tmp_path / "head_on.toml"
+    scenario.write_text(SCENARIO)
+    loops_of_a_run(scenario, tmp_path / "first")  # compiles whatever is not cached yet (the first run after install)
+    later = loops_of_a_run(scenario, tmp_path / "later")
+    for name, (signatures, hits, misses) in later.items():
+        assert signatures >= 1, f"{name} did not run"
+        assert (hits, misses) == (signatures, 0), f"{name}: {hits} signatures loaded from the cache, {misses} compiled again"
