@@ -100,11 +100,19 @@ def test_bad_values_are_refused_in_one_line(capsys, tmp_path, name):
             refused(capsys, tmp_path, ["export", path], expected)
 
 
-def test_a_run_beyond_the_budgets_is_refused_before_it_starts(capsys, tmp_path):
+def test_a_run_beyond_the_budgets_is_refused_before_it_starts(capsys, tmp_path, monkeypatch):
+    monkeypatch.setenv("VRMLGEN_MEMORY_BUDGET", "1")  # 100 agents x 100 001 frames x 160 bytes: 1.5 GiB
     agents = [{"name": f"A{k}", "start": [k * 2.0 - 100, 0.5, 0.0], "goal": [k * 2.0 - 100, 0.5, 5.0]} for k in range(100)]
-    long_run = scenario(**{"world.duration": 1e5, "world.time_step": 0.1, "world.ground": [300.0, 300.0], "agents": agents})
+    long_run = scenario(**{"world.duration": 1e4, "world.time_step": 0.1, "world.ground": [300.0, 300.0], "agents": agents})
     err = refused(capsys, tmp_path, ["simulate", write_json(tmp_path, long_run)], "world.duration")
     assert "GiB" in err and "VRMLGEN_MEMORY_BUDGET" in err
+
+
+def test_a_million_steps_are_refused_before_the_first(capsys, tmp_path):
+    lone = scenario(**{"world.duration": 1e6, "world.time_step": 1.0, "agents": BASE["agents"][:1]})
+    for command in ("simulate", "export"):  # at about 0.2 ms a step they would run for minutes
+        refused(capsys, tmp_path, [command, write_json(tmp_path, lone)],
+                "world.duration: expected at most 100000 steps (duration / time_step), got 1000000: shorten the duration or lengthen the time_step")
 
 
 def test_a_yaml_alias_bomb_is_refused_quickly_and_not_echoed(capsys, tmp_path):

@@ -94,7 +94,7 @@ def test_field_faults_name_file_field_and_expectation(write, line, message):
     (BASE + '[[agents]]\nname = "Rock"\nstart = [0, 0, -5]\ngoal = [0, 0, -9]\n', "obstacles[0].name: expected a unique name, 'Rock' is also agents[1]"),
     (BASE.replace('type = "sphere"', 'type = "shpere"'), "obstacles[0].type: expected a type among sphere, box, cylinder, wall, plane, mesh, got 'shpere' (did you mean 'sphere'?)"),
     (BASE.replace('duration = 5', 'duration = 5\nbounds = [4, -4, -4, 4]'), "world.bounds: expected xmin < xmax and zmin < zmax, got [4.0, -4.0, -4.0, 4.0]"),
-    (BASE.replace('duration = 5', 'duration = 1e6'), "world.time_step: expected at most 1000000 steps, got duration/time_step = 20000000"),
+    (BASE.replace('duration = 5', 'duration = 1e6'), "world.duration: expected at most 100000 steps (duration / time_step), got 20000000: shorten the duration or lengthen the time_step"),
     ("[world]\nduration = 5\n", "agents: expected at least one agent (in [[agents]] or [[groups]])"),
     ("agents = []\n", "agents: expected at least one agent (in [[agents]] or [[groups]])"),
     (BASE + '[[obstacles]]\ntype = "sphere"\nname = "R2"\ncenter = [0, 0, -3]\nradius = 1\nmotion = { waypoints = [], speed = 1 }\n', "obstacles[1].motion.waypoints: expected at least one waypoint"),

@@ -10,7 +10,7 @@ import numpy as np
 from ..errors import ScenarioError
 from .model import Agent, Scenario
 
-MAX_STEPS = 1_000_000
+MAX_STEPS = 100_000  # a step costs about 0.2 ms however few the agents: a run at the limit takes half a minute alone
 MAX_SUBSTEPS = 100  # sub-steps per step: no body may move more than its radius in one
 MAX_WORK = 1e9  # agents x steps x sub-steps: about an hour of stepping on one core
 BYTES_PER_AGENT_FRAME = 160  # what a run holds per agent and recorded frame (trajectory, detections, analysis)
@@ -59,7 +59,8 @@ def _check_run_size(scenario: Scenario) -> None:
     if steps < 1 - 1e-9:
         raise ScenarioError(f"expected a duration of at least one time_step ({world.time_step:g} s), got {world.duration:g} s", field="world.duration")
     if steps > MAX_STEPS:
-        raise ScenarioError(f"expected at most {MAX_STEPS} steps, got duration/time_step = {steps:.0f}", field="world.time_step")
+        raise ScenarioError(f"expected at most {MAX_STEPS} steps (duration / time_step), got {steps:.0f}: shorten the duration or lengthen the "
+                            f"time_step", field="world.duration")
     speeds = [(a.max_speed, _field(scenario, k, "max_speed")) for k, a in enumerate(agents)]
     speeds += [(o.motion.speed, f"obstacles[{k}].motion.speed") for k, o in enumerate(scenario.obstacles) if o.motion is not None]
     fastest, where = max(speeds)
