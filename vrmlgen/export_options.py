@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 from .world import build_world
 from .writers import FORMATS, GZIPPED, files
+from .writers.scene import shared_texts
 
 
 @dataclass(frozen=True)
@@ -38,6 +39,7 @@ class ExportOptions:
         page = {k: v for k, v in (("js_url", self.x3dom_js), ("css_url", self.x3dom_css)) if v} | {"self_contained": self.self_contained}
         options = {"x3d": {"version": self.x3d_version}, "x3dv": {"version": self.x3d_version}, "html": page,
                    "xite": {"self_contained": self.self_contained}}  # a gzip format takes the options of the encoding it compresses
-        return {name: data for f in self.formats
-                for name, data in files(world, f, f"{stem}{FORMATS[f]}", embed_environment=self.embed_environment,
-                                        **options.get(GZIPPED.get(f, f), {})).items()}
+        with shared_texts():  # every format's numbers formatted once
+            return {name: data for f in self.formats
+                    for name, data in files(world, f, f"{stem}{FORMATS[f]}", embed_environment=self.embed_environment,
+                                            **options.get(GZIPPED.get(f, f), {})).items()}

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from contextlib import contextmanager
+from contextvars import ContextVar
+
 import numpy as np
 
 from ..world.model import Node, Script, Use
@@ -10,13 +13,26 @@ from . import text
 VRML_ACCESS = {"initializeOnly": "field", "inputOnly": "eventIn", "outputOnly": "eventOut", "inputOutput": "exposedField"}
 
 
+_SHARED = ContextVar("shared_texts", default=None)  # the memo of `shared_texts`, while one is open
+
+
+@contextmanager
+def shared_texts():
+    """Within it, every `prepare` formats a large value once: the encodings of one export share its numbers."""
+    token = _SHARED.set({})
+    try:
+        yield
+    finally:
+        _SHARED.reset(token)
+
+
 def prepare(nodes, encoding: str) -> list[dict]:
     """Nodes as dicts: type, DEF, `attrs` [(field, text)], `children` [(field, [dicts])], `script`;
     a Use as its node's type and `USE` name.
 
     encoding: "vrml" (VRML97), "x3dv" (X3D ClassicVRML: VRML syntax, X3D words) or "x3d" (XML)."""
-    memo: dict = {}
-    return [_item(n, encoding, memo) for n in nodes]
+    memo = _SHARED.get()
+    return [_item(n, encoding, {} if memo is None else memo) for n in nodes]
 
 
 def _item(node, encoding, memo) -> dict:
@@ -40,11 +56,12 @@ def _item(node, encoding, memo) -> dict:
 
 
 def _text(type_, data, encoding, memo, relative=False) -> str:
-    """Formatted once per distinct value: unreduced worlds share one key list across agents."""
+    """A large numeric value's numbers formatted once per distinct value (unreduced worlds share one
+    key list across agents; the encodings of one export, every value: `shared_texts`)."""
     encoding = "x3d" if encoding == "x3d" else "vrml"  # ClassicVRML values are VRML97's
-    if isinstance(data, np.ndarray) and data.size > 16:
-        key = (type_, encoding, relative, data.shape, data.tobytes())
+    if isinstance(data, np.ndarray) and data.size > 16 and type_ not in ("SFString", "MFString"):
+        key = (type_, relative, data.shape, data.tobytes())
         if key not in memo:
-            memo[key] = text.value_text(type_, data, encoding, relative)
-        return memo[key]
+            memo[key] = text.numbers_text(type_, data, relative)
+        return text.bracketed(type_, memo[key], encoding)
     return text.value_text(type_, data, encoding, relative)

@@ -59,14 +59,22 @@ def value_text(type_: str, data, encoding: str, relative: bool = False) -> str:
         if type_ == "SFString":
             return xml_attribute(data)
         return xml_attribute(" ".join('"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"' for s in items))
+    return bracketed(type_, numbers_text(type_, data, relative), encoding)
+
+
+def numbers_text(type_: str, data, relative: bool = False) -> str:
+    """A numeric field value's numbers, as every encoding writes them (`relative`: see `value_text`)."""
     data = np.asarray(data, float)
     decimals = _decimals(type_, data, relative or type_.startswith("SF"))
     if type_ == "MFRotation" and len(data) and (data[:, :3] == data[0, :3]).all():
         axis = numbers.join(data[0, :3], decimals, " ", " ")  # turns about one axis: format only the angles
-        text = f"{axis} " + numbers.join(data[:, 3], decimals, " ", f", {axis} ")
-    else:
-        row_sep = ", " if type_ in ("MFVec3f", "MFColor", "MFRotation") else " "
-        text = numbers.join(data, decimals, " ", row_sep)
+        return f"{axis} " + numbers.join(data[:, 3], decimals, " ", f", {axis} ")
+    row_sep = ", " if type_ in ("MFVec3f", "MFColor", "MFRotation") else " "
+    return numbers.join(data, decimals, " ", row_sep)
+
+
+def bracketed(type_: str, text: str, encoding: str) -> str:
+    """A numeric value's text as `encoding` writes it: an MF value bracketed in VRML."""
     return f"[ {text} ]" if encoding == "vrml" and type_.startswith("MF") else text
 
 
