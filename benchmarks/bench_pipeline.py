@@ -16,7 +16,8 @@ written as a JSON scenario file into a temporary folder. For each N:
   and each format (rendered and written). What a command takes beyond the sum of its parts is
   start-up (the interpreter and the imports) and the noise of single runs.
 
-Targets (issue 9): each command within 3 times the stepping; peak memory under 1.5 GB at N = 5000.
+Targets (issue 23): each command within 2 times the stepping; peak memory under 1.5 GB at N = 5000. On a shared
+machine CPU seconds are the steadier: the ratios are printed of both, wall (cpu).
 
     python benchmarks/bench_pipeline.py                             # N = 1000, 5000, 20000; 600 steps
     python benchmarks/bench_pipeline.py --agents 5000 --steps 300 --formats x3d --json
@@ -48,7 +49,7 @@ from vrmlgen.cli.simulate import metrics_table  # noqa: E402
 from vrmlgen.sim import Simulation  # noqa: E402
 
 DEFAULT_AGENTS, DEFAULT_STEPS = (1000, 5000, 20000), 600
-TARGET_RATIO, TARGET_PEAK_MB, TARGET_N = 3.0, 1500, 5000
+TARGET_RATIO, TARGET_PEAK_MB, TARGET_N = 2.0, 1500, 5000
 RSS_UNIT = 1 if sys.platform == "darwin" else 1024  # ru_maxrss: bytes on macOS, KiB on Linux
 
 
@@ -76,14 +77,14 @@ def default_formats() -> str:
     return parser.get_default("format")
 
 
-def stepping(path: Path, steps: int) -> float:
-    """Seconds for `steps` steps of the scenario's Simulation, each followed by a copy of the positions."""
+def stepping(path: Path, steps: int) -> tuple[float, float]:
+    """Wall and CPU seconds for `steps` steps of the scenario's Simulation, each followed by a copy of the positions."""
     sim = Simulation(vrmlgen.load_scenario(path))
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     for _ in range(steps):
         sim.step()
         sim.positions.copy()
-    return time.perf_counter() - start
+    return time.perf_counter() - start, time.process_time() - cpu
 
 
 def command(args: list[str], folder: Path, label: str) -> dict:
@@ -144,7 +145,8 @@ def run(n: int, steps: int, formats: str, detail: bool) -> dict:
         stem = f"circle_swap_{n}"
         path = folder / f"{stem}.json"
         path.write_text(json.dumps(scenario_data(n, steps)))
-        row = {"n": n, "steps": steps, "formats": formats, "stepping_s": stepping(path, steps)}
+        wall, cpu = stepping(path, steps)
+        row = {"n": n, "steps": steps, "formats": formats, "stepping_s": wall, "stepping_cpu_s": cpu}
         row["simulate"] = command(["-m", "vrmlgen", "simulate", str(path), "--out", str(folder / "simulate"), "--quiet"], folder, "simulate")
         row["simulate"]["files"] = sizes(folder / "simulate")
         row["export"] = command(["-m", "vrmlgen", "export", str(path), "--out", str(folder / "export"), "--format", formats, "--quiet"],
@@ -165,6 +167,7 @@ def median_row(rounds: list[dict]) -> dict:
     """The median of every time over the rounds; peaks the largest, sizes the first round's."""
     row = dict(rounds[0])
     row["stepping_s"] = statistics.median(r["stepping_s"] for r in rounds)
+    row["stepping_cpu_s"] = statistics.median(r["stepping_cpu_s"] for r in rounds)
     for key in ("simulate", "export", "export_result"):
         row[key] = dict(rounds[0][key], s=statistics.median(r[key]["s"] for r in rounds),
                         cpu_s=statistics.median(r[key]["cpu_s"] for r in rounds), peak_mb=max(r[key]["peak_mb"] for r in rounds))
@@ -180,11 +183,11 @@ EXPORT_COMMON = ("load", "engine", "analysis")  # then the world and each format
 
 def print_row(row: dict) -> None:
     step = row["stepping_s"]
-    cells = [f"{row['n']:>6}", f"{step:9.2f}"]
+    cells = [f"{row['n']:>6}", f"{step:9.2f} ({row['stepping_cpu_s']:.2f})"]
     for key in ("simulate", "export", "export_result"):
         r = row[key]
-        ratio = f"({r['s'] / step:.1f})"
-        cells.append(f"{r['s']:9.2f} {ratio:>7} {r['peak_mb']:8.0f}")
+        ratio = f"({r['s'] / step:.1f}/{r['cpu_s'] / row['stepping_cpu_s']:.1f})"
+        cells.append(f"{r['s']:9.2f} {ratio:>9} {r['peak_mb']:8.0f}")
     print("  ".join(cells), flush=True)
     files = {**row["simulate"]["files"], **row["export"]["files"]}
     print(f"{'':6}  files MB: " + ", ".join(f"{name.split('.', 1)[1]} {size / 1e6:.1f}" for name, size in files.items()))
@@ -222,10 +225,10 @@ def main(argv=None) -> None:
         parser.error("--steps and --rounds must be at least 1")
 
     if not args.json:
-        print(f"tiled circle swap, {args.steps} steps of {DT} s; export --format {args.formats}; seconds wall (ratio to the stepping), "
+        print(f"tiled circle swap, {args.steps} steps of {DT} s; export --format {args.formats}; seconds wall (ratio to the stepping: wall/cpu), "
               f"peak: the command's maximum resident set size; {args.rounds} round(s), medians")
-        print(f"{'N':>6}  {'stepping':>9}  {'simulate':>9} {'(ratio)':>7} {'peak MB':>8}  {'export':>9} {'(ratio)':>7} {'peak MB':>8}  "
-              f"{'--result':>9} {'(ratio)':>7} {'peak MB':>8}")
+        print(f"{'N':>6}  {'stepping (cpu)':>16}  {'simulate':>9} {'(ratio)':>9} {'peak MB':>8}  {'export':>9} {'(ratio)':>9} {'peak MB':>8}  "
+              f"{'--result':>9} {'(ratio)':>9} {'peak MB':>8}")
     rows = []
     for n in agents:
         row = median_row([run(n, args.steps, args.formats, args.breakdown) for _ in range(args.rounds)])
@@ -237,11 +240,13 @@ def main(argv=None) -> None:
     if not args.json:
         for row in rows:
             ratios = {k: row[k]["s"] / row["stepping_s"] for k in ("simulate", "export")}
+            cpu = {k: row[k]["cpu_s"] / row["stepping_cpu_s"] for k in ("simulate", "export")}
             met = all(r <= TARGET_RATIO for r in ratios.values())
             peak = max(row[k]["peak_mb"] for k in ("simulate", "export", "export_result"))
             memory = (f"; peak {peak:.0f} MB, target under {TARGET_PEAK_MB} MB: {'met' if peak < TARGET_PEAK_MB else 'not met'}"
                       if row["n"] == TARGET_N else "")
-            print(f"N = {row['n']}: simulate {ratios['simulate']:.1f}x, export {ratios['export']:.1f}x the stepping, "
+            print(f"N = {row['n']}: simulate {ratios['simulate']:.1f}x ({cpu['simulate']:.1f}x cpu), export {ratios['export']:.1f}x "
+                  f"({cpu['export']:.1f}x cpu) the stepping, "
                   f"target {TARGET_RATIO:g}x: {'met' if met else 'not met'}{memory}")
 
 
