@@ -10,7 +10,7 @@ import numpy as np
 from ..errors import ScenarioError
 from .model import Agent, Scenario
 
-MAX_STEPS = 100_000  # a step costs about 0.2 ms however few the agents: a run at the limit takes half a minute alone
+MAX_STEPS = 100_000  # a step costs 0.14-0.2 ms however few the agents: a run at the limit takes 15-20 s alone, 10^6 steps minutes
 MAX_SUBSTEPS = 100  # sub-steps per step: no body may move more than its radius in one
 MAX_WORK = 1e9  # agents x steps x sub-steps: about an hour of stepping on one core
 BYTES_PER_AGENT_FRAME = 160  # what a run holds per agent and recorded frame (trajectory, detections, analysis)
