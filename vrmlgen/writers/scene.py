@@ -32,7 +32,8 @@ def prepare(nodes, encoding: str) -> list[dict]:
 
     encoding: "vrml" (VRML97), "x3dv" (X3D ClassicVRML: VRML syntax, X3D words) or "x3d" (XML)."""
     memo = _SHARED.get()
-    return [_item(n, encoding, {} if memo is None else memo) for n in nodes]
+    memo = {} if memo is None else memo
+    return [_item(n, encoding, memo) for n in nodes]
 
 
 def _item(node, encoding, memo) -> dict:
