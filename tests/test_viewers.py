@@ -40,6 +40,7 @@ CHROMIUM = Path("/usr/bin/chromium")
 PACKAGES = json.loads((VIEWERS / "package.json").read_text())["dependencies"]  # pinned versions
 
 POSITION_TOLERANCE = 2e-3  # m: keyframes are reduced within 1 mm
+CROWD_POSITION_TOLERANCE = 0.011  # m: a crowd's within 1 cm, its page's tracks quantised to 1 mm (off by 0.9 mm at most)
 COLOUR_TOLERANCE = 2e-3  # colours are written with 4 decimals; ColorInterpolator works in HSV
 HEADING_TOLERANCE = math.radians(1.0)  # heading keys are reduced within 0.5 degrees
 STATE_MARGIN = 0.05  # s: colours are only compared where the detection state is constant this long
@@ -493,16 +494,18 @@ def test_a_crowd_page_plays_what_the_simulation_says(tmp_path, ending):
     assert world.crowd
     path = export(world, tmp_path / f"crowd{ending}")
     watched = ["P0", "Q0", "P57", "L3"]  # two of a pair, another pair's, one alone (in the shared Shape)
-    run = run_probe("page", path, "--at", "1,4.2", "--field", ",".join([f"{d}.translation" for d in watched] + ["P0_MAT.diffuseColor", "Q57_MAT.diffuseColor"]),
-                    "--timeout", "60")
+    run = run_probe("page", path, "--at", "1,4.2", "--slider", "2.7183", "--field",
+                    ",".join([f"{d}.translation" for d in watched] + ["P0_MAT.diffuseColor", "Q57_MAT.diffuseColor"]), "--timeout", "60")
     assert_loaded(run, VIEWER_OF[ending])
     assert_clean_console(run)
     assert_not_blank(run)
     index = [a.name for a in scenario.agents]
-    for sample in run["samples"]:
+    slider = run["sliderSamples"][0]
+    assert slider["playerTime"] == 2.7183 and slider["label"].startswith("2.72 "), slider  # the slider's time exactly
+    for sample in run["samples"] + run["sliderSamples"]:
         for d in watched:
             want = sim_position(result, index.index(d), sample["playerTime"])
-            assert np.linalg.norm(np.subtract(sample["fields"][f"{d}.translation"], want)) < POSITION_TOLERANCE * 10, (d, sample)  # a crowd's 1 cm
+            assert np.linalg.norm(np.subtract(sample["fields"][f"{d}.translation"], want)) < CROWD_POSITION_TOLERANCE, (d, sample)
         for d in ("P0", "Q57"):  # agents that change colour: Materials of their own
             want = expected_colour(scenario, result, index.index(d), sample["playerTime"])
             assert want is not None and np.allclose(sample["fields"][f"{d}_MAT.diffuseColor"], want, atol=COLOUR_TOLERANCE), (d, sample, want)

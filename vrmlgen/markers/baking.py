@@ -73,7 +73,8 @@ def bake(world: World, anchor, camera, texture: str, *, form: str = "camera") ->
     scripts = [n for n in nodes if isinstance(n, Script)]
     nodes = [n for n in nodes if not isinstance(n, Script)] + extra + scripts  # Script nodes stay last at the root
     meta = dict(world.meta) | {"anchor": f"{'video' if track else 'photo'} anchor, {form}-fixed, scale {first.scale:g}"}
-    return World(world.title, nodes, routes, meta, world.stats, world.duration, world.stand_ins, world.agents, world.environment)
+    return World(world.title, nodes, routes, meta, world.stats, world.duration, world.stand_ins, world.agents, world.environment,
+                 world.tolerance)
 
 
 def _moves(node) -> bool:

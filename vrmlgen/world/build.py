@@ -156,7 +156,8 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
     routes += clock_routes
     meta = {"title": scenario.name, "generator": f"vrmlgen {__version__}", "description": f"{len(scenario.agents)} agents, {len(scenario.obstacles)} obstacles, {duration:g} s"}
     return World(title=scenario.name, nodes=nodes, routes=routes, meta=meta, stats=stats, duration=duration,
-                 stand_ins=(stand_in_nodes, stand_in_routes), agents=len(scenario.agents), environment=view)
+                 stand_ins=(stand_in_nodes, stand_in_routes), agents=len(scenario.agents), environment=view,
+                 tolerance=position_tolerance)
 
 
 def file_world(path) -> World:

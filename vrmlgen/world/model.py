@@ -123,6 +123,7 @@ class World:
     stand_ins: tuple = ((), ())  # (nodes, routes) that do the Scripts' work where scripts do not run
     agents: int = 0  # how many agents the world shows
     environment: EnvironmentView | None = None
+    tolerance: float = 0.0  # m: how far its positions may be off the simulation's (the keyframes')
 
     def __repr__(self) -> str:
         return f"World({self.title!r}: {self.agents} agents, {self.duration:g} s, {_count(self.nodes)} nodes, {len(self.routes)} routes)"
@@ -140,7 +141,7 @@ class World:
         nodes, routes = self.stand_ins
         return World(self.title, [n for n in self.nodes if not isinstance(n, Script)] + list(nodes),
                      [r for r in self.routes if r.from_node not in scripts and r.to_node not in scripts] + list(routes),
-                     self.meta, self.stats, self.duration, agents=self.agents, environment=self.environment)
+                     self.meta, self.stats, self.duration, agents=self.agents, environment=self.environment, tolerance=self.tolerance)
 
     def with_environment_embedded(self) -> World:
         """The world with its environment's shapes in place of the Inline of its file (for pages,

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from ..errors import ExportError
 from ..templating import render
-from . import runtimes, text, x3d
+from . import runtimes, text, tracks, x3d
 from .scene import prepare
 
 X3DOM_JS = "https://www.x3dom.org/download/1.8.3/x3dom.js"
@@ -26,7 +26,7 @@ def x3dom_page(world, path=None, *, js_url: str | None = None, css_url: str | No
     `max_width` pixels. X3DOM comes from `js_url` and `css_url` (default: x3dom.org);
     `self_contained` inlines them instead (local files; default: the copies packaged with
     vrmlgen), so that the page works offline."""
-    plain, driven = _played(world.without_scripts())
+    plain, driven, motion = _played(world.without_scripts())
     js_inline = css_inline = None
     if self_contained:
         js_inline = text.script_text(_read(js_url or runtimes.X3DOM_JS))
@@ -36,7 +36,7 @@ def x3dom_page(world, path=None, *, js_url: str | None = None, css_url: str | No
                   js_url=text.html_text(js_url), css_url=text.html_text(css_url), js_inline=js_inline, css_inline=css_inline,
                   missing=_missing("X3DOM", js_url), nodes=prepare(plain.nodes, "x3d"),
                   routes=plain.routes, width=width, height=height, crowd=world.crowd,
-                  max_width=max_width, options=_options(world), interpolators=json.dumps(driven))
+                  max_width=max_width, options=_options(world), interpolators=json.dumps(driven), tracks=tracks.script(motion))
 
 
 def xite_page(world, path=None, *, js_url: str | None = None, self_contained: bool = False, width: int = 960, height: int = 600,
@@ -46,11 +46,12 @@ def xite_page(world, path=None, *, js_url: str | None = None, self_contained: bo
     takes it from the folder `x_ite/` beside the page, where `companions` puts the packaged copy
     (served from any local web server, the page works offline)."""
     js_url = runtimes.X_ITE_SCRIPT if self_contained else js_url or X_ITE_JS
-    played, driven = _played(world)
+    played, driven, motion = _played(world)
     return render("page_xite.html", title=text.html_text(world.title), generator=text.html_text(world.meta["generator"]),
                   js_url=text.html_text(js_url), document=text.script_text(json.dumps(x3d.document(played))), missing=_missing("X_ITE", js_url),
                   beside=json.dumps(self_contained), from_disk=text.script_text(json.dumps(FROM_DISK)),
-                  width=width, height=height, max_width=max_width, interpolators=json.dumps(driven), options=_options(world))
+                  width=width, height=height, max_width=max_width, interpolators=json.dumps(driven), tracks=tracks.script(motion),
+                  options=_options(world))
 
 
 def notebook_frame(world) -> str:
@@ -66,11 +67,17 @@ def _options(world) -> str:
 
 
 def _played(world) -> tuple:
-    """The world as a page plays it, and the interpolators its player drives: those the run's CLOCK
-    drove (not, say, an anchor's own clock), without their routes from CLOCK (a thousand routes
-    from one field cost X_ITE seconds to load)."""
+    """The world as a page plays it, the interpolators its player drives as nodes, and a crowd's
+    tracks (`tracks.split`: the interpolators that each set one field, as one binary; None for a
+    smaller world). The player drives what the run's CLOCK drove (not, say, an anchor's own
+    clock), without the routes from CLOCK (a thousand routes from one field cost X_ITE seconds)."""
     driven = {r for r in world.routes if (r.from_node, r.from_field, r.to_field) == ("CLOCK", "fraction_changed", "set_fraction")}
-    return dataclasses.replace(world, routes=[r for r in world.routes if r not in driven]), sorted({r.to_node for r in driven})
+    played = dataclasses.replace(world, routes=[r for r in world.routes if r not in driven])
+    names = sorted({r.to_node for r in driven})
+    if not world.crowd:
+        return played, names, None
+    nodes, routes, names, motion = tracks.split(played, names)
+    return dataclasses.replace(played, nodes=nodes, routes=routes), names, motion
 
 
 def companions(fmt: str, **options) -> dict[str, bytes]:
