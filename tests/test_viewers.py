@@ -18,6 +18,7 @@ import functools
 import json
 import math
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -482,8 +483,11 @@ def test_self_contained_pages_need_no_network(outdir, tmp_path, ending):
 
 @pytest.mark.parametrize("ending", [".html", ".xite.html"])
 def test_a_crowd_page_plays_what_the_simulation_says(tmp_path, ending):
-    """250 agents (a crowd: low-polygon shared bodies, multisampling off): 100 pairs meet head-on
-    and see each other, 50 walk alone and share one Shape; positions and colours at two times."""
+    """250 agents (a crowd: low-polygon shared bodies, multisampling off, motion from the page's
+    tracks): 100 pairs meet head-on and see each other, 50 walk alone; positions and colours at
+    two times and at a slider time. The X3DOM page moves each body's Transform; the X_ITE page
+    draws the bodies (all but the followed P0) in InstancedShapes, one per colour: the body is
+    found there, in the InstancedShape of its simulated colour."""
     pairs = [({"name": f"P{k}", "start": [3.0 * k - 150, 0.3, -4], "goal": [3.0 * k - 150, 0.3, 4]},
               {"name": f"Q{k}", "start": [3.0 * k - 150, 0.3, 4], "goal": [3.0 * k - 150, 0.3, -4]}) for k in range(100)]
     alone = [{"name": f"L{k}", "start": [6.0 * k - 150, 0.3, 30], "goal": [6.0 * k - 147, 0.3, 30]} for k in range(50)]
@@ -493,22 +497,37 @@ def test_a_crowd_page_plays_what_the_simulation_says(tmp_path, ending):
     world = build_world(scenario, result)
     assert world.crowd
     path = export(world, tmp_path / f"crowd{ending}")
-    watched = ["P0", "Q0", "P57", "L3"]  # two of a pair, another pair's, one alone (in the shared Shape)
-    run = run_probe("page", path, "--at", "1,4.2", "--slider", "2.7183", "--field",
-                    ",".join([f"{d}.translation" for d in watched] + ["P0_MAT.diffuseColor", "Q57_MAT.diffuseColor"]), "--timeout", "60")
+    watched = ["P0", "Q0", "P57", "L3", "Q57"]  # two of a pair, another pair's, one alone
+    groups = re.findall(r"<InstancedShape DEF='(CROWD_\d+)'", path.read_text())
+    assert bool(groups) == (ending == ".xite.html")
+    fields = ["P0.translation", "P0_MAT.diffuseColor"] + (
+        [f for g in groups for f in (f"{g}.translations", f"{g}_MAT.diffuseColor")] if groups
+        else [f"{d}.translation" for d in watched[1:]] + [f"{d}_MAT.diffuseColor" for d in ("Q0", "Q57")])
+    run = run_probe("page", path, "--at", "1,4.2", "--slider", "2.7183", "--field", ",".join(fields), "--timeout", "60")
     assert_loaded(run, VIEWER_OF[ending])
     assert_clean_console(run)
     assert_not_blank(run)
     index = [a.name for a in scenario.agents]
     slider = run["sliderSamples"][0]
     assert slider["playerTime"] == 2.7183 and slider["label"].startswith("2.72 "), slider  # the slider's time exactly
+
+    def drawn(sample, d) -> list:
+        """(position, colour) of whatever the page draws where it should draw d."""
+        if d == "P0" or not groups:
+            colour = sample["fields"].get(f"{d}_MAT.diffuseColor")
+            return [(np.array(sample["fields"][f"{d}.translation"]), None if colour is None else np.array(colour))]
+        return [(np.array(p), np.array(sample["fields"][f"{g}_MAT.diffuseColor"])) for g in groups for p in sample["fields"][f"{g}.translations"]]
+
     for sample in run["samples"] + run["sliderSamples"]:
+        t = sample["playerTime"]
+        if groups:  # every instanced body drawn once
+            assert sum(len(sample["fields"][f"{g}.translations"]) for g in groups) == len(agents) - 1
         for d in watched:
-            want = sim_position(result, index.index(d), sample["playerTime"])
-            assert np.linalg.norm(np.subtract(sample["fields"][f"{d}.translation"], want)) < CROWD_POSITION_TOLERANCE, (d, sample)
-        for d in ("P0", "Q57"):  # agents that change colour: Materials of their own
-            want = expected_colour(scenario, result, index.index(d), sample["playerTime"])
-            assert want is not None and np.allclose(sample["fields"][f"{d}_MAT.diffuseColor"], want, atol=COLOUR_TOLERANCE), (d, sample, want)
+            want, colour = sim_position(result, index.index(d), t), expected_colour(scenario, result, index.index(d), t)
+            near = [(p, c) for p, c in drawn(sample, d) if np.linalg.norm(p - want) < CROWD_POSITION_TOLERANCE]
+            assert len(near) == 1, (d, t, want, near)
+            if colour is not None and near[0][1] is not None:
+                assert np.allclose(near[0][1], colour, atol=COLOUR_TOLERANCE), (d, t, near[0][1], colour)
     states = {detection_name(scenario, index.index("P0"), expected_colour(scenario, result, index.index("P0"), s["playerTime"])) for s in run["samples"]}
     assert states == {"its own colour", "agent colour"}, states  # alone at 1 s, seeing Q0 at 4.2 s
 

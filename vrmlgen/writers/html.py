@@ -8,7 +8,7 @@ from pathlib import Path
 
 from ..errors import ExportError
 from ..templating import render
-from . import runtimes, text, tracks, x3d
+from . import instances, runtimes, text, tracks, x3d
 from .scene import prepare
 
 X3DOM_JS = "https://www.x3dom.org/download/1.8.3/x3dom.js"
@@ -36,7 +36,7 @@ def x3dom_page(world, path=None, *, js_url: str | None = None, css_url: str | No
                   js_url=text.html_text(js_url), css_url=text.html_text(css_url), js_inline=js_inline, css_inline=css_inline,
                   missing=_missing("X3DOM", js_url), nodes=prepare(plain.nodes, "x3d"),
                   routes=plain.routes, width=width, height=height, crowd=world.crowd,
-                  max_width=max_width, options=_options(world), interpolators=json.dumps(driven), tracks=tracks.script(motion))
+                  max_width=max_width, options=_options(world), interpolators=json.dumps(driven), tracks=_script_value(motion))
 
 
 def xite_page(world, path=None, *, js_url: str | None = None, self_contained: bool = False, width: int = 960, height: int = 600,
@@ -47,11 +47,16 @@ def xite_page(world, path=None, *, js_url: str | None = None, self_contained: bo
     (served from any local web server, the page works offline)."""
     js_url = runtimes.X_ITE_SCRIPT if self_contained else js_url or X_ITE_JS
     played, driven, motion = _played(world)
+    placed = None  # a crowd's bodies as InstancedShapes
+    if motion is not None:
+        nodes, placed = instances.instance(played.nodes, played.routes, motion)
+        played = dataclasses.replace(played, nodes=nodes)
+    document = x3d.document(played, components=[instances.COMPONENT] if placed else ())
     return render("page_xite.html", title=text.html_text(world.title), generator=text.html_text(world.meta["generator"]),
-                  js_url=text.html_text(js_url), document=text.script_text(json.dumps(x3d.document(played))), missing=_missing("X_ITE", js_url),
+                  js_url=text.html_text(js_url), document=text.script_text(json.dumps(document)), missing=_missing("X_ITE", js_url),
                   beside=json.dumps(self_contained), from_disk=text.script_text(json.dumps(FROM_DISK)),
-                  width=width, height=height, max_width=max_width, interpolators=json.dumps(driven), tracks=tracks.script(motion),
-                  options=_options(world))
+                  width=width, height=height, max_width=max_width, interpolators=json.dumps(driven), tracks=_script_value(motion),
+                  instances=_script_value(placed), options=_options(world))
 
 
 def notebook_frame(world) -> str:
@@ -83,6 +88,11 @@ def _played(world) -> tuple:
 def companions(fmt: str, **options) -> dict[str, bytes]:
     """The files a page of format `fmt` needs beside it: `{path relative to the page: bytes}`."""
     return runtimes.x_ite_files() if fmt == "xite" and options.get("self_contained") else {}
+
+
+def _script_value(value) -> str:
+    """A value as JavaScript in the page's script (`null` for None)."""
+    return text.script_text(json.dumps(value, separators=(",", ":")))
 
 
 def _missing(viewer: str, url: str) -> str:

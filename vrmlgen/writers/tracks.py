@@ -11,7 +11,6 @@ fade). The whole is deflated and written as base64; `templates/tracks.js` reads 
 from __future__ import annotations
 
 import base64
-import json
 import zlib
 
 import numpy as np
@@ -63,11 +62,6 @@ def encode(interpolators: list[Node], routes: list, tolerance: float) -> dict:
               "step": [_target(routes[i], len(keys[i])) for i in step]}
     header["data"] = base64.b64encode(zlib.compress(binary, 6)).decode("ascii")
     return header
-
-
-def script(tracks: dict | None) -> str:
-    """The tracks as the page's JavaScript value (`null` without any)."""
-    return json.dumps(tracks, separators=(",", ":"))
 
 
 def _deltas(values: np.ndarray) -> np.ndarray:

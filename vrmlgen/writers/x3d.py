@@ -15,7 +15,8 @@ def check_version(version: str) -> None:
         raise ExportError(f"X3D version: expected one of {', '.join(VERSIONS)}, got {version!r}")
 
 
-def document(world, path=None, version: str = "4.0") -> str:
+def document(world, path=None, version: str = "4.0", components=()) -> str:
+    """The X3D document; `components`: (name, level) of components beyond the profile's."""
     check_version(version)
     meta = [(name, text.xml_attribute(content)) for name, content in world.meta.items()]
-    return render("world.x3d", version=version, meta=meta, nodes=prepare(world.nodes, "x3d"), routes=world.routes)
+    return render("world.x3d", version=version, meta=meta, components=components, nodes=prepare(world.nodes, "x3d"), routes=world.routes)
