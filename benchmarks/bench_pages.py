@@ -1,6 +1,6 @@
 """Benchmark: crowd pages in headless Chromium with software WebGL (2 cores, no GPU).
 
-The tiled circle swap of bench_sim.py (1000 and 5000 agents, 600 steps) is simulated and exported
+The tiled circle swap of bench_sim.py (1000 and 10 000 agents, 600 steps) is simulated and exported
 as self-contained pages with their defaults (a crowd's), and paper_fig10 beside them as the
 viewers' own floor. Each page is opened in a fresh browser by page_timing.mjs, the pages in turn
 round after round, and the medians printed:
@@ -10,7 +10,7 @@ round after round, and the medians printed:
   pause  s from a mouse click on Pause until the first frame after it was handled
   size   MB of the page (without the X_ITE runtime beside an .xite.html page)
 
-    python benchmarks/bench_pages.py                 # 1000 and 5000 agents, 3 rounds
+    python benchmarks/bench_pages.py                 # 1000 and 10 000 agents, 3 rounds
     python benchmarks/bench_pages.py --agents 1000 --rounds 5
     python benchmarks/bench_pages.py --json          # one JSON object per page
     python benchmarks/bench_pages.py --baseline /tmp/old   # and the pages of another checkout
@@ -76,7 +76,7 @@ def timing(page: Path) -> dict:
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--agents", type=int, nargs="+", default=[1000, 5000])
+    parser.add_argument("--agents", type=int, nargs="+", default=[1000, 10000])
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--baseline", type=Path, metavar="CHECKOUT", help="also time the pages another checkout exports")

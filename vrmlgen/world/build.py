@@ -35,6 +35,7 @@ CREASE_ANGLE = 0.5  # rad (29 degrees)
 FLOOR_COLOR = (0.82, 0.8, 0.76)  # a walkable area drawn as the ground
 POSITION_TOLERANCE, CROWD_POSITION_TOLERANCE = 1e-3, 1e-2  # m: keyframe tolerance of small worlds and of crowds
 CROWD_BODY = {"subdivisions": 1, "sections": 12}  # a crowd's spheres: icospheres of 80 faces; cylinders: 12-sided prisms
+LARGE_CROWD_AGENTS, LARGE_CROWD_BODY = 2000, {"subdivisions": 0, "sections": 8}  # from 2000 agents: icosahedra, 8-sided prisms
 PATH_LIFT = 0.02  # m: trajectories drawn at least this far above the ground's top face
 INLINE_FORMATS = {".wrl": ("wrl", "x3dv"), ".x3dv": ("x3dv",), ".x3d": ("x3d",)}  # the encodings that Inline an environment's file
 
@@ -54,11 +55,12 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
     `animate.HIDDEN_SCALE` before and after.
 
     A crowd (CROWD_AGENTS or more) is drawn for software-rendered pages: keyframes within
-    CROWD_POSITION_TOLERANCE, low-polygon bodies, and spheres that do not turn (only the followed
+    CROWD_POSITION_TOLERANCE, low-polygon bodies (lower still from LARGE_CROWD_AGENTS), and spheres that do not turn (only the followed
     one keeps its heading, for the follow view).
     """
     colors = colors or scenario.response.mode
     crowd = len(scenario.agents) >= CROWD_AGENTS
+    low_poly = (LARGE_CROWD_BODY if len(scenario.agents) >= LARGE_CROWD_AGENTS else CROWD_BODY) if crowd else None
     sensors, paths = not crowd if sensors is None else sensors, not crowd if paths is None else paths
     if position_tolerance is None:
         position_tolerance = CROWD_POSITION_TOLERANCE if crowd else POSITION_TOLERANCE
@@ -106,7 +108,7 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
         turns = a in turning
         changes = bool(np.any(states[:, a] != states[0, a]))
         own = changes or colors == "live" or not crowd  # a Material of its own: for interpolators, scripts, or a user's routes
-        body = _body(agent, def_, scenario.world.ground_level, shared, crowd, colours[states[0, a], a], own)
+        body = _body(agent, def_, scenario.world.ground_level, shared, low_poly, colours[states[0, a], a], own)
         first, last = map(int, frames[a])
         always = first == 0 and last == len(times) - 1
         scene.append(_agent_node(agent, def_, body, turns, sensors, shared, None if always or first == 0 else (animate.HIDDEN_SCALE,) * 3))
@@ -275,10 +277,11 @@ def _foot(agent: Agent, ground_level: float) -> float:
     return max(agent.start[1] - agent.radius, ground_level)
 
 
-def _body(agent: Agent, def_: str, ground_level: float, shared: Shared, crowd: bool, color, own: bool) -> Node:
+def _body(agent: Agent, def_: str, ground_level: float, shared: Shared, low_poly: dict | None, color, own: bool) -> Node:
     """The agent's Shape in `color` (a mesh's in a Transform that puts its lowest point on the
     foot). Agents of the same shape and size share its geometry; unless the Shape is its `own`,
-    agents of the same colour too share the whole Shape."""
+    agents of the same colour too share the whole Shape. `low_poly`: a crowd's spheres and
+    cylinders as meshes of that many subdivisions and sections (None: the primitives)."""
     if agent.shape == "mesh":
         mesh = agent.loaded_mesh
         key, name, make = ("mesh", id(mesh)), "BODY_MESH", lambda d: _mesh_geometry(d, mesh)
@@ -286,11 +289,11 @@ def _body(agent: Agent, def_: str, ground_level: float, shared: Shared, crowd: b
         height = agent.height or agent.radius * math.sqrt(2)
         radius = math.sqrt(agent.radius**2 - (height / 2) ** 2)
         key, name, make = ("cylinder", radius, height), "BODY_CYLINDER", lambda d: (
-            _low_poly(d, _primitives().cylinder(radius, height, sections=CROWD_BODY["sections"])) if crowd
+            _low_poly(d, _primitives().cylinder(radius, height, sections=low_poly["sections"])) if low_poly
             else Node("Cylinder", d, radius=radius, height=height))
     else:
         key, name, make = ("sphere", agent.radius), "BODY_SPHERE", lambda d: (
-            _low_poly(d, _primitives().icosphere(CROWD_BODY["subdivisions"], agent.radius)) if crowd
+            _low_poly(d, _primitives().icosphere(low_poly["subdivisions"], agent.radius)) if low_poly
             else Node("Sphere", d, radius=agent.radius))
     if own:
         shape = Node("Shape", f"{def_}_SHAPE", appearance=_appearance(f"{def_}_MAT", color), geometry=shared.get(key, name, make))
