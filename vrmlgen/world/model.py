@@ -148,7 +148,8 @@ class World:
         which cannot read local files, and encodings that cannot read the file)."""
         if self.environment is None:
             return self
-        return dataclasses.replace(self, nodes=_replaced(self.nodes, self.environment.embedded), environment=None)
+        by = self.environment.embedded
+        return dataclasses.replace(self, nodes=mapped(self.nodes, lambda n: by if isinstance(n, Node) and n.DEF == by.DEF else n), environment=None)
 
     def inlines_environment(self, fmt: str) -> bool:
         """Whether the world in encoding `fmt` shows its environment through an Inline of the file."""
@@ -160,15 +161,17 @@ class World:
         return html.notebook_frame(self)
 
 
-def _replaced(nodes: list, by: Node) -> list:
-    """`nodes` with the node of `by`'s DEF name, wherever it is below them, replaced by `by`."""
+def mapped(nodes: list, change) -> list:
+    """`nodes` and the children below them, each passed through `change` (which returns a node,
+    or None to leave it out); a node whose children change is copied."""
     out = []
     for node in nodes:
-        if isinstance(node, Node) and node.DEF == by.DEF:
-            node = by
-        elif isinstance(node, Node) and isinstance(node.fields.get("children"), list):
+        node = change(node)
+        if node is None:
+            continue
+        if isinstance(node, Node) and isinstance(node.fields.get("children"), list):
             copy = Node(node.type, node.DEF)
-            copy.fields = {**node.fields, "children": _replaced(node.fields["children"], by)}
+            copy.fields = {**node.fields, "children": mapped(node.fields["children"], change)}
             node = copy
         out.append(node)
     return out

@@ -16,7 +16,7 @@ import zlib
 import numpy as np
 
 from ..errors import ExportError
-from ..world.model import Node
+from ..world.model import Node, mapped
 
 LINEAR = {"PositionInterpolator"}  # values interpolated between keys
 STEP = {"ColorInterpolator"}  # values that switch at duplicated keys (animate.step_keys)
@@ -39,7 +39,8 @@ def split(world, driven: list[str]) -> tuple[list, list, list[str], dict | None]
     gone = set(moved)
     routes = [r for r in world.routes if r.from_node not in gone and r.to_node not in gone]
     tracks = encode([found[d] for d in moved], [targets[d][0] for d in moved], world.tolerance)
-    return _without(world.nodes, gone), routes, [d for d in driven if d not in gone], tracks
+    nodes = mapped(world.nodes, lambda n: None if isinstance(n, Node) and n.DEF in gone else n)
+    return nodes, routes, [d for d in driven if d not in gone], tracks
 
 
 def encode(interpolators: list[Node], routes: list, tolerance: float) -> dict:
@@ -82,17 +83,3 @@ def _walk(nodes):
             yield node
             for value in node.fields.values():
                 yield from _walk(v for v in (value if isinstance(value, list) else [value]) if isinstance(v, Node))
-
-
-def _without(nodes: list, gone: set) -> list:
-    """`nodes` and their children without the nodes whose DEF is in `gone`."""
-    out = []
-    for node in nodes:
-        if isinstance(node, Node) and node.DEF in gone:
-            continue
-        if isinstance(node, Node) and isinstance(node.fields.get("children"), list):
-            copy = Node(node.type, node.DEF)
-            copy.fields = {**node.fields, "children": _without(node.fields["children"], gone)}
-            node = copy
-        out.append(node)
-    return out
