@@ -79,10 +79,12 @@ def _in_order(node, seen: set):
     if node.DEF and id(node) in seen:
         return Use(node)
     seen.add(id(node))
-    fields = {name: [_in_order(v, seen) for v in value] if isinstance(value, list) else _in_order(value, seen)
-              for name, value in node.fields.items()}
-    if all(a is b for name, value in node.fields.items() for a, b in zip(value if isinstance(value, list) else [value],
-                                                                       fields[name] if isinstance(value, list) else [fields[name]])):
+    fields, changed = {}, False
+    for name, value in node.fields.items():
+        new = [_in_order(v, seen) for v in value] if isinstance(value, list) else _in_order(value, seen)
+        changed |= any(a is not b for a, b in zip(value, new)) if isinstance(value, list) else new is not value
+        fields[name] = new
+    if not changed:
         return node
     copy = Node(node.type, node.DEF)
     copy.fields = fields
