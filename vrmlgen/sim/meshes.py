@@ -1,8 +1,11 @@
-"""Mesh obstacles by their surface: a signed-distance field baked once on a grid, read trilinearly.
+"""Mesh obstacles by their surface: exact distances to their triangles, whatever the mesh's extent.
 
-The field lives in the mesh's own frame (vertices centred on their minimum bounding sphere). A mesh
-obstacle at `center`, scaled by `scale` and turned by `yaw` about +Y (as the exported world draws
-it: `world = center + R(yaw)·scale·local`) is queried at `local = R(-yaw)(p - center) / scale`.
+A mesh's triangles go into a bounding-volume hierarchy once (`sim/triangles.py`, compiled); each
+query then finds the nearest point of the surface. The distance is signed (negative inside) when
+the mesh is closed (watertight, consistently wound), unsigned otherwise. The tree lives in the
+mesh's own frame (vertices centred on their bounding sphere). A mesh obstacle at `center`, scaled
+by `scale` and turned by `yaw` about +Y (as the exported world draws it: `world = center +
+R(yaw)·scale·local`) is queried at `local = R(-yaw)(p - center) / scale`.
 """
 
 from __future__ import annotations
@@ -11,87 +14,74 @@ import weakref
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
 
-NODES = 100_000  # grid nodes per mesh, the finest cells they allow: the bake costs 1-4 µs a node
-MARGIN = 3  # cells of free space around the mesh's bounding box
-_EPS = 1e-12
+from . import triangles
 
 
 @dataclass(frozen=True, eq=False)
-class MeshField:
-    """Distance and unit outward normal `values (4, I, J, K)` on the nodes `origin + step·(i, j, k)`,
-    negative inside a closed mesh, unsigned (never negative) for an open one; and the nodes'
-    nearest surface points `closest (I, J, K, 3)`."""
+class Surface:
+    """A mesh's triangles `corners (F, 3, 3)` in the hierarchy's leaf order, its nodes' boxes and
+    children, each triangle's pseudonormals by feature (`triangles.FACE`, `EDGE + k`, `CORNER + k`)
+    and whether the mesh is closed."""
 
-    origin: np.ndarray
-    step: float
-    values: np.ndarray
-    closest: np.ndarray
-    radius: float  # of the mesh's bounding sphere about the local origin: the broad-phase bound
+    corners: np.ndarray
+    node_lo: np.ndarray
+    node_hi: np.ndarray
+    first: np.ndarray
+    count: np.ndarray
+    feature_normal: np.ndarray
+    solid: bool
 
     def distance(self, local):
-        """Distance `d (N,)` and unit normal `n (N, 3)` at points `local (N, 3)` of the mesh's frame:
-        trilinear inside the grid; outside it, straight to the surface point nearest to the grid node
-        nearest to the point (an upper bound, close once the point is a few cells away)."""
-        top = self.origin + self.step * (np.array(self.closest.shape[:3]) - 1)
-        u = (np.clip(local, self.origin, top) - self.origin) / self.step
-        v = np.stack([ndimage.map_coordinates(c, u.T, order=1, mode="nearest") for c in self.values], axis=-1)
-        d, n = v[:, 0], v[:, 1:]
-        outside = np.any((local < self.origin) | (local > top), axis=1)
-        if outside.any():
-            n[outside] = local[outside] - self.closest[tuple(np.rint(u[outside]).astype(int).T)]
-            d[outside] = np.linalg.norm(n[outside], axis=1)
-        length = np.linalg.norm(n, axis=1)
-        n /= np.maximum(length, _EPS)[:, None]
-        n[length < _EPS] = (1.0, 0.0, 0.0)
-        return d, n
+        """Distance `d (N,)` and unit outward normal `n (N, 3)` at points `local (N, 3)` of the mesh's frame."""
+        local = np.ascontiguousarray(local, float).reshape(-1, 3)
+        if not len(self.corners):  # lines and points only: nothing to meet
+            return np.full(len(local), np.inf), np.tile((1.0, 0.0, 0.0), (len(local), 1))
+        return triangles.nearest(local, self.corners, self.node_lo, self.node_hi, self.first, self.count, self.feature_normal, self.solid)
 
 
-def bake(mesh, nodes: int = NODES) -> MeshField:
-    """The field of a `scenario.model.Mesh`: exact distances at the nodes (libigl), signed when
-    the mesh is closed (watertight, consistently wound), and their exact gradients as normals."""
-    import igl
+def prepare(mesh) -> Surface:
+    """The surface of a `scenario.model.Mesh`: its triangles of non-zero area in a hierarchy, with
+    angle-weighted pseudonormals at their corners and edges, outward when the mesh is closed."""
     import trimesh
 
-    tm = trimesh.Trimesh(mesh.vertices, mesh.faces)
-    solid = tm.is_watertight and tm.is_winding_consistent
+    tm = trimesh.Trimesh(mesh.vertices, mesh.faces)  # duplicate vertices merged: a closed mesh is seen as one
+    solid = bool(tm.is_watertight and tm.is_winding_consistent)
     if solid and tm.volume < 0:
-        tm.invert()  # inward-facing triangles: the pseudonormal sign needs them outward
-    lo, hi = tm.bounds
-    # odd node counts put a node at the box's centre, where symmetric meshes have their ridges;
-    # the first step is far too fine: coarsened until the grid has at most `nodes`
-    step = float((hi - lo).max()) / nodes
-    while (shape := 2 * (np.ceil((hi - lo) / (2 * step)).astype(int) + MARGIN) + 1).prod() > nodes:
-        step *= (shape.prod() / nodes) ** (1 / 3)
-    origin = (lo + hi) / 2 - step * (shape - 1) / 2
-    points = origin + step * np.stack(np.meshgrid(*map(np.arange, shape), indexing="ij"), axis=-1).reshape(-1, 3)
-    sign = igl.SIGNED_DISTANCE_TYPE_PSEUDONORMAL if solid else igl.SIGNED_DISTANCE_TYPE_UNSIGNED
-    d, face, closest = igl.signed_distance(points, np.asarray(tm.vertices, float), np.asarray(tm.faces, np.int64), sign_type=sign)[:3]
-    away = points - closest
-    length = np.linalg.norm(away, axis=1)
-    outward = np.where(d < 0, -1.0, 1.0) / np.maximum(length, _EPS)
-    normal = np.where((length > _EPS)[:, None], away * outward[:, None], tm.face_normals[face])  # a node on the surface: its face's
-    values = np.ascontiguousarray(np.concatenate([d[:, None], normal], axis=1).T.reshape(4, *shape))
-    return MeshField(origin=origin, step=step, values=values, closest=closest.reshape(*shape, 3), radius=float(mesh.radius))
+        tm.invert()  # inward-facing triangles: the pseudonormals must point out
+    face_normal = tm.face_normals  # zero for a triangle of no area
+    corner_normal = _summed(tm.faces, np.nan_to_num(tm.face_angles)[:, :, None] * face_normal[:, None, :], len(tm.vertices))
+    edge_normal = _summed(tm.faces_unique_edges, np.repeat(face_normal[:, None, :], 3, axis=1), len(tm.edges_unique))
+    feature_normal = np.concatenate([face_normal[:, None], edge_normal[tm.faces_unique_edges], corner_normal[tm.faces]], axis=1)
+    kept = np.flatnonzero(tm.area_faces > 1e-12 * float(tm.scale) ** 2)
+    corners = tm.triangles[kept]
+    order, node_lo, node_hi, first, count = (triangles.build(corners.min(axis=1), corners.max(axis=1), corners.mean(axis=1)) if len(kept)
+                                             else (np.empty(0, int), np.empty((0, 3)), np.empty((0, 3)), np.empty(0, int), np.empty(0, int)))
+    return Surface(np.ascontiguousarray(corners[order]), node_lo, node_hi, first, count,
+                   np.ascontiguousarray(feature_normal[kept][order]), solid)
 
 
-_baked: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+def _summed(index, vectors, size: int) -> np.ndarray:
+    """`out (size, 3)`: the sum of the `vectors (..., 3)` at each `index (...)`."""
+    return np.stack([np.bincount(index.ravel(), vectors[..., k].ravel(), size) for k in range(3)], axis=1)
 
 
-def field_of(mesh) -> MeshField:
-    """The mesh's field, baked on first use and shared by every obstacle that uses the mesh."""
-    field = _baked.get(mesh)
-    if field is None:
-        field = _baked[mesh] = bake(mesh)
-    return field
+_prepared: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
-def mesh_distance(points, center, field: MeshField, scale: float, yaw: float):
+def surface_of(mesh) -> Surface:
+    """The mesh's surface, prepared on first use and shared by every obstacle that uses the mesh."""
+    surface = _prepared.get(mesh)
+    if surface is None:
+        surface = _prepared[mesh] = prepare(mesh)
+    return surface
+
+
+def mesh_distance(points, center, surface: Surface, scale: float, yaw: float):
     """Distance `d (P,)` (negative inside) and unit outward normal `n (P, 3)` from points `(P, 3)` to
-    one baked mesh placed at `center` (one, or one per point), scaled by `scale` and turned by `yaw`
+    one mesh placed at `center` (one, or one per point), scaled by `scale` and turned by `yaw`
     about +Y."""
     cos, sin = np.cos(yaw), np.sin(yaw)
     v = (np.asarray(points, float).reshape(-1, 3) - np.asarray(center, float)) / scale
-    d, n = field.distance(np.stack([cos * v[:, 0] - sin * v[:, 2], v[:, 1], sin * v[:, 0] + cos * v[:, 2]], axis=-1))
+    d, n = surface.distance(np.stack([cos * v[:, 0] - sin * v[:, 2], v[:, 1], sin * v[:, 0] + cos * v[:, 2]], axis=-1))
     return scale * d, np.stack([cos * n[:, 0] + sin * n[:, 2], n[:, 1], -sin * n[:, 0] + cos * n[:, 2]], axis=-1)

@@ -245,9 +245,9 @@ def _groups(obstacles) -> list[_Group]:
             half, yaw = np.array([o.size for o in items]) / 2, np.array([o.yaw for o in items])
             groups.append(_Group(index, bound, lambda p, c, s, h=half, y=yaw: detect.box_distance(p, c, h[s], y[s])))
         elif shape == "mesh":
-            fields = tuple(meshes.field_of(o.loaded_mesh) for o in items)
+            surfaces = tuple(meshes.surface_of(o.loaded_mesh) for o in items)
             scale, yaw = np.array([o.scale for o in items]), np.array([o.yaw for o in items])
-            groups.append(_Group(index, bound, partial(_mesh_pairs, fields, scale, yaw)))
+            groups.append(_Group(index, bound, partial(_mesh_pairs, surfaces, scale, yaw)))
         elif shape == "cylinder":
             radius, half = np.array([o.radius for o in items]), np.array([o.height for o in items]) / 2
             groups.append(_Group(index, bound, lambda p, c, s, r=radius, h=half: detect.cylinder_distance(p, c, r[s], h[s])))
@@ -257,9 +257,9 @@ def _groups(obstacles) -> list[_Group]:
     return groups
 
 
-def _mesh_pairs(fields, scale, yaw, points, centers, slots):
+def _mesh_pairs(surfaces, scale, yaw, points, centers, slots):
     d, n = np.empty(len(points)), np.empty((len(points), 3))
     for k in np.unique(slots):
         rows = np.flatnonzero(slots == k)
-        d[rows], n[rows] = meshes.mesh_distance(points[rows], centers[rows], fields[k], scale[k], yaw[k])
+        d[rows], n[rows] = meshes.mesh_distance(points[rows], centers[rows], surfaces[k], scale[k], yaw[k])
     return d, n
