@@ -42,13 +42,14 @@ class Surface:
 
 def prepare(mesh) -> Surface:
     """The surface of a `scenario.model.Mesh`: its triangles of non-zero area in a hierarchy, with
-    angle-weighted pseudonormals at their corners and edges, outward when the mesh is closed."""
+    angle-weighted pseudonormals at their corners and edges, outward from each of its bodies when
+    the mesh is closed."""
     import trimesh
 
     tm = trimesh.Trimesh(mesh.vertices, mesh.faces)  # duplicate vertices merged: a closed mesh is seen as one
     solid = bool(tm.is_watertight and tm.is_winding_consistent)
-    if solid and tm.volume < 0:
-        tm.invert()  # inward-facing triangles: the pseudonormals must point out
+    if solid:
+        tm.fix_normals(multibody=True)  # each closed body wound outward (exports mix both senses): the pseudonormals must point out
     face_normal = tm.face_normals  # zero for a triangle of no area
     corner_normal = _summed(tm.faces, np.nan_to_num(tm.face_angles)[:, :, None] * face_normal[:, None, :], len(tm.vertices))
     edge_normal = _summed(tm.faces_unique_edges, np.repeat(face_normal[:, None, :], 3, axis=1), len(tm.edges_unique))
