@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 
 import vrmlgen
 from vrmlgen import environment
+from vrmlgen.errors import NotRead
 from vrmlgen.scenario.model import Agent, BoxObstacle, CylinderObstacle, MeshObstacle, Placement, SphereObstacle
 
 from .support import run_cli
@@ -146,9 +147,33 @@ def test_an_inline_is_followed_and_a_cycle_refused(tmp_path):
     (tmp_path / "parts" / "house.x3d").write_text('<X3D><Scene><Inline url=\'"../town.wrl"\'/></Scene></X3D>')
     with pytest.raises(vrmlgen.ScenarioError, match=r"includes itself \(through town.wrl -> house.x3d\)"):
         environment.parts(tmp_path / "town.wrl")
-    (tmp_path / "town.wrl").write_text('#VRML V2.0 utf8\nInline { url "missing.wrl" }\n')
-    with pytest.raises(vrmlgen.ScenarioError, match="expected a local file beside it, got url 'missing.wrl'"):
-        environment.parts(tmp_path / "town.wrl")
+
+
+def test_a_missing_inline_is_left_out_with_a_warning_naming_where_it_was_looked_for(tmp_path):
+    (tmp_path / "town.wrl").write_text('#VRML V2.0 utf8\nShape { geometry Box { } }\n\nDEF Gate Inline { url [ "gate.wrl" "http://example.org/g.wrl" ] }\n')
+    with pytest.warns(NotRead) as caught:
+        pieces, _ = environment.parts(tmp_path / "town.wrl")
+    assert [p.primitive[0].__name__ for p in pieces] == ["BoxObstacle"]  # the rest of the world is read
+    (warning,) = caught
+    assert str(warning.message) == (f"{tmp_path / 'town.wrl'}: Inline 'Gate' (line 4): file not found: url 'gate.wrl' 'http://example.org/g.wrl' "
+                                    f"(looked for {tmp_path / 'gate.wrl'})")
+
+
+def test_an_inline_of_an_absolute_url_is_looked_for_beside_the_world(tmp_path):
+    (tmp_path / "tower.wrl").write_text("#VRML V2.0 utf8\nDEF Tower Shape { geometry Sphere { } }\n")
+    (tmp_path / "castle.wrl").write_text('#VRML V2.0 utf8\nInline { url "file:///usr/local/share/models/tower.wrl" }\n')
+    (tower,), files = environment.parts(tmp_path / "castle.wrl")
+    assert tower.name == "Tower" and files == [tmp_path / "castle.wrl", tmp_path / "tower.wrl"]
+
+
+def test_a_missing_inline_warns_on_one_line_and_strict_refuses_the_world(tmp_path):
+    (tmp_path / "w.wrl").write_text('#VRML V2.0 utf8\nShape { geometry Box { } }\nInline { url "/nowhere/gate.wrl" }\n')
+    (tmp_path / "s.toml").write_text('[world]\nduration = 1\nenvironment = "w.wrl"\n[[agents]]\nname = "A"\nstart = [5, 0, 0]\ngoal = [6, 0, 0]\n')
+    fact = f"{tmp_path / 'w.wrl'}: Inline (line 3): file not found: url '/nowhere/gate.wrl' (looked for /nowhere/gate.wrl, {tmp_path / 'gate.wrl'})"
+    read = run_cli("check", tmp_path / "s.toml", "--quiet")
+    assert read.returncode == 0 and read.stderr == f"vrmlgen: warning: {fact}; read without it (--strict refuses it)\n"
+    strict = run_cli("check", tmp_path / "s.toml", "--strict")
+    assert strict.returncode == 2 and strict.stderr == f"vrmlgen: error: {fact}\n" and strict.stdout == ""
 
 
 def test_a_gltf_scene_gives_its_meshes_by_node_name(tmp_path):
@@ -168,6 +193,7 @@ def test_a_gltf_scene_gives_its_meshes_by_node_name(tmp_path):
     ('#VRML V2.0 utf8\nEXTERNPROTO Lamp [ ] "lamps.wrl#Lamp"\nTransform { children Lamp { } }\n',
      ("PROTO Lamp is an EXTERNPROTO (defined in lamps.wrl#Lamp)", "line 3")),
     ('#VRML V2.0 utf8\nTransform { children USE Nowhere }\n', ("USE Nowhere: no node of that DEF name before it", "line 2")),
+    ('#VRML V1.0 ascii\nSeparator {\n  Cube { }\n}\n', ("VRML 1.0 is not read (line 1)",)),
     ('#VRML V2.0 utf8\nTransform {\n  children [ Shape { geometry Box { size 1 1 1 } }\n', ("expected ']' before the end of the file",)),
     ('#VRML V2.0 utf8\nPROTO P [ field SFFloat r 1 ] { Sphere { radius IS r } }\nShape { geometry P { radus 2 } }\n',
      ("PROTO P: no field 'radus' (it has r)", "line 3")),

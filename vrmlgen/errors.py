@@ -13,6 +13,11 @@ class ScenarioError(VrmlgenError):
         super().__init__(": ".join(part for part in (file, field, message) if part))
 
 
+class NotRead(ScenarioError, UserWarning):
+    """A part of a world that cannot be read (an Inline whose file is missing): a warning, and the
+    world is read without it; an error where warnings of this kind are errors (`--strict`)."""
+
+
 class ExportError(VrmlgenError):
     """A world cannot be written (unknown format, unwritable path, ...)."""
 

@@ -1,7 +1,8 @@
 """The `vrmlgen` command, a module per command; this one composes them and is the boundary.
 
 At the boundary every user mistake (a `VrmlgenError`) becomes one printable line on stderr and
-exit 2, Ctrl-C or SIGTERM exit 130, and nothing is written by a command that fails.
+exit 2, Ctrl-C or SIGTERM exit 130, and nothing is written by a command that fails. What of a world
+is not read (`NotRead`) is a warning line, and the world is read without it; with `--strict`, an error.
 """
 
 from __future__ import annotations
@@ -10,10 +11,11 @@ import argparse
 import os
 import signal
 import sys
+import warnings
 from contextlib import contextmanager
 
 from .. import __version__
-from ..errors import VrmlgenError, printable
+from ..errors import NotRead, VrmlgenError, printable
 from . import batch, check, examples, export, marker, plot, report, reproduce, simulate
 from .output import add_verbosity
 
@@ -23,7 +25,7 @@ COMMANDS = (examples, check, simulate, export, marker, batch, plot, report, repr
 def main(argv=None) -> int:
     try:
         args = _parser().parse_args(argv)  # a scenario argument is found while parsing: a VrmlgenError
-        with _terminate_as_interrupt():
+        with _terminate_as_interrupt(), _not_read(args.strict):
             return args.run(args)
     except VrmlgenError as error:
         print(f"vrmlgen: error: {printable(str(error))}", file=sys.stderr)
@@ -47,13 +49,29 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _add_verbosity_to_commands(parser) -> None:
-    """`--quiet` and `--verbose` on every command (the parsers without subcommands of their own)."""
+    """`--quiet`, `--verbose` and `--strict` on every command (the parsers without subcommands of their own)."""
     subcommands = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
     if not subcommands:
         add_verbosity(parser)
+        parser.add_argument("--strict", action="store_true", help="refuse a world of which a part cannot be read (a missing Inline) instead of reading it without")
     for action in subcommands:
         for subparser in dict.fromkeys(action.choices.values()):  # aliases map to the same parser
             _add_verbosity_to_commands(subparser)
+
+
+@contextmanager
+def _not_read(strict: bool):
+    """`NotRead` warnings as one line each on stderr (even with `--quiet`), or as errors when `strict`."""
+    def show(message, category, *_, **__):
+        if issubclass(category, NotRead):
+            print(f"vrmlgen: warning: {printable(str(message))}; read without it (--strict refuses it)", file=sys.stderr)
+        else:
+            default(message, category, *_, **__)
+
+    with warnings.catch_warnings():
+        default, warnings.showwarning = warnings.showwarning, show
+        warnings.simplefilter("error" if strict else "always", NotRead)
+        yield
 
 
 @contextmanager

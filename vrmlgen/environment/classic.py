@@ -34,6 +34,8 @@ class Proto:
 
 def parse(text: str, source: str) -> list[SceneNode]:
     """The top-level nodes of a VRML97 / ClassicVRML file's text; a ScenarioError names the line."""
+    if text.lstrip("\ufeff").startswith("#VRML V1.0"):
+        raise ScenarioError("VRML 1.0 is not read (line 1): expected VRML97 (#VRML V2.0) or X3D; export the model again in one of those", file=source)
     tokens = [m for m in TOKEN.finditer(text) if not m.group().startswith("#")]
     return _Parser(text, tokens, source).statements(end=None)
 

@@ -3,17 +3,19 @@
 Transform (translation, rotation, scale, center, scaleOrientation), Group, StaticGroup, Anchor,
 Billboard and unknown grouping nodes pass their children on; Switch its chosen child; LOD its
 first level; Collision with collide (VRML97) or enabled (X3D) FALSE nothing; Inline the nodes of
-the file it names (relative to the file it is in, read once, a cycle refused).
+the file it names (relative to the file it is in, read once, a cycle refused; a missing file left
+out with a `NotRead` warning).
 """
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import ScenarioError
+from ..errors import NotRead, ScenarioError
 from .nodes import SceneNode, in_file
 
 GEOMETRY = {"Box", "Sphere", "Cylinder", "Cone", "IndexedFaceSet", "IndexedTriangleSet", "TriangleSet", "ElevationGrid", "Extrusion"}
@@ -100,6 +102,8 @@ def _visit(walk, node, matrix, names, source, files) -> None:
             walk.nodes(node.nodes("children"), matrix, names, source, files)
     elif kind == "Inline":
         path = _inline_file(node, source)
+        if path is None:
+            return
         if path.resolve() in files:
             raise ScenarioError(f"Inline {path.name}: includes itself (through {' -> '.join(f.name for f in files)})", file=str(source))
         walk.file(walk.read(path), matrix, names, path, files)
@@ -121,13 +125,22 @@ def _local(url: str, source: Path) -> Path | None:
     return (source.parent / url.removeprefix("file://").split("#")[0]).resolve()
 
 
-def _inline_file(node: SceneNode, source: Path) -> Path:
+def _inline_file(node: SceneNode, source: Path) -> Path | None:
+    """The first local file of the Inline's urls (an absolute one also looked for by its name beside
+    `source`); None, with a `NotRead` warning saying where it was looked for, when there is none."""
     urls = node.strings("url")
-    for path in (_local(u, source) for u in urls):
-        if path is not None and path.is_file():
+    tried = []
+    for url in urls:
+        path = _local(url, source)
+        if path is not None:
+            tried += [path, (source.parent / path.name).resolve()] if Path(url.removeprefix("file://")).is_absolute() else [path]
+    for path in dict.fromkeys(tried):
+        if path.is_file():
             return path
-    raise ScenarioError(f"Inline {node.name or ''}: expected a local file beside it, got url {' '.join(map(repr, urls)) or 'none'}".replace("  ", " "),
-                        file=str(source))
+    where, named = f" (line {node.line})" if node.line else "", " ".join(map(repr, urls)) or "none"
+    why = f"file not found: url {named} (looked for {', '.join(map(str, dict.fromkeys(tried)))})" if tried else f"not read: url {named} (only local files are)"
+    warnings.warn(NotRead(f"{node.label()}{where}: {why}", file=str(source)))
+    return None
 
 
 def transform_matrix(node: SceneNode) -> np.ndarray:
