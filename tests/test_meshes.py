@@ -78,6 +78,16 @@ def test_distances_match_libigl_over_a_torus_and_a_triangle_soup(tmp_path, solid
     assert np.abs(np.linalg.norm(n, axis=1) - 1).max() < 1e-12
 
 
+def test_closed_bodies_wound_either_way_in_one_mesh_are_solid_outward():
+    near, far = trimesh.creation.box((2, 2, 2)), trimesh.creation.box((2, 2, 2)).apply_translation((10, 0, 0))
+    far.invert()  # its triangles face inwards, as some exporters write a body
+    both = trimesh.util.concatenate([near, far])
+    surface = meshes.surface_of(Mesh(vertices=both.vertices, faces=both.faces, radius=6.0))
+    d, n = surface.distance([[2, 0, 0], [10.5, 0, 0], [12, 0, 0], [5, 0, 0]])
+    assert surface.solid and d == pytest.approx([1, -0.5, 1, 4], abs=1e-12)
+    assert n == pytest.approx(np.array([[1, 0, 0], [1, 0, 0], [1, 0, 0], [1, 0, 0]]), abs=1e-12)
+
+
 def test_torus_hole_is_free_space(tmp_path):
     flat = _torus().apply_transform(trimesh.transformations.rotation_matrix(math.pi / 2, [1, 0, 0]))  # hole along +Y
     assert flat.bounds[:, 1] == pytest.approx([-0.5, 0.5])
