@@ -146,22 +146,16 @@ def _closest_on_triangle(px, py, pz, abc, out):
     ax, ay, az = abc[0, 0], abc[0, 1], abc[0, 2]
     abx, aby, abz = abc[1, 0] - ax, abc[1, 1] - ay, abc[1, 2] - az
     acx, acy, acz = abc[2, 0] - ax, abc[2, 1] - ay, abc[2, 2] - az
-    apx, apy, apz = px - ax, py - ay, pz - az
-    d1 = abx * apx + aby * apy + abz * apz
-    d2 = acx * apx + acy * apy + acz * apz
+    d1, d2 = _along_edges(px, py, pz, abc, 0, abx, aby, abz, acx, acy, acz)
     if d1 <= 0.0 and d2 <= 0.0:
         return _put(out, ax, ay, az, 0.0, abx, aby, abz, 0.0, acx, acy, acz, CORNER)
-    bpx, bpy, bpz = px - abc[1, 0], py - abc[1, 1], pz - abc[1, 2]
-    d3 = abx * bpx + aby * bpy + abz * bpz
-    d4 = acx * bpx + acy * bpy + acz * bpz
+    d3, d4 = _along_edges(px, py, pz, abc, 1, abx, aby, abz, acx, acy, acz)
     if d3 >= 0.0 and d4 <= d3:
         return _put(out, ax, ay, az, 1.0, abx, aby, abz, 0.0, acx, acy, acz, CORNER + 1)
     vc = d1 * d4 - d3 * d2
     if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
         return _put(out, ax, ay, az, d1 / (d1 - d3), abx, aby, abz, 0.0, acx, acy, acz, EDGE)
-    cpx, cpy, cpz = px - abc[2, 0], py - abc[2, 1], pz - abc[2, 2]
-    d5 = abx * cpx + aby * cpy + abz * cpz
-    d6 = acx * cpx + acy * cpy + acz * cpz
+    d5, d6 = _along_edges(px, py, pz, abc, 2, abx, aby, abz, acx, acy, acz)
     if d6 >= 0.0 and d5 <= d6:
         return _put(out, ax, ay, az, 0.0, abx, aby, abz, 1.0, acx, acy, acz, CORNER + 2)
     vb = d5 * d2 - d1 * d6
@@ -173,6 +167,13 @@ def _closest_on_triangle(px, py, pz, abc, out):
         return _put(out, ax, ay, az, 1.0 - w, abx, aby, abz, w, acx, acy, acz, EDGE + 1)
     scale = 1.0 / (va + vb + vc)
     return _put(out, ax, ay, az, vb * scale, abx, aby, abz, vc * scale, acx, acy, acz, FACE)
+
+
+@njit(cache=True, inline="always")
+def _along_edges(px, py, pz, abc, k, abx, aby, abz, acx, acy, acz):
+    """`(ab·(p - corner k), ac·(p - corner k))`."""
+    x, y, z = px - abc[k, 0], py - abc[k, 1], pz - abc[k, 2]
+    return abx * x + aby * y + abz * z, acx * x + acy * y + acz * z
 
 
 @njit(cache=True, inline="always")
