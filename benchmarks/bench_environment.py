@@ -158,8 +158,8 @@ def castle() -> str:
 
 
 def castle_figures(agents: int, steps: int, rounds: int, folder: Path) -> tuple[float, float, float]:
-    """(s to load the scenario and make its simulation, ms of processor time per step, the deepest a
-    body went into a mesh in m) for people walking from south of the castle through both gates to a goal in the north; medians."""
+    """(s to load the scenario and make its simulation, ms per step, both in processor time, and the
+    deepest a body went into a mesh in m) for people walking from south of the castle through both gates to a goal in the north; medians."""
     import igl
     import trimesh
 
@@ -173,13 +173,13 @@ def castle_figures(agents: int, steps: int, rounds: int, folder: Path) -> tuple[
     (folder / "castle.toml").write_text(f'[world]\nduration = {steps * 0.1}\ntime_step = 0.1\nenvironment = "castle.wrl"\nground = [200, 200]\n' + walkers)
     loads, per_step, depth = [], [], 0.0
     for _ in range(rounds):
-        start = time.perf_counter()
+        start = time.process_time()  # processor time, as the steps: less at the mercy of a shared machine than the wall clock
         scenario = load_scenario(folder / "castle.toml")
         sim = Simulation(scenario)
-        loads.append(time.perf_counter() - start)
+        loads.append(time.process_time() - start)
         meshes = [trimesh.Trimesh(np.asarray(o.center) + o.loaded_mesh.vertices, o.loaded_mesh.faces) for o in scenario.obstacles
                   if type(o).__name__ == "MeshObstacle"]
-        start, track = time.process_time(), []  # processor time: less at the mercy of a shared machine than the wall clock
+        start, track = time.process_time(), []
         for _ in range(steps):
             sim.step()
             track.append(sim.positions.copy())
@@ -205,7 +205,7 @@ def main():
     wrl, x3d = town(args.buildings)
     with tempfile.TemporaryDirectory() as tmp:
         load, ms, depth = castle_figures(30, args.steps, args.rounds, Path(tmp))
-        print(f"castle: scenario loaded and simulation made in {load:.2f} s, 30 people through its gates: {ms:.2f} ms/step (processor time); "
+        print(f"castle (processor time): scenario loaded and simulation made in {load:.2f} s, 30 people through its gates: {ms:.2f} ms/step; "
               f"deepest a body went into a mesh: {depth:.3f} m (medians of {args.rounds})")
         if args.castle_only:
             return
