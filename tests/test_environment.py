@@ -388,6 +388,18 @@ DEF Deck Shape { geometry IndexedFaceSet { coord Coordinate { point [ -20 2 30, 
     assert result.positions[:, 0, 1] == pytest.approx(0.3) and result.metrics[0].reached
 
 
+def test_the_ground_under_a_mesh_with_walls_seen_edge_on_is_found_without_a_floating_point_error():
+    import trimesh
+
+    from vrmlgen.environment.ground import surface
+    from vrmlgen.environment.obstacles import mesh_part
+
+    block = trimesh.creation.box((2, 1, 2)).apply_translation((0, 0.5, 0))  # its sides are seen edge-on from above
+    piece = mesh_part("Block", np.asarray(block.vertices), np.asarray(block.faces), "block.wrl")
+    with np.errstate(all="raise"):  # any 0/0 (or NaN compared) would raise
+        assert surface(piece, 0.3, -0.4) == pytest.approx(1.0) and surface(piece, 1.5, 0) is None
+
+
 def test_a_proto_instance_in_another_ones_field_keeps_its_own_field_values(tmp_path):
     (tmp_path / "nested.x3d").write_text("""<X3D><Scene>
   <ProtoDeclare name="Post"><ProtoInterface><field name="at" type="SFVec3f" value="0 0 0"/></ProtoInterface>

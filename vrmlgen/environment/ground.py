@@ -71,15 +71,16 @@ def footprint(piece: Part) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _mesh_surface(vertices: np.ndarray, faces: np.ndarray, x: float, z: float) -> float | None:
-    """The highest of the mesh's triangles over (x, z): barycentric coordinates in the x-z plane."""
+    """The highest of the mesh's triangles over (x, z): barycentric coordinates in the x-z plane,
+    of the triangles that cover some area seen from above (a wall's, seen edge-on, none)."""
     a, b, c = (vertices[faces[:, k]] for k in range(3))
     d1, d2, p = b - a, c - a, np.array([x, 0.0, z]) - a
     det = d1[:, 0] * d2[:, 2] - d1[:, 2] * d2[:, 0]
-    flat = np.abs(det) > 1e-12  # triangles seen edge-on from above cover no area
-    with np.errstate(divide="ignore", invalid="ignore"):
-        u = (p[:, 0] * d2[:, 2] - p[:, 2] * d2[:, 0]) / det
-        v = (d1[:, 0] * p[:, 2] - d1[:, 2] * p[:, 0]) / det
-    inside = flat & (u >= -1e-9) & (v >= -1e-9) & (u + v <= 1 + 1e-9)
+    seen = np.flatnonzero(np.abs(det) > 1e-12)  # no 0/0 and no NaN to compare: no floating-point warning
+    a, d1, d2, p, det = a[seen], d1[seen], d2[seen], p[seen], det[seen]
+    u = (p[:, 0] * d2[:, 2] - p[:, 2] * d2[:, 0]) / det
+    v = (d1[:, 0] * p[:, 2] - d1[:, 2] * p[:, 0]) / det
+    inside = (u >= -1e-9) & (v >= -1e-9) & (u + v <= 1 + 1e-9)
     if not inside.any():
         return None
     return float((a[inside, 1] + u[inside] * d1[inside, 1] + v[inside] * d2[inside, 1]).max())
