@@ -6,17 +6,18 @@ import json
 import subprocess
 import sys
 
-# an export of two people who meet head on: the contact constraints, the agent pairs' states and the
-# keyframe reduction all run; then how each compiled loop was had, from numba's own counters
+# an export of two people who meet head on beside a post: the contact constraints, the headway, the
+# agents' field, box distances, the agent pairs' states and the keyframe reduction all run; then how
+# each compiled loop of the package was had, from numba's own counters
 RUN = """
 import json, sys
+from numba.core.registry import CPUDispatcher
 from vrmlgen.cli import main
-from vrmlgen.sim import kernels, pair_states
+from vrmlgen.sim import kernels, pair_states, triangles
 from vrmlgen.world import rdp
 
 main(["export", sys.argv[1], "--out", sys.argv[2], "--format", "x3d", "--quiet"])
-loops = {"speculative_contacts": kernels.speculative_contacts, "pair_changes": pair_states.pair_changes,
-         "ramer_douglas_peucker": rdp.ramer_douglas_peucker}
+loops = {name: f for module in (kernels, pair_states, triangles, rdp) for name, f in vars(module).items() if isinstance(f, CPUDispatcher)}
 print(json.dumps({name: [len(f.signatures), sum(f.stats.cache_hits.values()), sum(f.stats.cache_misses.values())]
                   for name, f in loops.items()}))
 """
@@ -39,6 +40,12 @@ name = "B"
 start = [3, 0, 0.05]
 goal = [-3, 0, 0.05]
 max_speed = 1.5
+
+[[obstacles]]
+type = "box"
+name = "Post"
+center = [0, 0.5, 1.2]
+size = [0.4, 1, 0.4]
 """
 
 
@@ -53,6 +60,8 @@ def test_a_later_run_loads_every_compiled_loop_from_the_cache(tmp_path):
     scenario.write_text(SCENARIO)
     loops_of_a_run(scenario, tmp_path / "first")  # compiles whatever is not cached yet (the first run after install)
     later = loops_of_a_run(scenario, tmp_path / "later")
-    for name, (signatures, hits, misses) in later.items():
-        assert signatures >= 1, f"{name} did not run"
+    ran = {name for name, (signatures, _, _) in later.items() if signatures}
+    assert {"speculative_contacts", "headway", "pair_field", "box_distance", "pair_changes", "ramer_douglas_peucker"} <= ran, ran
+    for name in ran:
+        signatures, hits, misses = later[name]
         assert (hits, misses) == (signatures, 0), f"{name}: {hits} signatures loaded from the cache, {misses} compiled again"
