@@ -23,6 +23,8 @@ print(json.dumps({name: [len(f.signatures), sum(f.stats.cache_hits.values()), su
 """
 
 SCENARIO = """
+obstacles = [{ type = "box", name = "Post", center = [0, 0.5, 1.2], size = [0.4, 1, 0.4] }]
+
 [world]
 name = "head_on"
 duration = 6
@@ -40,12 +42,6 @@ name = "B"
 start = [3, 0, 0.05]
 goal = [-3, 0, 0.05]
 max_speed = 1.5
-
-[[obstacles]]
-type = "box"
-name = "Post"
-center = [0, 0.5, 1.2]
-size = [0.4, 1, 0.4]
 """
 
 
