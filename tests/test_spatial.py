@@ -129,7 +129,7 @@ def test_ways_measured_again_only_when_needed_decide_as_measuring_every_step(obs
             if window is not None:  # the first `ahead` metres
                 way = goals - positions
                 ends = positions + way * np.minimum(1.0, window / np.maximum(np.linalg.norm(way, axis=1), 1e-12))[:, None]
-            nearest, _ = _clearances(surface, positions, ends, radius, 10.0)
+            nearest, _, _ = _clearances(surface, positions, ends, radius, 10.0)
             assert blocked.tolist() == (nearest < radius).tolist()
 
 
