@@ -52,13 +52,13 @@ SCENES = {
 
 def run(job):
     """One scene by one peer: its measures as a dict."""
-    scene, peer, repulsion = job
+    scene, peer, repulsion, exits = job
     if peer == "vrmlgen":
         from crowd_vrmlgen import vrmlgen_run
 
         field = {} if repulsion is None else {"agent_repulsion": repulsion[0], "obstacle_repulsion": repulsion[1]}
-        times, xy, wall = vrmlgen_run(scene, **field)
-        name = "vrmlgen" if repulsion is None else f"vrmlgen k={repulsion[0]:g}:{repulsion[1]:g}"
+        times, xy, wall = vrmlgen_run(scene, exits, **field)
+        name = ("vrmlgen" if repulsion is None else f"vrmlgen k={repulsion[0]:g}:{repulsion[1]:g}") + (" (exits)" if exits else "")
     else:
         from crowd_peers import jupedsim_run
 
@@ -143,6 +143,8 @@ def main(argv=None) -> None:
     parser.add_argument("--jobs", type=int, default=2, help="runs in parallel (default: 2)")
     parser.add_argument("--plots", type=Path, default=None, help="folder for flow_width.png and fundamental_diagram.png")
     parser.add_argument("--json", action="store_true", help="one JSON object per run instead of the table")
+    parser.add_argument("--exits", action="store_true", help="vrmlgen's people leave by an [[exits]] entry at the scene's exit, as the peers' do, "
+                        "instead of walking on past it to a goal")
     args = parser.parse_args(argv)
     unknown = set(args.scenes.split(",")) - set(SCENES)
     if unknown:
@@ -158,7 +160,7 @@ def main(argv=None) -> None:
     else:
         peers = args.peers.split(",")
     repulsions = [None] if args.repulsion is None else [tuple(float(k) for k in pair.split(":")) for pair in args.repulsion.split(",")]
-    jobs = [(scene, peer, k) for name in args.scenes.split(",") for scene in SCENES[name]() for peer in peers
+    jobs = [(scene, peer, k, args.exits) for name in args.scenes.split(",") for scene in SCENES[name]() for peer in peers
             for k in (repulsions if peer == "vrmlgen" else [None])]
     with Pool(args.jobs) as pool:
         rows = pool.map(run, jobs, chunksize=1)

@@ -32,21 +32,23 @@ def walls(walkable) -> list[dict]:
     return out
 
 
-def scenario(scene, **field):
-    """The scene as a vrmlgen scenario: people walking to the point past their exit."""
-    people = [{"name": f"P{k:04d}", "start": [x, 0.0, -y], "goal": [scene.beyond[e][0], 0.0, -scene.beyond[e][1]], "radius": float(r),
-               "sensor_radius": SENSOR, "max_speed": float(v)}
+def scenario(scene, exits=False, **field):
+    """The scene as a vrmlgen scenario: people walking to the point past their exit, or, with
+    `exits`, leaving by the exit itself (an `[[exits]]` area), as the peers' people do."""
+    people = [{"name": f"P{k:04d}", "start": [x, 0.0, -y], "radius": float(r), "sensor_radius": SENSOR, "max_speed": float(v),
+               **({"exit": f"E{e}"} if exits else {"goal": [scene.beyond[e][0], 0.0, -scene.beyond[e][1]]})}
               for k, ((x, y), r, v, e) in enumerate(zip(scene.starts, scene.radius, scene.speed, scene.exit_of))]
+    areas = [{"name": f"E{k}", "area": {"rectangle": [x0, x1, -y1, -y0]}} for k, (x0, y0, x1, y1) in enumerate(e.bounds for e in scene.exits)]
     return from_dict({"world": {"name": scene.name, "duration": scene.duration, "time_step": scene.time_step}, "field": field,
-                      "agents": people, "obstacles": walls(scene.walkable)})
+                      "agents": people, "obstacles": walls(scene.walkable), "exits": areas if exits else []})
 
 
-def vrmlgen_run(scene, **field):
+def vrmlgen_run(scene, exits=False, **field):
     """Run the scene: (times (T,), plan positions (T, N, 2), NaN once a person has reached its exit,
     wall seconds of stepping alone)."""
     import shapely
 
-    sim = Simulation(scenario(scene, **field))
+    sim = Simulation(scenario(scene, exits, **field))
     steps = int(round(scene.duration / scene.time_step))
     xz = np.empty((steps + 1, sim.n, 2))
     xz[0] = sim.positions[:, [0, 2]]
@@ -56,8 +58,9 @@ def vrmlgen_run(scene, **field):
         xz[k] = sim.positions[:, [0, 2]]
     wall = time.perf_counter() - began
     xy = np.stack([xz[..., 0], -xz[..., 1]], axis=-1)
-    exits = np.array(scene.exits, dtype=object)[scene.exit_of]
-    out = shapely.contains_xy(exits[None, :], xy[..., 0], xy[..., 1])
+    exit_of = np.array(scene.exits, dtype=object)[scene.exit_of]
+    out = shapely.contains_xy(exit_of[None, :], xy[..., 0], xy[..., 1])
+    out |= np.arange(steps + 1)[:, None] > np.where(sim.exit_step >= 0, sim.exit_step, steps + 1)  # left by its exit
     gone = np.cumsum(out, axis=0) > 0
     xy[gone] = np.nan
     return np.arange(steps + 1) * scene.time_step, xy, wall
