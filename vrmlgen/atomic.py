@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import os
 import re
-import tempfile
+import secrets
 from pathlib import Path
 
 from .errors import ExportError
@@ -38,9 +38,8 @@ def write_files(files: dict) -> None:
             _remove_stale(folder, {p.name[:MAX_STEM] for p in paths})
         for path, data in files.items():
             path = Path(path)
-            fd, temporary = tempfile.mkstemp(prefix=f".{path.name[:MAX_STEM]}.{os.getpid()}.", suffix=".tmp", dir=path.parent)
-            staged.append((temporary, path))
-            os.chmod(temporary, _FILE_MODE)
+            fd = _create_staged(path, staged)
+            os.chmod(staged[-1][0], _FILE_MODE)
             with os.fdopen(fd, "wb") as out:
                 if callable(data):
                     data(out)
@@ -61,6 +60,18 @@ def write_files(files: dict) -> None:
                     folder.rmdir()
                 except OSError:
                     break
+
+
+def _create_staged(path: Path, staged: list) -> int:
+    """Create `path`'s hidden temporary file, open for writing: its name goes into `staged` before
+    the file exists, so that a signal at any moment leaves nothing the clean-up does not know of."""
+    while True:
+        temporary = str(path.parent / f".{path.name[:MAX_STEM]}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
+        staged.append((temporary, path))
+        try:
+            return os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0), 0o600)
+        except FileExistsError:  # another's: not ours to remove
+            staged.pop()
 
 
 def write_bytes(path, data) -> None:
