@@ -140,16 +140,12 @@ class Blocked:
 
 def _place(area, group: Group, n: int, reach: float, rng, blocked: Blocked, where: str) -> np.ndarray:
     """`n` centres (n, 2) in the area, at least `2·(reach + tol)` apart and clear of what `blocked` tells."""
-    import shapely
-
     closest = 2 * (reach + blocked.tol)
     spacing = max(closest, SLACK * math.sqrt(area.area / (n * ROW)))
     offset = rng.uniform(0, 1, 2)
     while True:  # each try's spacing at most SLACK times the last, down to the closest
         jitter = (spacing - closest) / 2
-        sites = lattice(area.bounds, spacing, offset)
-        inside = shapely.contains_xy(area, sites[:, 0], sites[:, 1]) & (shapely.distance(area.boundary, shapely.points(sites)) >= reach + jitter)
-        sites = sites[inside]
+        sites = sites_in(area, spacing, offset, reach + jitter)
         stopped, by = blocked(sites, reach + jitter)
         free = sites[~stopped]
         if len(free) >= n or spacing == closest:
@@ -160,6 +156,16 @@ def _place(area, group: Group, n: int, reach: float, rng, blocked: Blocked, wher
     chosen = free[np.sort(rng.choice(len(free), n, replace=False))]
     angle, distance = rng.uniform(0, 2 * np.pi, n), jitter * np.sqrt(rng.uniform(0, 1, n))
     return chosen + np.column_stack([np.cos(angle), np.sin(angle)]) * distance[:, None]
+
+
+def sites_in(area, spacing: float, offset, inset: float) -> np.ndarray:
+    """The sites (S, 2) of the `lattice` over the area's bounds that lie inside it, at least `inset`
+    from its edge."""
+    import shapely
+
+    sites = lattice(area.bounds, spacing, offset)
+    inside = shapely.contains_xy(area, sites[:, 0], sites[:, 1]) & (shapely.distance(area.boundary, shapely.points(sites)) >= inset)
+    return sites[inside]
 
 
 def lattice(bounds, spacing: float, offset) -> np.ndarray:

@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from ..errors import ScenarioError
-from .groups import Blocked, draw, ground_shape, inside_bounds, lattice
+from .groups import Blocked, draw, ground_shape, inside_bounds, sites_in
 from .model import DRAWN, Agent, Scenario, Source
 
 MAX_PEOPLE = 1_000_000  # released by one source at most
@@ -91,11 +91,7 @@ def entry_spots(area, reach: float, y: float, blocked: Blocked, rng, where: str,
     """The spots (S, 2) where bodies of radius up to `reach` enter, in a seeded random order: the
     lattice sites of the area a body apart, clear of obstacles (or, where none falls inside, a
     point of the area a body's radius inside its boundary)."""
-    import shapely
-
-    spacing = 2 * (reach + blocked.tol)
-    sites = lattice(area.bounds, spacing, rng.uniform(0, 1, 2))
-    sites = sites[shapely.contains_xy(area, sites[:, 0], sites[:, 1]) & (shapely.distance(area.boundary, shapely.points(sites)) >= reach)]
+    sites = sites_in(area, 2 * (reach + blocked.tol), rng.uniform(0, 1, 2), reach)
     if not len(sites):
         inner = area.buffer(-reach)
         if inner.is_empty:
