@@ -24,8 +24,9 @@ IN_WAY = 0.8  # a body stands in an agent's way when its line passes closer than
 
 
 def repulsion_magnitude(d, reach, k):
-    """Eq. 6: `k·(D-d)/D` for `d <= D`, else 0 (also for d = +inf: no obstacle near)."""
-    return k * np.maximum(reach - d, 0.0) / reach
+    """Eq. 6: `k·(D-d)/D` for `d <= D`, else 0 (also for d = +inf: no obstacle near); the one
+    definition the compiled loops use too (`kernels.repulsion`)."""
+    return kernels.repulsion(d, reach, k)
 
 
 def right_of(normal):

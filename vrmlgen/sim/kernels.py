@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, vectorize
 
 
 @njit(cache=True)
@@ -78,6 +78,13 @@ def headway(way, velocity, delta, dist2, radius, i, j, time_gap, left, passed_i,
             cap[me] = min(cap[me], max(gap, 0.0) / time_gap)
 
 
+@vectorize(["float64(float64, float64, float64)"], cache=True)
+def repulsion(d, reach, k):
+    """Eq. 6, `k·(D-d)/D` for `d <= D`, else 0, as a ufunc: element-wise over arrays, and a scalar
+    function inside the compiled loops."""
+    return k * max(reach - d, 0.0) / reach
+
+
 @njit(cache=True)
 def pair_field(delta, dist, radius, reach, k, direction, i, j, tangential, force):
     """`fields.pair_field` over the pairs, added into `force` (N, 3)."""
@@ -85,8 +92,8 @@ def pair_field(delta, dist, radius, reach, k, direction, i, j, tangential, force
         a, b = i[p], j[p]
         inv = 1.0 / max(dist[p], 1e-12)
         ux, uy, uz = delta[p, 0] * inv, delta[p, 1] * inv, delta[p, 2] * inv  # from a towards b
-        w_a = k[b] * max(reach[a] - (dist[p] - radius[b]), 0.0) / reach[a]
-        w_b = k[a] * max(reach[b] - (dist[p] - radius[a]), 0.0) / reach[b]
+        w_a = repulsion(dist[p] - radius[b], reach[a], k[b])
+        w_b = repulsion(dist[p] - radius[a], reach[b], k[a])
         side_a = tangential[p] * w_a * max(ux * direction[a, 0] + uy * direction[a, 1] + uz * direction[a, 2], 0.0)
         side_b = tangential[p] * w_b * max(-(ux * direction[b, 0] + uy * direction[b, 1] + uz * direction[b, 2]), 0.0)
         # on a: -w_a·u - side_a·right(u); on b: +w_b·u + side_b·right(u); right(u) = (u_z, 0, -u_x)
