@@ -102,8 +102,7 @@ class Detections:
         keys, states = np.empty(0, np.int64), np.zeros((3, 0), bool)  # the candidates before and their states in the frame before
         for first, stop, i, j in _runs(positions, search, reach):
             now = i.astype(np.int64) * n + j
-            at = np.minimum(np.searchsorted(keys, now), max(len(keys) - 1, 0))
-            kept = keys[at] == now if len(keys) else np.zeros(len(now), bool)
+            at, kept = neighbors.lookup(keys, now)
             dropped = np.ones(len(keys), bool)
             dropped[at[kept]] = False  # out of reach now: whatever they did ends
             state, c = np.nonzero(states[:, dropped])
@@ -137,9 +136,7 @@ def _runs(positions, search, reach):
 
 def _missing(keys, among):
     """Those of the sorted `keys` that are not in the sorted `among`."""
-    if len(among) == 0:
-        return keys
-    return keys[among[np.minimum(np.searchsorted(among, keys), len(among) - 1)] != keys]
+    return keys[~neighbors.lookup(among, keys)[1]]
 
 
 def _smallest(keys, gaps):

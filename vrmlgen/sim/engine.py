@@ -273,8 +273,9 @@ class Simulation:
         """The side each pair (a, m) passes on (`fields.choose_sides`), remembered for the next sub-step."""
         keys = a.astype(np.int64) * len(self.obstacles) + m
         known, sides = self._sides
-        at = np.minimum(np.searchsorted(known, keys), max(len(known) - 1, 0))
-        kept = np.where(known[at] == keys, sides[at], 0.0) if len(known) else np.zeros(len(keys))
+        at, found = neighbors.lookup(known, keys)
+        kept = np.zeros(len(keys))
+        kept[found] = sides[at[found]]
         side = fields.choose_sides(kept, d, normal, self.sensor[a], direction[a])
         on = np.flatnonzero(side)
         self._sides = (keys[on], side[on])

@@ -102,6 +102,15 @@ class NearObstacles:
         return a[keep], m[keep], d[keep], n[keep]
 
 
+def lookup(table: np.ndarray, keys: np.ndarray):
+    """Where each of `keys` stands in the sorted `table` of pair keys, and whether it is there:
+    (at, found); `at` means something only where `found`."""
+    if not len(table):
+        return np.zeros(len(keys), int), np.zeros(len(keys), bool)
+    at = np.minimum(np.searchsorted(table, keys), len(table) - 1)
+    return at, table[at] == keys
+
+
 def for_size(n: int):
     """The search that suits n points."""
     return AllPairs() if n <= ALL_PAIRS_LIMIT else KDTreePairs()
