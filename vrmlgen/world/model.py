@@ -126,7 +126,7 @@ class World:
     tolerance: float = 0.0  # m: how far its positions may be off the simulation's (the keyframes')
 
     def __repr__(self) -> str:
-        return f"World({self.title!r}: {self.agents} agents, {self.duration:g} s, {_count(self.nodes)} nodes, {len(self.routes)} routes)"
+        return f"World({self.title!r}: {self.agents} agents, {self.duration:g} s, {sum(1 for _ in descendants(self.nodes))} nodes, {len(self.routes)} routes)"
 
     @property
     def crowd(self) -> bool:
@@ -177,12 +177,10 @@ def mapped(nodes: list, change) -> list:
     return out
 
 
-def _count(nodes) -> int:
-    """Nodes, Uses and Scripts in `nodes` and below them."""
-    total = 0
+def descendants(nodes):
+    """Every Node, Use and Script of `nodes` and below them, depth first."""
     for node in nodes:
-        total += 1
+        yield node
         if isinstance(node, Node):
-            total += _count([v for value in node.fields.values() for v in (value if isinstance(value, list) else [value])
-                             if isinstance(v, (Node, Use, Script))])
-    return total
+            yield from descendants(v for value in node.fields.values() for v in (value if isinstance(value, list) else [value])
+                                   if isinstance(v, (Node, Use, Script)))

@@ -16,7 +16,7 @@ import zlib
 import numpy as np
 
 from ..errors import ExportError
-from ..world.model import Node, mapped
+from ..world.model import Node, descendants, mapped
 
 LINEAR = {"PositionInterpolator"}  # values interpolated between keys
 STEP = {"ColorInterpolator"}  # values that switch at duplicated keys (animate.step_keys)
@@ -32,7 +32,7 @@ def split(world, driven: list[str]) -> tuple[list, list, list[str], dict | None]
         if r.from_field == "value_changed":
             targets.setdefault(r.from_node, []).append(r)
     wanted = set(driven)
-    found = {n.DEF: n for n in _walk(world.nodes) if n.DEF in wanted}
+    found = {n.DEF: n for n in descendants(world.nodes) if isinstance(n, Node) and n.DEF in wanted}
     moved = [d for d in driven if found[d].type in LINEAR | STEP and len(targets.get(d, ())) == 1]
     if not moved:
         return world.nodes, world.routes, driven, None
@@ -76,10 +76,3 @@ def _target(route, count: int) -> list:
     """[node, field, number of keys]: the field a track sets (`set_translation` -> `translation`)."""
     return [route.to_node, route.to_field.removeprefix("set_"), count]
 
-
-def _walk(nodes):
-    for node in nodes:
-        if isinstance(node, Node):
-            yield node
-            for value in node.fields.values():
-                yield from _walk(v for v in (value if isinstance(value, list) else [value]) if isinstance(v, Node))
