@@ -13,10 +13,15 @@ straight way is clear; a city whose streets cannot hold N starts is skipped, say
 (N, M) and peer it also prints the time to build the peer and the least distance of an agent centre
 to a building's footprint (checked every 10 steps; inside below the radius).
 
+Crossing: the city's streets, but each pedestrian walks to a street point of its own, drawn at
+random over the whole city (no two goals alike), so that few straight ways are clear and every goal is
+another; the build time is the set-up of navigation for them.
+
     python benchmarks/bench_sim.py                                  # N = 100 ... 20000, 1000 steps
     python benchmarks/bench_sim.py --agents 1000 --steps 300 --peers vrmlgen --json
     python benchmarks/bench_sim.py --scene city                     # N = 1000 ... 20000, M = 100 ... 10000
     python benchmarks/bench_sim.py --scene city --agents 1000 --buildings 1600 --steps 300 --peers orca
+    python benchmarks/bench_sim.py --scene crossing --agents 500 --agents 1000 --agents 5000 --buildings 100 --steps 30
 """
 
 from __future__ import annotations
@@ -43,7 +48,7 @@ BUILDING, HEIGHT, BLOCK = 6.0, 4.0, 12.0  # footprint side, height and grid pitc
 STREET = BLOCK - BUILDING
 CLEARANCE, BUILDING_CHECK = 0.5 + RADIUS, 10  # of the street lattice from the buildings; steps between the buildings' checks
 CITY_AGENTS, CITY_BUILDINGS = (1000, 5000, 20000), (100, 1600, 10000)
-PEERS, SCENES = ("vrmlgen", "orca"), ("circle", "city")
+PEERS, SCENES = ("vrmlgen", "orca"), ("circle", "city", "crossing")
 
 
 def circle_swap(n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
@@ -89,6 +94,14 @@ def city_walk(points: np.ndarray, along_x: np.ndarray, n: int, seed: int = 0) ->
     pick = np.random.default_rng(seed).choice(len(points), n, replace=False)
     starts = points[pick]
     goals = starts * np.where(along_x[pick, None], (-1.0, 1.0), (1.0, -1.0))
+    return np.insert(starts, 1, 0.0, axis=1), np.insert(goals, 1, 0.0, axis=1)
+
+
+def city_crossing(points: np.ndarray, n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Starts and goals (n, 3) on y = 0: two seeded samples of the street points (no two starts
+    alike, nor two goals)."""
+    rng = np.random.default_rng(seed)
+    starts, goals = (points[rng.choice(len(points), n, replace=False)] for _ in range(2))
     return np.insert(starts, 1, 0.0, axis=1), np.insert(goals, 1, 0.0, axis=1)
 
 
@@ -209,7 +222,8 @@ def runs(scene: str, agents: list[int], buildings: list[int], out):
             if n > len(points):
                 print(f"N = {n} does not fit in the streets of M = {m} buildings: they hold {len(points)} starts; skipped", file=out, flush=True)
                 continue
-            yield f"{n:>6} {m:>6}", n, m, *city_walk(points, along_x, n), city_blocks(m)
+            walk = city_walk(points, along_x, n) if scene == "city" else city_crossing(points, n)
+            yield f"{n:>6} {m:>6}", n, m, *walk, city_blocks(m)
 
 
 def main(argv=None) -> None:
@@ -223,7 +237,7 @@ def main(argv=None) -> None:
     parser.add_argument("--peers", default=",".join(PEERS), help="comma-separated peers among vrmlgen, orca (default both)")
     parser.add_argument("--json", action="store_true", help="print one JSON object per line per (peer, n) (city: per (peer, n, m))")
     args = parser.parse_args(argv)
-    city = args.scene == "city"
+    city = args.scene != "circle"
     agents = args.agents or list(CITY_AGENTS if city else DEFAULT_AGENTS)
     buildings = args.buildings or list(CITY_BUILDINGS)
     peers = [p.strip() for p in args.peers.split(",") if p.strip()]
@@ -232,7 +246,7 @@ def main(argv=None) -> None:
     if not city and any(n < CELL or n % CELL for n in agents):
         parser.error(f"--agents must be positive multiples of {CELL}")
     if args.buildings and not city:
-        parser.error("--buildings needs --scene city")
+        parser.error("--buildings needs --scene city or crossing")
     if any(m < 1 or math.isqrt(m) ** 2 != m for m in buildings):
         parser.error("--buildings must be positive perfect squares")
     if args.steps <= WARMUP:
@@ -252,7 +266,8 @@ def main(argv=None) -> None:
     if not args.json:
         marks = "  ".join(f"{f'@{m}':>8}" for m in checkpoints(args.steps))
         if city:
-            print(f"city: M buildings {BUILDING:g} x {HEIGHT:g} x {BUILDING:g} m on a {BLOCK:g} m grid, {STREET:g} m streets; {args.steps} steps of {DT} s; "
+            walk = "each to the mirror image of its start" if args.scene == "city" else "each to a street point of its own"
+            print(f"{args.scene}: M buildings {BUILDING:g} x {HEIGHT:g} x {BUILDING:g} m on a {BLOCK:g} m grid, {STREET:g} m streets, {walk}; {args.steps} steps of {DT} s; "
                   f"build: s to construct the peer; ms/step: median after {WARMUP} warm-up steps; ratio: ORCA / vrmlgen")
             print(f"overlap: min centre distance below {2 * RADIUS:g} m; to bldg: least distance of a centre to a building's footprint (every {BUILDING_CHECK} steps), "
                   f"inside below {RADIUS:g} m; @k: share of agents within {GOAL_REACHED:g} m of their goal after k steps")
@@ -273,7 +288,7 @@ def main(argv=None) -> None:
                 record = {"peer": peer, "n": n, "steps": args.steps, "ms_per_step": round(r["ms_per_step"], 4),
                           "min_distance": round(r["min_distance"], 6), "reached": r["reached"][args.steps]}
                 if city:
-                    record = {"scene": "city", "peer": peer, "n": n, "buildings": m} | record | {
+                    record = {"scene": args.scene, "peer": peer, "n": n, "buildings": m} | record | {
                         "build_s": round(build_s, 3), "building_distance": round(r["building_distance"], 6), "inside": r["building_distance"] < RADIUS}
                 print(json.dumps(record), flush=True)
         if not args.json:

@@ -2,13 +2,17 @@
 
 Eq. 6 only sees what is near, so a pure potential field stops in front of a U-shaped wall or a room
 whose door faces away from the goal. For the ground agents whose straight way to the goal is blocked
-by a static obstacle at the start, one field per (goal, radius, height) gives the time T(x, z) to
-walk to the goal, computed once by fast marching (scikit-fmm) on a grid of the ground; an agent
-whose way ahead runs into a wall later (pushed off a clear line) gets a small field of its own
-over the neighbourhood of its way. Walking is slower where the
-clearance is small, so routes keep to the middle of doors and corridors. The attraction follows -∇T;
-eq. 6 still does the avoiding and the engine's no-overlap step has the last word. A start that the
-field does not reach has no way to its goal (enclosed, or behind a gap narrower than the body).
+by a static obstacle at the start, a goal that FIELD_SHARE or more of them share has a field per
+body size class: the time T(x, z) to walk to it, computed once by fast marching
+(scikit-fmm) on a grid of the ground and followed down -∇T; an agent whose way ahead runs into a
+wall later (pushed off a clear line) gets a small field of its own over the neighbourhood of its
+way. A goal that fewer share costs no march over the whole grid: each of its agents gets a way of
+its own (`ways`: A* over the same grid, pulled taut into waypoints), walked from waypoint to
+waypoint, the next aimed at once it is in sight, and searched again from where the agent stands if
+it loses sight of the one it aims at. Walking is slower where the clearance is small, so routes keep
+to the middle of doors and corridors. Eq. 6 still does the avoiding and the engine's no-overlap
+step has the last word. A start that no way leads from has no way to its goal (enclosed, or behind
+a gap narrower than the body).
 """
 
 from __future__ import annotations
@@ -17,18 +21,22 @@ import math
 
 import numpy as np
 
+from . import ways
+
 MAX_CELLS = 250_000  # per field: the cell grows for large grounds
 SLOWEST = 0.1  # walking speed (share) where the clearance is nil; full speed halfway to the sensor range
 CHUNK = 1 << 16  # points per distance query (bounds the pair arrays)
 COARSE = 8  # a straight way is sampled every r/2, every COARSE-th sample first
 ALIGNED = 0.5  # cos 60°: a routed agent whose route turns it farther from the straight line keeps to the route
 LOCAL_CELL, LOCAL_MARGIN = 4, 3  # a local field: cells of 4 r (no coarser than the whole grid's), 3 sensor ranges (plus r) beyond the way
+FIELD_SHARE = 16  # agents sharing a goal that pay for its field (a march over the grid costs some hundred searches of one way)
+SIZE_CLASS, SENSOR_CLASS = 0.025, 0.05  # m: bodies route as their radius rounded up to this (sensor ranges to the nearest), so a crowd of drawn sizes shares a few fields
 
 
 class Navigation:
     """Routes for the ground agents whose straight way is blocked: `route(agents, positions)` gives
-    them one (checked at the start and again whenever an agent near a wall finds its way blocked),
-    `directions(positions, straight)` applies them."""
+    them one, a field or a way (checked at the start and again whenever an agent near a wall finds
+    its way blocked), `directions(positions, straight)` applies them."""
 
     def __init__(self, static_surface, bounded_extent, starts, goals, radius, sensor, ground, world_bounds=None, targets=None):
         """`static_surface(points, limit) -> (P,)` is the distance to the nearest static obstacle's
@@ -57,8 +65,30 @@ class Navigation:
         self._beyond = np.zeros(len(starts))  # (N,) and how far it may walk along it
         self._blocked_for = np.zeros(len(starts))  # (N,) how far it may move before a blocked whole way can be clear
         self._blocked_at = np.full(len(starts), np.nan)  # (N,) how far along its way the agent's way was last found blocked (m)
+        self._on_way = np.zeros(len(starts), bool)  # (N,) routed by a way of its own, not a field
+        self._way_points = np.empty((0, 2))  # (M, 2) every way's waypoints (x, z), one way after another
+        self._aim = np.zeros(len(starts), int)  # (N,) the waypoint each agent on a way heads for
+        self._last = np.zeros(len(starts), int)  # (N,) and its way's last (the goal)
+        self._costs: dict[tuple, np.ndarray] = {}  # (height, size class, sensor class) -> the time to cross each cell (inf: the body does not fit)
+        self._scratch = None  # the searches' work arrays
         self._calls = 0
+        self._count_sharing()
         self.route(self.blocked(walkers, starts), starts)
+
+    def _route_keys(self, agents) -> np.ndarray:
+        """(A, 5) what each agent's route is for: its goal, its radius rounded up to SIZE_CLASS and its
+        sensor range to the nearest SENSOR_CLASS (a route for a body that size serves a smaller one)."""
+        size = np.round(np.ceil(self.radius[agents] / SIZE_CLASS - 1e-9) * SIZE_CLASS, 6)
+        reach = np.round(np.round(self.sensor[agents] / SENSOR_CLASS) * SENSOR_CLASS, 6)
+        return np.column_stack([np.round(self.goals[agents], 6), size, reach])
+
+    def _count_sharing(self) -> None:
+        """How many ground agents share each agent's goal (`_sharing`, (N,))."""
+        walkers = np.flatnonzero(self.ground)
+        self._sharing = np.zeros(len(self.ground), int)
+        if len(walkers):
+            _, inverse, counts = np.unique(np.round(self.goals[walkers], 6), axis=0, return_inverse=True, return_counts=True)
+            self._sharing[walkers] = counts[inverse.reshape(-1)]
 
     def refresh(self, positions, every: int = 1) -> None:
         """Route the agents within their sensor range of a wall whose way ahead, as far as the
@@ -75,16 +105,49 @@ class Navigation:
         left = local[~self._fields.covers(self._field_of[local], positions[local])]
         self.routed[left] = self._local[left] = False
         self.route(left, positions)
-        # a routed agent the field sends well away from the straight line has no clear straight way to try
-        routed = np.flatnonzero(self.routed)
+        # a routed agent the field sends well away from the straight line has no clear straight way to
+        # try; one on a way heads straight for its goal once that is the next waypoint in sight
+        routed = np.flatnonzero(self.routed & ~self._on_way)
         self.direct[routed] = False
         tried = routed[self._aligned[routed]]
         self.direct[tried] = ~self._way(tried, positions)[0]
+        self._walk_on(positions)
+
+    def _walk_on(self, positions) -> None:
+        """Agents on a way head for the waypoint after theirs once it is in sight; one that has lost
+        sight of the waypoint it heads for gets a new way from where it stands."""
+        walking = np.flatnonzero(self.routed & self._on_way)
+        if not len(walking):
+            return
+        lost = []
+        for y in np.unique(self.goals[walking, 1]):
+            at = walking[self.goals[walking, 1] == y]
+            clearance = self._clearance(float(y))
+            fits, skip = self.radius[at] - self.grid.cell, self.radius[at] / self.grid.cell
+            here = np.column_stack(self.grid.locate(positions[at][:, [0, 2]]))
+            # on to the next waypoint once it is in sight along a line as clear as the way asks or
+            # as this one is (the middle of a door)
+            aim = self._way_points[self._aim[at]]
+            more = np.flatnonzero(self._aim[at] < self._last[at])
+            on = np.zeros(len(at), bool)
+            if len(more):
+                keys = self._route_keys(at[more])
+                as_clear = np.minimum(_comfortable(keys[:, 3], keys[:, 4], self.grid.cell), clearance[self.grid.nearest(np.insert(aim[more], 1, y, axis=1))])
+                ahead = np.column_stack(self.grid.locate(self._way_points[self._aim[at[more]] + 1]))
+                on[more] = ways.all_in_sight(clearance, here[more], ahead, as_clear - self.grid.cell, skip[more])
+            # one at its waypoint (within the radius) that cannot see the next, or that has lost
+            # sight of its waypoint, is searched a way afresh from where it stands
+            stuck = ~on & (self._aim[at] < self._last[at]) & (np.hypot(*(aim - positions[at][:, [0, 2]]).T) < self.radius[at])
+            self._aim[at[on]] += 1
+            aimed = np.column_stack(self.grid.locate(self._way_points[self._aim[at]]))
+            lost.append(at[stuck | ~ways.all_in_sight(clearance, here, aimed, fits, skip)])
+        self._give_ways(np.concatenate(lost), positions)
 
     def retarget(self, agents, positions) -> None:
         """Route `agents` afresh from `positions`: their goals have changed."""
-        self.routed[agents] = self._local[agents] = self.direct[agents] = self.unreachable[agents] = False
+        self.routed[agents] = self._local[agents] = self.direct[agents] = self.unreachable[agents] = self._on_way[agents] = False
         self._checked_at[agents] = np.nan
+        self._count_sharing()
         walkers = agents[self.ground[agents]]
         self.route(self.blocked(walkers, positions), positions)
 
@@ -105,10 +168,57 @@ class Navigation:
             self._clearances[y] = self.grid.distances(self.static_surface, y, self._limit(self.grid))
         return self._clearances[y]
 
+    def _cost(self, y: float, radius: float, reach: float) -> np.ndarray:
+        """The time to cross each cell of the whole grid at height `y`, for a body of `radius` and
+        sensor `reach` (inf where it does not fit)."""
+        key = (y, radius, reach)
+        if key not in self._costs:
+            free, speed = _walking(self.grid, self._clearance(y), radius, reach)
+            self._costs[key] = np.where(free, 1.0 / speed, np.inf)
+        return self._costs[key]
+
+    def _give_ways(self, agents, positions) -> None:
+        """A way of its own to each of `agents` from `positions` (`ways`); none leads: unreachable."""
+        if not len(agents):
+            return
+        grid, cols = self.grid, self.grid.shape[1]
+        if self._scratch is None:
+            size = grid.shape[0] * cols
+            self._scratch = [np.zeros(size), np.zeros(size, np.int64), np.zeros(size, np.int64), 0]
+        start_r, start_c = grid.nearest(positions[agents])
+        goal_r, goal_c = grid.nearest(self.goals[agents])
+        g, parent, stamp, _ = self._scratch
+        found, chunks = [], []
+        for k, (a, (gx, gy, gz, radius, reach)) in enumerate(zip(agents, self._route_keys(agents))):
+            self._scratch[3] += 1
+            way = ways.cheapest(self._cost(gy, radius, reach), start_r[k] * cols + start_c[k], goal_r[k] * cols + goal_c[k], g, parent, stamp, self._scratch[3])
+            self.unreachable[a] = not len(way)
+            if not len(way):
+                self.routed[a] = self._on_way[a] = False
+                continue
+            want = _comfortable(radius, reach, grid.cell)
+            clearance = self._clearance(gy)
+            way = ways.centred(way, clearance, want, radius - grid.cell, math.ceil(want / grid.cell))
+            kept = way[ways.pulled(way, clearance, want, grid.cell)] if len(way) > 1 else way
+            points = np.column_stack([grid.x0 + (kept % cols) * grid.cell, grid.z0 + (kept // cols) * grid.cell])
+            points[-1] = gx, gz
+            found.append(a)
+            chunks.append(points)
+        if not found:
+            return
+        found = np.array(found)
+        lengths = np.array([len(c) for c in chunks])
+        self._aim[found] = len(self._way_points) + np.cumsum(lengths) - lengths
+        self._last[found] = self._aim[found] + lengths - 1
+        self._way_points = np.vstack([self._way_points, *chunks])
+        for a in found:
+            self._join(a, -1)
+        self._on_way[found] = True
+
     def forget(self, agents) -> None:
         """Route `agents` no more: they have left the world."""
         self.ground[agents] = False
-        self.routed[agents] = self._local[agents] = self.direct[agents] = False
+        self.routed[agents] = self._local[agents] = self.direct[agents] = self._on_way[agents] = False
 
     def blocked(self, agents, positions) -> np.ndarray:
         """Those of `agents` whose straight way from `positions` to the goal meets a static obstacle."""
@@ -192,9 +302,12 @@ class Navigation:
         """Give each of `agents` the field of its (goal, radius, height, sensor) over the whole grid;
         or, `local`, a field of its own over the neighbourhood of its way at a coarser cell (a few
         thousand cells, where the whole grid may hold hundreds of thousands), falling back to the
-        whole grid where that does not lead it to its goal."""
-        for a in agents:
-            key = (*np.round(self.goals[a], 6), float(self.radius[a]), float(self.sensor[a]))
+        whole grid where that does not lead it to its goal. Agents whose goal fewer than FIELD_SHARE
+        share get a way of their own instead."""
+        agents = np.asarray(agents, int)
+        shared = self._sharing[agents] >= FIELD_SHARE
+        self._give_ways(agents[~shared], positions)
+        for a, key in zip(agents[shared], map(tuple, self._route_keys(agents[shared]))):
             if local:
                 field = self._local_field(a, positions[a], key)
                 if field.reaches(positions[a : a + 1])[0]:
@@ -219,15 +332,21 @@ class Navigation:
         return max(float(self.sensor.max()), float(self.radius.max()) + grid.cell)
 
     def _join(self, a, field: int) -> None:
-        self._field_of[a] = field
+        self._field_of[a], self._on_way[a] = field, False
         self.routed[a], self._room[a], self._blocked_for[a] = True, 0.0, 0.0  # a routed agent's way is the whole way to the goal
 
     def directions(self, positions, straight) -> np.ndarray:
         """`straight` (N, 3) unit directions to the goals, with the routed agents' replaced by -∇T."""
         out = straight.copy()
-        index = np.flatnonzero(self.routed & ~self.direct)
+        index = np.flatnonzero(self.routed & ~self.direct & ~self._on_way)
         if len(index):
             out[index] = self._fields.direction(self._field_of[index], positions[index], straight[index])
+        walking = np.flatnonzero(self.routed & ~self.direct & self._on_way)
+        if len(walking):
+            toward = self._way_points[self._aim[walking]] - positions[walking][:, [0, 2]]
+            length = np.hypot(toward[:, 0], toward[:, 1])
+            there = length > 1e-9
+            out[walking[there]] = np.column_stack([toward[there, 0] / length[there], np.zeros(there.sum()), toward[there, 1] / length[there]])
         self._aligned = np.einsum("ij,ij->i", out, straight) >= ALIGNED
         return out
 
@@ -373,9 +492,7 @@ class _Field:
         """The travel time to the goal over the grid by fast marching, masked where no way leads."""
         import skfmm
 
-        free = clearance >= radius - grid.cell  # within a cell of the body's reach: narrow gaps stay open
-        comfort = max((reach - radius) / 2, grid.cell)
-        speed = SLOWEST + (1 - SLOWEST) * np.sqrt(np.clip((clearance - radius) / comfort, 0.0, 1.0))  # steep at the walls: routes keep to the middle
+        free, speed = _walking(grid, clearance, radius, reach)
         rows, cols = grid.locate(goal_xz[None])
         phi = np.ones(grid.shape)
         phi[min(max(int(round(rows[0])), 0), grid.shape[0] - 1), min(max(int(round(cols[0])), 0), grid.shape[1] - 1)] = -1.0
@@ -440,6 +557,20 @@ class _Fields:
         out = straight.copy()
         out[use] = np.stack([-gx[use] / norm[use], np.zeros(use.sum()), -gz[use] / norm[use]], axis=1)
         return out
+
+
+def _walking(grid, clearance, radius, reach):
+    """Where a body of `radius` fits on the grid (within a cell of it: narrow gaps stay open), and
+    how fast (share of full speed) it walks there: slower near walls, so that routes keep to the
+    middle, full speed from `_comfortable` on."""
+    comfort = _comfortable(radius, reach, grid.cell) - radius
+    speed = SLOWEST + (1 - SLOWEST) * np.sqrt(np.clip((clearance - radius) / comfort, 0.0, 1.0))
+    return clearance >= radius - grid.cell, speed
+
+
+def _comfortable(radius, reach, cell):
+    """The clearance at which a body of `radius` and sensor `reach` walks at full speed: halfway to the sensor range (at least a cell past the body)."""
+    return radius + np.maximum((reach - radius) / 2, cell)
 
 
 def _filled(time, reached, cell):
