@@ -18,6 +18,10 @@ class NotRead(ScenarioError, UserWarning):
     world is read without it; an error where warnings of this kind are errors (`--strict`)."""
 
 
+class LooksWrong(ScenarioError, UserWarning):
+    """A world read as written that looks wrong (lying on its side): a warning line, never an error."""
+
+
 class ExportError(VrmlgenError):
     """A world cannot be written (unknown format, unwritable path, ...)."""
 

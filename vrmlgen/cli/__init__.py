@@ -3,6 +3,7 @@
 At the boundary every user mistake (a `VrmlgenError`) becomes one printable line on stderr and
 exit 2, Ctrl-C or SIGTERM exit 130, and nothing is written by a command that fails. What of a world
 is not read (`NotRead`) is a warning line, and the world is read without it; with `--strict`, an error.
+A world that looks wrong (`LooksWrong`: lying on its side) is a warning line.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import warnings
 from contextlib import contextmanager
 
 from .. import __version__
-from ..errors import NotRead, VrmlgenError, printable
+from ..errors import LooksWrong, NotRead, VrmlgenError, printable
 from . import batch, check, examples, export, marker, plot, report, reproduce, simulate
 from .output import add_verbosity
 
@@ -61,15 +62,19 @@ def _add_verbosity_to_commands(parser) -> None:
 
 @contextmanager
 def _not_read(strict: bool):
-    """`NotRead` warnings as one line each on stderr (even with `--quiet`), or as errors when `strict`."""
+    """`NotRead` warnings as one line each on stderr (even with `--quiet`), or as errors when `strict`;
+    `LooksWrong` ones as a line each, whatever `strict`."""
     def show(message, category, *_, **__):
         if issubclass(category, NotRead):
             print(f"vrmlgen: warning: {printable(str(message))}; read without it (--strict refuses it)", file=sys.stderr)
+        elif issubclass(category, LooksWrong):
+            print(f"vrmlgen: warning: {printable(str(message))}", file=sys.stderr)
         else:
             default(message, category, *_, **__)
 
     with warnings.catch_warnings():
         default, warnings.showwarning = warnings.showwarning, show
+        warnings.simplefilter("always", LooksWrong)
         warnings.simplefilter("error" if strict else "always", NotRead)
         yield
 

@@ -8,17 +8,19 @@ piece (to draw them) and the files it read (to copy them beside a world that Inl
 from __future__ import annotations
 
 import gzip
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import ScenarioError
+from ..errors import LooksWrong, ScenarioError
 from .. import writers
-from . import classic, xml
+from . import classic, placement, xml
 from .ground import footprint, on_ground
 from .obstacles import CLEARANCE, Part, as_obstacle, mesh_part, obstacles as _obstacles, parts as _placed_parts
-from .walk import placed, rotation_matrix
+from .sideways import lies_on_its_side
+from .walk import placed
 
 CLASSIC = (".wrl", ".x3dv")
 XML = (".x3d",)
@@ -60,11 +62,13 @@ def world_file(path) -> Environment:
 
 
 def load(path, place, agents, names: set[str], motion: str = "ground") -> tuple[Environment, tuple]:
-    """The environment at `path` under the placement `place` (translation, yaw, scale), its obstacles
+    """The environment at `path` under the placement `place` (`placement.matrix`), its obstacles
     named uniquely against `names`; and the agents, the ground-bound ones (`motion`: the world's
     default) standing on its ground."""
     path = Path(path)
-    pieces, files = parts(path, placement_matrix(place))
+    pieces, files = parts(path, placement.matrix(place))
+    if place.up is None:
+        _warn_if_on_its_side(pieces, place, path)
     agents = on_ground(agents, pieces, motion)
     ys = [(a.start[1] - a.radius, max(a.start[1], a.goal[1]) + a.radius) for a in agents]
     low, high = min(y[0] for y in ys), max(y[1] for y in ys)
@@ -73,12 +77,17 @@ def load(path, place, agents, names: set[str], motion: str = "ground") -> tuple[
     return Environment(path, encoding(path), tuple(pieces), tuple(made), tuple(files), ground), agents
 
 
-def placement_matrix(place) -> np.ndarray:
-    """The 4 x 4 matrix of a placement: scale, then the yaw about +Y, then the translation."""
-    matrix = np.eye(4)
-    matrix[:3, :3] = rotation_matrix((0.0, 1.0, 0.0, place.yaw)) * place.scale
-    matrix[:3, 3] = place.translation
-    return matrix
+def _warn_if_on_its_side(pieces, place, path: Path) -> None:
+    """A `LooksWrong` warning when the world looks like it lies on its side, naming the axis of its own nearest the way most of it faces."""
+    side = lies_on_its_side(pieces)
+    if side is None:
+        return
+    way, height, depth = side
+    own = placement.turn(place).T @ way
+    axis = "x" if abs(own[0]) > abs(own[2]) else "z"
+    warnings.warn(LooksWrong(f"looks like it lies on its side: most of its surface faces ±{axis.upper()}, and it is {height:.3g} m tall "
+                             f"but {depth:.3g} m deep that way; if +{axis.upper()} is its up axis, set up = \"{axis}\" in "
+                             f"[world.environment_placement] (up = \"y\" keeps it as it is)", file=str(path)))
 
 
 def parts(path, placement: np.ndarray | None = None) -> tuple[list[Part], list[Path]]:

@@ -34,7 +34,9 @@ def spec(default=_MISSING, *, doc: str, unit: str = "", gt=None, ge=None, le=Non
 @dataclass(frozen=True, kw_only=True)
 class Placement:
     translation: Vec3 = spec((0.0, 0.0, 0.0), doc="Where the environment's origin goes.", unit="m")
-    yaw: float = spec(0.0, doc="Rotation of the environment about +Y.", unit="deg")
+    up: Literal["y", "z", "x", "-y", "-z", "-x"] | None = spec(
+        None, doc="The environment's own up axis, turned onto +Y by the smallest turn before the yaw: `\"z\"` for a Z-up world (Blender's exports: its +Z up, -Y towards the viewer). Default +Y, with a warning when the world looks like it lies on its side (`\"y\"` says it does not).")
+    yaw: float = spec(0.0, doc="Rotation of the environment about +Y (after `up`).", unit="deg")
     scale: float = spec(1.0, doc="Uniform scale of the environment (e.g. 0.01 for a world modelled in centimetres).", gt=0)
 
 

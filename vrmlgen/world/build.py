@@ -178,10 +178,12 @@ def file_world(path) -> World:
 
 def environment_view(environment, place, def_of) -> tuple[Node, EnvironmentView]:
     """The ENVIRONMENT node that Inlines the environment's file under its placement `place`
-    (translation, yaw, scale), and the view with that file (and those it reads) to copy beside the
+    (translation, up axis and yaw, scale), and the view with that file (and those it reads) to copy beside the
     world, under a folder named by their contents, and the shapes to embed instead (`def_of(name)`:
     their DEF names). A file outside the environment's folder cannot keep its place beside the
     world: then no encoding Inlines it."""
+    from ..environment import placement
+
     root = environment.path.resolve().parent
     try:
         relative = [f.resolve().relative_to(root).as_posix() for f in environment.files]
@@ -191,7 +193,7 @@ def environment_view(environment, place, def_of) -> tuple[Node, EnvironmentView]
     digest = hashlib.sha256(b"".join(hashlib.sha256(d).digest() for d in data)).hexdigest()[:12]
     folder = f"environment-{digest}"
     formats = INLINE_FORMATS.get(environment.encoding, ()) if relative is not None else ()
-    inline = Node("Transform", "ENVIRONMENT", translation=place.translation, rotation=(0.0, 1.0, 0.0, place.yaw), scale=(place.scale,) * 3,
+    inline = Node("Transform", "ENVIRONMENT", translation=place.translation, rotation=placement.axis_angle(place), scale=(place.scale,) * 3,
                   children=[Node("Inline", url=[f"{folder}/{relative[0]}"] if relative else [])])
     embedded = Node("Transform", "ENVIRONMENT", children=[_obstacle_node(o, def_of(o.name)) for o in environment.drawn()])
     files = {f"{folder}/{name}": d for name, d in zip(relative, data)} if formats else {}

@@ -1,0 +1,121 @@
+"""Rooms as exporters write them: a Z-up world (Blender's) turned upright by `up = "z"`, and told
+apart from one that lies on its side; a floor in one mesh with the walls or the ceiling. Each room is
+written here; each expectation is a number the room makes plain."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+import vrmlgen
+from vrmlgen.errors import LooksWrong
+
+from .support import run_cli
+from .validators import require_tool
+
+HALF = (5.0, 4.0)  # the room's half sizes along x and z (m); its walls are 3 m tall
+HEIGHT = 3.0
+
+
+def quad(*corners) -> list:
+    return [tuple(map(float, c)) for c in corners]
+
+
+def floor(y=0.0):
+    (a, b) = HALF
+    return [quad((-a, y, -b), (a, y, -b), (a, y, b), (-a, y, b))]
+
+
+def ceiling():
+    return floor(HEIGHT)
+
+
+def walls():
+    a, b, h = *HALF, HEIGHT
+    return [quad((-a, 0, -b), (a, 0, -b), (a, h, -b), (-a, h, -b)), quad((-a, 0, b), (a, 0, b), (a, h, b), (-a, h, b)),
+            quad((-a, 0, -b), (-a, 0, b), (-a, h, b), (-a, h, -b)), quad((a, 0, -b), (a, 0, b), (a, h, b), (a, h, -b))]
+
+
+def face_set(name: str, quads: list, z_up: bool) -> str:
+    """One IndexedFaceSet of the quads (given in Y-up coordinates), its points written Z-up when
+    `z_up` (Blender's: a point (x, y, z) of the room at (x, -z, y))."""
+    points = [p for q in quads for p in q]
+    if z_up:
+        points = [(x, -z, y) for x, y, z in points]
+    index = " ".join(f"{4 * k} {4 * k + 1} {4 * k + 2} {4 * k + 3} -1" for k in range(len(quads)))
+    text = ", ".join(" ".join(f"{c:g}" for c in p) for p in points)
+    return f"DEF {name} Shape {{ geometry IndexedFaceSet {{ solid FALSE coord Coordinate {{ point [ {text} ] }} coordIndex [ {index} ] }} }}\n"
+
+
+def block(z_up: bool) -> str:
+    """A 2 x 2 x 1 m block (x, height, z) standing on the floor at (0, 1, -2)."""
+    if z_up:
+        return "DEF Block Transform { translation 0 2 1 children Shape { geometry Box { size 2 1 2 } } }\n"
+    return "DEF Block Transform { translation 0 1 -2 children Shape { geometry Box { size 2 2 1 } } }\n"
+
+
+def scenario(tmp_path, shapes: str, placement: str = "", agents=(((-3, 0, -3.2), (3, 0, -1)),), duration=20) -> object:
+    (tmp_path / "room.wrl").write_text("#VRML V2.0 utf8\n" + shapes)
+    walkers = "".join(f'[[agents]]\nname = "P{k}"\nstart = {list(s)}\ngoal = {list(g)}\nradius = 0.3\nmax_speed = 1.0\n'
+                      for k, (s, g) in enumerate(agents))
+    (tmp_path / "room.toml").write_text(f'[world]\nduration = {duration}\nenvironment = "room.wrl"\n'
+                                        f"[world.environment_placement]\n{placement}\n{walkers}")
+    return tmp_path / "room.toml"
+
+
+def z_up_room(tmp_path, placement='up = "z"'):
+    return scenario(tmp_path, face_set("Floor", floor(), True) + face_set("Walls", walls(), True) + block(True), placement)
+
+
+def inside_the_room(result, radius=0.3) -> bool:
+    x, z = result.positions[:, :, 0], result.positions[:, :, 2]
+    return bool((np.abs(x) <= HALF[0] - radius + 1e-6).all() and (np.abs(z) <= HALF[1] - radius + 1e-6).all())
+
+
+def test_a_z_up_room_is_turned_upright_and_walked(tmp_path):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", LooksWrong)
+        loaded = vrmlgen.load_scenario(z_up_room(tmp_path))
+    found = {o.name: o for o in loaded.obstacles}
+    assert set(found) == {"Walls", "Block"}, "the floor, below the bodies, is no obstacle"
+    assert found["Block"].center == pytest.approx((0, 1, -2)) and found["Block"].size == pytest.approx((2, 2, 1))
+    walls_points = found["Walls"].loaded_mesh.vertices + found["Walls"].center
+    assert walls_points.min(0) == pytest.approx((-5, 0, -4)) and walls_points.max(0) == pytest.approx((5, 3, 4))
+    assert loaded.agents[0].start[1] == pytest.approx(0.3), "it stands on the floor, turned upright"
+    result = vrmlgen.simulate(loaded)
+    (walker,) = result.metrics
+    assert walker.reached and walker.min_clearance["obstacles"]["Block"] >= 0 and inside_the_room(result)
+    # the block lies across the straight way (z from -3.2 to -1 past x = -1..1): it walks round it
+    passing = np.abs(result.positions[:, 0, 0]) <= 1.3
+    assert (np.abs(result.positions[passing, 0, 2] + 2) >= 0.5 + 0.3 - 1e-3).all()
+
+
+def test_the_exported_world_turns_the_inlined_room_upright(tmp_path):
+    import subprocess
+
+    from lxml import etree
+
+    path = z_up_room(tmp_path)
+    done = run_cli("export", path, "--out", tmp_path / "out", "--format", "wrl")
+    assert done.returncode == 0 and "warning" not in done.stderr, done.stderr
+    as_xml = subprocess.run([require_tool("tovrmlx3d"), "--encoding=xml", str(tmp_path / "out" / "room.wrl")], capture_output=True, check=True)
+    (transform,) = etree.fromstring(as_xml.stdout).iterfind(".//Transform[@DEF='ENVIRONMENT']")
+    assert transform.find("Inline") is not None
+    x, y, z, angle = map(float, transform.get("rotation").split())
+    assert (x, y, z) == pytest.approx((-1, 0, 0)) and angle == pytest.approx(np.pi / 2, abs=1e-4)  # +Z up onto +Y, -Y towards the viewer
+
+
+def test_a_z_up_room_read_as_it_is_is_said_to_lie_on_its_side(tmp_path):
+    path = z_up_room(tmp_path, placement="")
+    with pytest.warns(LooksWrong, match=r"room\.wrl: looks like it lies on its side: most of its surface faces ±Z, and it is 8 m tall but 3 m deep"):
+        vrmlgen.load_scenario(path)
+    done = run_cli("check", path)
+    (line,) = [line for line in done.stderr.splitlines() if "warning" in line]
+    assert line.startswith(f"vrmlgen: warning: {tmp_path / 'room.wrl'}: looks like it lies on its side") and 'set up = "z"' in line
+    upright = scenario(tmp_path, face_set("Floor", floor(), False) + face_set("Walls", walls(), False) + block(False))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", LooksWrong)  # the same room modelled Y-up: no warning
+        vrmlgen.load_scenario(upright)
+        vrmlgen.load_scenario(z_up_room(tmp_path, placement='up = "y"'))  # nor when told it stands as it is
