@@ -359,7 +359,9 @@ DEF Arch Shape { geometry Extrusion { crossSection [ 1 1, 1 -1, -1 -1, -1 1, 1 1
     assert len(found["Mound"].loaded_mesh.faces) == 4 and mound.min(0) == pytest.approx((10, 0, 0)) and mound.max(0) == pytest.approx((14, 2, 4))
     plinth = found["Plinth"].loaded_mesh.vertices + found["Plinth"].center  # the default square, 2 x 2 at the bottom, 1 x 1 at the top
     assert plinth.min(0) == pytest.approx((-1, -0.5, -1)) and plinth.max(0) == pytest.approx((1, 1, 1))
-    assert len(found["Plinth"].loaded_mesh.faces) == 2 * 4 + 2 * 3  # four sides of two triangles, two capped squares
+    (piece,) = [p for p in environment.load(tmp_path / "g.wrl", Placement(), [AGENT], set())[0].pieces if p.name == "Plinth"]
+    assert len(piece.faces) == 2 * 4 + 2 * 3  # four sides of two triangles, two capped squares
+    assert len(found["Plinth"].loaded_mesh.faces) == 2 * 4, "its caps, below and above the body, are no obstacle"
     arch = found["Arch"].loaded_mesh.vertices + found["Arch"].center  # a square section along a bent spine in the y = 0 plane
     assert arch[:, 1].min() == pytest.approx(-1) and arch[:, 1].max() == pytest.approx(1) and arch[:, 0].max() == pytest.approx(4 + 1 / math.sqrt(2))
 

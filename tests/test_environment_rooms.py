@@ -119,3 +119,47 @@ def test_a_z_up_room_read_as_it_is_is_said_to_lie_on_its_side(tmp_path):
         warnings.simplefilter("error", LooksWrong)  # the same room modelled Y-up: no warning
         vrmlgen.load_scenario(upright)
         vrmlgen.load_scenario(z_up_room(tmp_path, placement='up = "y"'))  # nor when told it stands as it is
+
+
+# --- a floor in one mesh with the walls or the ceiling ---------------------------------------------
+
+CROSSING = [((-4, 0, -3), (4, 0, 3)), ((4, 0, -3), (-4, 0, 3)), ((-4, 0, 3), (4, 0, -3)), ((4, 0, 3), (-4, 0, -3))]  # 10 m each
+
+
+def wall_distances(result, quads) -> np.ndarray:
+    """libigl's exact distances from every agent's centre at every frame to the quads' triangles."""
+    import igl
+
+    vertices = np.array([p for q in quads for p in q])
+    faces = np.array([(4 * k, 4 * k + a, 4 * k + a + 1) for k in range(len(quads)) for a in (1, 2)], np.int64)
+    points = result.positions.reshape(-1, 3)
+    return np.sqrt(igl.point_mesh_squared_distance(points, vertices, faces)[0])
+
+
+def test_a_floor_in_one_mesh_with_the_walls_is_walked_on_and_the_walls_kept_out_of(tmp_path):
+    (tmp_path / "apart").mkdir(), (tmp_path / "one").mkdir()
+    apart = vrmlgen.load_scenario(scenario(tmp_path / "apart", face_set("Floor", floor(), False) + face_set("Walls", walls(), False), agents=CROSSING))
+    one = vrmlgen.load_scenario(scenario(tmp_path / "one", face_set("Room", floor() + walls(), False), agents=CROSSING))
+    assert [a.start[1] for a in one.agents] == [0.3] * 4 and [o.name for o in one.obstacles] == ["Room"]
+    assert len(one.obstacles[0].loaded_mesh.faces) == 8, "the walls' triangles: the floor's two, below every body, are ground"
+    times = {}
+    for name, loaded in (("apart", apart), ("one", one)):
+        result = vrmlgen.simulate(loaded)
+        times[name] = [m.arrival_time for m in result.metrics]
+        assert wall_distances(result, walls()).min() >= 0.3 - 1e-6 and inside_the_room(result)
+    # 10 m at 1 m/s, the last metre slowed down (about ln(1 / 0.05) = 3 s for it), and the four of them
+    # giving way to each other in the middle
+    assert times["one"] == times["apart"] and all(12.0 <= t <= 13.0 for t in times["one"])
+
+
+def test_a_floor_in_one_mesh_with_the_ceiling_carries_the_agents(tmp_path):
+    path = scenario(tmp_path, face_set("Room", floor() + ceiling(), False), agents=CROSSING)
+    done = run_cli("check", path)
+    assert done.returncode == 0, done.stderr
+    loaded = vrmlgen.load_scenario(path)
+    assert [a.start[1] for a in loaded.agents] == [0.3] * 4 and loaded.obstacles == ()  # the floor under them, the ceiling above
+    assert loaded.loaded_environment.has_ground
+    boxed = vrmlgen.load_scenario(scenario(tmp_path, face_set("Room", floor() + walls() + ceiling(), False), agents=CROSSING))
+    assert [a.start[1] for a in boxed.agents] == [0.3] * 4 and len(boxed.obstacles[0].loaded_mesh.faces) == 8
+    result = vrmlgen.simulate(boxed)
+    assert all(m.reached for m in result.metrics) and wall_distances(result, walls()).min() >= 0.3 - 1e-6

@@ -18,7 +18,7 @@ from ..errors import LooksWrong, ScenarioError
 from .. import writers
 from . import classic, placement, xml
 from .ground import footprint, on_ground
-from .obstacles import CLEARANCE, Part, as_obstacle, mesh_part, obstacles as _obstacles, parts as _placed_parts
+from .obstacles import Part, as_obstacle, has_ground, mesh_part, obstacles as _obstacles, parts as _placed_parts
 from .sideways import lies_on_its_side
 from .walk import placed
 
@@ -39,7 +39,7 @@ class Environment:
     pieces: tuple[Part, ...]  # every shape, placed
     obstacles: tuple  # the obstacle each piece is, or None (below or above the agents)
     files: tuple[Path, ...]  # the file and those it reads (Inlines, textures)
-    has_ground: bool  # a piece lies wholly below the agents: the world needs no ground of its own
+    has_ground: bool  # a piece (or a mesh's triangle) lies wholly below the agents: the world needs no ground of its own
 
     def extent(self) -> float:
         """The largest horizontal side of all its pieces' bounding box (m)."""
@@ -50,8 +50,8 @@ class Environment:
         return float(max(high - low))
 
     def drawn(self) -> list:
-        """Every piece as an obstacle object to draw (those that are no obstacle too)."""
-        return [o if o is not None else as_obstacle(p, p.name) for p, o in zip(self.pieces, self.obstacles)]
+        """Every piece whole as an obstacle object to draw (those that are no obstacle too), under its obstacle's name."""
+        return [as_obstacle(p, p.name if o is None else o.name) for p, o in zip(self.pieces, self.obstacles)]
 
 
 def world_file(path) -> Environment:
@@ -73,8 +73,7 @@ def load(path, place, agents, names: set[str], motion: str = "ground") -> tuple[
     ys = [(a.start[1] - a.radius, max(a.start[1], a.goal[1]) + a.radius) for a in agents]
     low, high = min(y[0] for y in ys), max(y[1] for y in ys)
     made = _obstacles(pieces, low, high, names)
-    ground = any(o is None and p.high <= low + CLEARANCE for p, o in zip(pieces, made))
-    return Environment(path, encoding(path), tuple(pieces), tuple(made), tuple(files), ground), agents
+    return Environment(path, encoding(path), tuple(pieces), tuple(made), tuple(files), has_ground(pieces, low)), agents
 
 
 def _warn_if_on_its_side(pieces, place, path: Path) -> None:

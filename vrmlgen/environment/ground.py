@@ -1,5 +1,5 @@
 """The environment's ground under the agents: each ground-bound agent stands on the highest surface
-below the top of its body at its start (a floor, a street, a bridge's deck), so that a world
+below the top of its body at its start (a floor, not the ceiling of the same mesh; a street, a bridge's deck), so that a world
 modelled with its ground at y = 0 needs no agents written at y = radius."""
 
 from __future__ import annotations
@@ -25,8 +25,8 @@ def on_ground(agents, pieces: list[Part], default_motion: str) -> tuple:
         top = None
         if (agent.motion or default_motion) == "ground":
             under = np.flatnonzero(np.all((lows <= (x, z)) & ((x, z) <= highs), axis=1))
-            tops = [t for t in (surface(pieces[k], x, z) for k in under) if t is not None and t <= y + agent.radius + REACH]
-            top = max(tops, default=None)
+            limit = y + agent.radius + REACH
+            top = max((t for t in (surface(pieces[k], x, z, limit) for k in under) if t is not None), default=None)
         if top is None:
             placed.append(agent)
             continue
@@ -35,10 +35,11 @@ def on_ground(agents, pieces: list[Part], default_motion: str) -> tuple:
     return tuple(placed)
 
 
-def surface(piece: Part, x: float, z: float) -> float | None:
-    """The highest point of the piece straight above or below (x, z), or None if it is not there."""
+def surface(piece: Part, x: float, z: float, limit: float = np.inf) -> float | None:
+    """The highest point of the piece straight above or below (x, z) that is not above `limit` (a
+    room's floor, not its ceiling), or None if there is none."""
     if piece.primitive is None:
-        return _mesh_surface(piece.vertices, piece.faces, x, z)
+        return _mesh_surface(piece.vertices, piece.faces, x, z, limit)
     kind, fields = piece.primitive
     cx, cy, cz = fields["center"]
     if "size" in fields:  # a box turned by its yaw
@@ -46,12 +47,12 @@ def surface(piece: Part, x: float, z: float) -> float | None:
         dx, dz = x - cx, z - cz
         lx, lz = c * dx - s * dz, s * dx + c * dz
         sx, sy, sz = fields["size"]
-        return cy + sy / 2 if abs(lx) <= sx / 2 and abs(lz) <= sz / 2 else None
-    d2 = (x - cx) ** 2 + (z - cz) ** 2
-    r = fields["radius"]
-    if d2 > r * r:
-        return None
-    return cy + fields["height"] / 2 if "height" in fields else cy + float(np.sqrt(r * r - d2))
+        top = cy + sy / 2 if abs(lx) <= sx / 2 and abs(lz) <= sz / 2 else None
+    else:
+        d2 = (x - cx) ** 2 + (z - cz) ** 2
+        r = fields["radius"]
+        top = None if d2 > r * r else cy + fields["height"] / 2 if "height" in fields else cy + float(np.sqrt(r * r - d2))
+    return top if top is not None and top <= limit else None
 
 
 def footprint(piece: Part) -> tuple[np.ndarray, np.ndarray]:
@@ -70,9 +71,9 @@ def footprint(piece: Part) -> tuple[np.ndarray, np.ndarray]:
     return centre - reach, centre + reach
 
 
-def _mesh_surface(vertices: np.ndarray, faces: np.ndarray, x: float, z: float) -> float | None:
-    """The highest of the mesh's triangles over (x, z): barycentric coordinates in the x-z plane,
-    of the triangles that cover some area seen from above (a wall's, seen edge-on, none)."""
+def _mesh_surface(vertices: np.ndarray, faces: np.ndarray, x: float, z: float, limit: float) -> float | None:
+    """The highest of the mesh's triangles over (x, z) not above `limit`: barycentric coordinates in
+    the x-z plane, of the triangles that cover some area seen from above (a wall's, seen edge-on, none)."""
     a, b, c = (vertices[faces[:, k]] for k in range(3))
     d1, d2, p = b - a, c - a, np.array([x, 0.0, z]) - a
     det = d1[:, 0] * d2[:, 2] - d1[:, 2] * d2[:, 0]
@@ -81,6 +82,6 @@ def _mesh_surface(vertices: np.ndarray, faces: np.ndarray, x: float, z: float) -
     u = (p[:, 0] * d2[:, 2] - p[:, 2] * d2[:, 0]) / det
     v = (d1[:, 0] * p[:, 2] - d1[:, 2] * p[:, 0]) / det
     inside = (u >= -1e-9) & (v >= -1e-9) & (u + v <= 1 + 1e-9)
-    if not inside.any():
-        return None
-    return float((a[inside, 1] + u[inside] * d1[inside, 1] + v[inside] * d2[inside, 1]).max())
+    heights = a[inside, 1] + u[inside] * d1[inside, 1] + v[inside] * d2[inside, 1]
+    heights = heights[heights <= limit]
+    return float(heights.max()) if len(heights) else None

@@ -1,11 +1,13 @@
 """Obstacles from an environment's geometry, each by its real shape: a Box, Sphere or Cylinder
 whose accumulated transform keeps its shape (a turn about +Y, a scale the shape allows) stays that
 primitive; everything else is a mesh of its triangles. Geometry wholly below the agents' bodies
-(ground, roads, floors) or wholly above them (roofs, bridges) is no obstacle."""
+(ground, roads, floors) or wholly above them (roofs, bridges) is no obstacle: a primitive as a whole,
+a mesh triangle by triangle (a room's floor and ceiling in one mesh with its walls: the walls are the
+obstacle)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -60,10 +62,33 @@ def mesh_part(name: str, vertices: np.ndarray, faces: np.ndarray, source, color=
 
 
 def obstacles(pieces: list[Part], low: float, high: float, names: set[str]) -> list:
-    """The obstacle of each piece (None for those wholly below `low` or above `high`, the agents'
-    bodies), named after its DEF name made unique against `names` (which it extends)."""
-    return [None if piece.high <= low + CLEARANCE or piece.low >= high - CLEARANCE else as_obstacle(piece, _unique(piece.name, names))
-            for piece in pieces]
+    """The obstacle of each piece: what of it reaches between `low` and `high` (the agents' bodies),
+    None when nothing does; named after its DEF name made unique against `names` (which it extends)."""
+    made = []
+    for piece in pieces:
+        below, above = _beyond(piece, low, high)
+        kept = ~(below | above)
+        if not kept.any():
+            made.append(None)
+        elif kept.all():
+            made.append(as_obstacle(piece, _unique(piece.name, names)))
+        else:
+            made.append(as_obstacle(replace(piece, faces=piece.faces[kept]), _unique(piece.name, names)))
+    return made
+
+
+def has_ground(pieces: list[Part], low: float) -> bool:
+    """Whether some piece, or some triangle of a mesh, lies wholly below `low` (the bodies' lowest bottom)."""
+    return any(_beyond(piece, low, np.inf)[0].any() for piece in pieces)
+
+
+def _beyond(piece: Part, low: float, high: float) -> tuple[np.ndarray, np.ndarray]:
+    """Whether the piece (a primitive: one answer) or each of its triangles lies wholly below `low`
+    or wholly above `high`, within CLEARANCE."""
+    if piece.primitive is not None:
+        return np.array([piece.high <= low + CLEARANCE]), np.array([piece.low >= high - CLEARANCE])
+    ys = piece.vertices[piece.faces, 1]
+    return ys.max(axis=1) <= low + CLEARANCE, ys.min(axis=1) >= high - CLEARANCE
 
 
 def as_obstacle(piece: Part, name: str):
