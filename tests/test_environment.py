@@ -361,7 +361,7 @@ DEF Arch Shape { geometry Extrusion { crossSection [ 1 1, 1 -1, -1 -1, -1 1, 1 1
     assert plinth.min(0) == pytest.approx((-1, -0.5, -1)) and plinth.max(0) == pytest.approx((1, 1, 1))
     (piece,) = [p for p in environment.load(tmp_path / "g.wrl", Placement(), [AGENT], set())[0].pieces if p.name == "Plinth"]
     assert len(piece.faces) == 2 * 4 + 2 * 3  # four sides of two triangles, two capped squares
-    assert len(found["Plinth"].loaded_mesh.faces) == 2 * 4, "its caps, below and above the body, are no obstacle"
+    assert len(found["Plinth"].loaded_mesh.faces) == 2 * 4, "open (its caps' fans hold triangles of no area): its caps, below and above the body, are no obstacle"
     arch = found["Arch"].loaded_mesh.vertices + found["Arch"].center  # a square section along a bent spine in the y = 0 plane
     assert arch[:, 1].min() == pytest.approx(-1) and arch[:, 1].max() == pytest.approx(1) and arch[:, 0].max() == pytest.approx(4 + 1 / math.sqrt(2))
 

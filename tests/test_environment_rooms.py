@@ -1,9 +1,10 @@
-"""Rooms as exporters write them: a Z-up world (Blender's) turned upright by `up = "z"`, and told
-apart from one that lies on its side; a floor in one mesh with the walls or the ceiling. Each room is
-written here; each expectation is a number the room makes plain."""
+"""Worlds as exporters write them: a Z-up room (Blender's) turned upright by `up = "z"`, and told
+apart from one that lies on its side; a floor in one mesh with the walls or the ceiling; a start on
+a slope. Each world is written here; each expectation is a number the world makes plain."""
 
 from __future__ import annotations
 
+import math
 import warnings
 
 import numpy as np
@@ -11,6 +12,7 @@ import pytest
 
 import vrmlgen
 from vrmlgen.errors import LooksWrong
+from vrmlgen.sim.obstacles import ObstacleSet
 
 from .support import run_cli
 from .validators import require_tool
@@ -23,17 +25,17 @@ def quad(*corners) -> list:
     return [tuple(map(float, c)) for c in corners]
 
 
-def floor(y=0.0):
-    (a, b) = HALF
+def floor(y=0.0, half=HALF):
+    a, b = half
     return [quad((-a, y, -b), (a, y, -b), (a, y, b), (-a, y, b))]
 
 
-def ceiling():
-    return floor(HEIGHT)
+def ceiling(half=HALF):
+    return floor(HEIGHT, half)
 
 
-def walls():
-    a, b, h = *HALF, HEIGHT
+def walls(half=HALF):
+    a, b, h = *half, HEIGHT
     return [quad((-a, 0, -b), (a, 0, -b), (a, h, -b), (-a, h, -b)), quad((-a, 0, b), (a, 0, b), (a, h, b), (-a, h, b)),
             quad((-a, 0, -b), (-a, 0, b), (-a, h, b), (-a, h, -b)), quad((a, 0, -b), (a, 0, b), (a, h, b), (a, h, -b))]
 
@@ -126,6 +128,30 @@ def test_a_z_up_room_read_as_it_is_is_said_to_lie_on_its_side(tmp_path):
 CROSSING = [((-4, 0, -3), (4, 0, 3)), ((4, 0, -3), (-4, 0, 3)), ((-4, 0, 3), (4, 0, -3)), ((4, 0, 3), (-4, 0, -3))]  # 10 m each
 
 
+def closed(quads) -> bool:
+    """trimesh's word on whether the quads close a volume."""
+    import trimesh
+
+    return trimesh.Trimesh(np.array([p for q in quads for p in q]), [(4 * k, 4 * k + a, 4 * k + a + 1) for k in range(len(quads)) for a in (1, 2)]).is_watertight
+
+
+def test_a_closed_mesh_round_nobody_stays_a_solid(tmp_path):
+    """A tower 2 x 3 x 2 m standing on the floor, closed: its bottom, below every body, stays, and it
+    has an inside (negative distances); the same box round someone's start is a room."""
+    import trimesh
+
+    tower = trimesh.creation.box(bounds=[(-1, 0, -1), (1, 3, 1)])
+    points = ", ".join(" ".join(f"{c:g}" for c in p) for p in tower.vertices)
+    shape = (f"DEF Tower Shape {{ geometry IndexedFaceSet {{ coord Coordinate {{ point [ {points} ] }} "
+             f"coordIndex [ {' '.join(f'{a} {b} {c} -1' for a, b, c in tower.faces)} ] }} }}\n")
+    beside = vrmlgen.load_scenario(scenario(tmp_path, shape, agents=[((3, 0, 0), (3, 0, 3))]))
+    assert len(beside.obstacles[0].loaded_mesh.faces) == 12
+    inside = ObstacleSet(beside.obstacles, 1.0).surface_of(0, [(0, 1.5, 0), (0, 0.2, 0.5)])
+    assert inside == pytest.approx([-1.0, -0.2])  # 1 m from its sides, 0.2 m above its bottom
+    within = vrmlgen.load_scenario(scenario(tmp_path, shape, agents=[((0, 0, -0.3), (0, 0, 0.3))]))
+    assert len(within.obstacles[0].loaded_mesh.faces) == 8, "with someone inside, a closed box is a room: its walls"
+
+
 def wall_distances(result, quads) -> np.ndarray:
     """libigl's exact distances from every agent's centre at every frame to the quads' triangles."""
     import igl
@@ -160,6 +186,38 @@ def test_a_floor_in_one_mesh_with_the_ceiling_carries_the_agents(tmp_path):
     assert [a.start[1] for a in loaded.agents] == [0.3] * 4 and loaded.obstacles == ()  # the floor under them, the ceiling above
     assert loaded.loaded_environment.has_ground
     boxed = vrmlgen.load_scenario(scenario(tmp_path, face_set("Room", floor() + walls() + ceiling(), False), agents=CROSSING))
+    assert closed(floor() + walls() + ceiling()), "a closed box with its people inside: a room, not a solid"
     assert [a.start[1] for a in boxed.agents] == [0.3] * 4 and len(boxed.obstacles[0].loaded_mesh.faces) == 8
     result = vrmlgen.simulate(boxed)
     assert all(m.reached for m in result.metrics) and wall_distances(result, walls()).min() >= 0.3 - 1e-6
+
+
+# --- a start on a slope ------------------------------------------------------------------------------
+
+
+def hill(tmp_path, degrees: float):
+    """A plane rising along +x at `degrees` (an ElevationGrid 10 m square), an agent on it at x = 5
+    walking 7 m along its contour."""
+    rise = 10 * math.tan(math.radians(degrees))
+    (tmp_path / "hill.wrl").write_text(f"#VRML V2.0 utf8\nDEF Hill Shape {{ geometry ElevationGrid {{ xDimension 2 zDimension 2 "
+                                       f"xSpacing 10 zSpacing 10 height [ 0 {rise} 0 {rise} ] }} }}\n")
+    y = rise / 2  # written on the surface
+    (tmp_path / "hill.toml").write_text(f'[world]\nduration = 14\nenvironment = "hill.wrl"\n[[agents]]\nname = "A"\n'
+                                        f"start = [5, {y}, 1]\ngoal = [5, {y}, 8]\nradius = 0.3\nmax_speed = 1.0\n")
+    return tmp_path / "hill.toml"
+
+
+@pytest.mark.parametrize("degrees", [10, 34])
+def test_a_start_on_a_slope_up_to_the_climbable_limit_rests_on_it(tmp_path, degrees):
+    loaded = vrmlgen.load_scenario(hill(tmp_path, degrees))
+    slope = math.radians(degrees)
+    (agent,) = loaded.agents
+    assert agent.start[1] == pytest.approx(5 * math.tan(slope) + 0.3 / math.cos(slope), abs=1e-6)  # 1 / cos radii above it
+    result = vrmlgen.simulate(loaded)
+    x, y = result.positions[:, 0, 0], result.positions[:, 0, 1]
+    assert result.metrics[0].reached and ((y - x * math.tan(slope)) * math.cos(slope)).min() >= 0.3 - 1e-6  # never in the slope
+
+
+def test_a_start_on_a_slope_steeper_than_the_limit_is_refused(tmp_path):
+    with pytest.raises(vrmlgen.ScenarioError, match=r"agents\[0\]\.start: the agent overlaps obstacle 'Hill'"):
+        vrmlgen.load_scenario(hill(tmp_path, 40))

@@ -72,7 +72,7 @@ def load(path, place, agents, names: set[str], motion: str = "ground") -> tuple[
     agents = on_ground(agents, pieces, motion)
     ys = [(a.start[1] - a.radius, max(a.start[1], a.goal[1]) + a.radius) for a in agents]
     low, high = min(y[0] for y in ys), max(y[1] for y in ys)
-    made = _obstacles(pieces, low, high, names)
+    made = _obstacles(pieces, low, high, names, np.array([a.start for a in agents], float).reshape(-1, 3))
     return Environment(path, encoding(path), tuple(pieces), tuple(made), tuple(files), has_ground(pieces, low)), agents
 
 

@@ -1,16 +1,20 @@
 """The environment's ground under the agents: each ground-bound agent stands on the highest surface
-below the top of its body at its start (a floor, not the ceiling of the same mesh; a street, a bridge's deck), so that a world
-modelled with its ground at y = 0 needs no agents written at y = radius."""
+below the top of its body at its start (a floor, not the ceiling of the same mesh; a street, a
+bridge's deck), so that a world modelled with its ground at y = 0 needs no agents written at
+y = radius; on a slope up to MAX_SLOPE its body rests on it (1 / cos θ radii above it), not in it."""
 
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
 from .obstacles import Part
 
 REACH = 1e-6  # m: a surface this far above the body's top still carries it (rounding)
+MAX_SLOPE = math.radians(35)  # the steepest surface a body rests on: the climbable limit
+RESTING = 1e-7  # m: a body rests on a surface when it is no nearer to it than its radius less this
 
 
 def on_ground(agents, pieces: list[Part], default_motion: str) -> tuple:
@@ -19,6 +23,7 @@ def on_ground(agents, pieces: list[Part], default_motion: str) -> tuple:
     if not pieces:
         return tuple(agents)
     lows, highs = (np.array(b) for b in zip(*(footprint(p) for p in pieces)))
+    level: dict[int, tuple] = {}  # each mesh's level triangles, found once
     placed = []
     for agent in agents:
         x, y, z = agent.start
@@ -26,11 +31,16 @@ def on_ground(agents, pieces: list[Part], default_motion: str) -> tuple:
         if (agent.motion or default_motion) == "ground":
             under = np.flatnonzero(np.all((lows <= (x, z)) & ((x, z) <= highs), axis=1))
             limit = y + agent.radius + REACH
-            top = max((t for t in (surface(pieces[k], x, z, limit) for k in under) if t is not None), default=None)
+            tops = [(t, k) for t, k in ((surface(pieces[k], x, z, limit), k) for k in under) if t is not None]
+            top = max(tops, default=None)
         if top is None:
             placed.append(agent)
             continue
-        height = top + agent.radius
+        height = top[0] + agent.radius
+        for k in (k for _, k in tops if pieces[k].primitive is None):
+            if k not in level:
+                level[k] = _level_triangles(pieces[k])
+            height = rest(level[k], x, z, height, agent.radius, limit)
         placed.append(dataclasses.replace(agent, start=(x, height, z), goal=(agent.goal[0], height, agent.goal[2])))
     return tuple(placed)
 
@@ -53,6 +63,36 @@ def surface(piece: Part, x: float, z: float, limit: float = np.inf) -> float | N
         r = fields["radius"]
         top = None if d2 > r * r else cy + fields["height"] / 2 if "height" in fields else cy + float(np.sqrt(r * r - d2))
     return top if top is not None and top <= limit else None
+
+
+def rest(level, x: float, z: float, height: float, radius: float, limit: float) -> float:
+    """The height of a body's centre at (x, z) resting on a mesh's `level` triangles (`_level_triangles`):
+    `height` (at least one radius above the surface under it) raised until none of them that reach
+    below `limit` and lie within a radius of (x, z) is nearer than `radius` (exact distances; each
+    rise by the body's depth in them, which a slope θ repays by cos θ of it)."""
+    from ..scenario.model import Mesh
+    from ..sim.meshes import prepare
+
+    corners, low, high = level
+    near = (low[:, 1] <= limit) & np.all(low[:, [0, 2]] <= (x + radius, z + radius), axis=1) & np.all(high[:, [0, 2]] >= (x - radius, z - radius), axis=1)
+    if not near.any():
+        return height
+    carrying = prepare(Mesh(vertices=corners[near].reshape(-1, 3), faces=np.arange(3 * near.sum()).reshape(-1, 3), radius=radius))
+    for _ in range(100):  # a rise of 1 - cos(MAX_SLOPE) of the depth left each time, at worst
+        depth = radius - float(carrying.distance([(x, height, z)])[0][0])
+        if depth <= RESTING:
+            break
+        height += depth
+    return height
+
+
+def _level_triangles(piece: Part) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The corners `(F, 3, 3)` of the mesh's triangles within MAX_SLOPE of level, and their bounds `(F, 3)`."""
+    corners = piece.vertices[piece.faces]
+    normal = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    length = np.linalg.norm(normal, axis=1)
+    corners = corners[(np.abs(normal[:, 1]) >= math.cos(MAX_SLOPE) * length) & (length > 0)]
+    return corners, corners.min(axis=1), corners.max(axis=1)
 
 
 def footprint(piece: Part) -> tuple[np.ndarray, np.ndarray]:

@@ -61,20 +61,28 @@ def mesh_part(name: str, vertices: np.ndarray, faces: np.ndarray, source, color=
     return Part(name, float(ys.min()), float(ys.max()), vertices=vertices, faces=faces, color=color)
 
 
-def obstacles(pieces: list[Part], low: float, high: float, names: set[str]) -> list:
+def obstacles(pieces: list[Part], low: float, high: float, names: set[str], starts: np.ndarray) -> list:
     """The obstacle of each piece: what of it reaches between `low` and `high` (the agents' bodies),
-    None when nothing does; named after its DEF name made unique against `names` (which it extends)."""
+    None when nothing does; named after its DEF name made unique against `names` (which it extends).
+    A closed mesh round none of the agents' `starts (N, 3)` (a tower, a block) stays whole, a solid."""
     made = []
     for piece in pieces:
         below, above = _beyond(piece, low, high)
         kept = ~(below | above)
         if not kept.any():
             made.append(None)
-        elif kept.all():
-            made.append(as_obstacle(piece, _unique(piece.name, names)))
-        else:
-            made.append(as_obstacle(replace(piece, faces=piece.faces[kept]), _unique(piece.name, names)))
+            continue
+        whole = as_obstacle(piece, _unique(piece.name, names))
+        made.append(whole if kept.all() or _solid_round_none(whole, starts) else as_obstacle(replace(piece, faces=piece.faces[kept]), whole.name))
     return made
+
+
+def _solid_round_none(obstacle: MeshObstacle, starts: np.ndarray) -> bool:
+    """Whether the mesh is closed with none of the points `starts` inside it (a room modelled as a closed box has its people inside)."""
+    from ..sim.meshes import surface_of
+
+    surface = surface_of(obstacle.loaded_mesh)  # the engine's, prepared once
+    return surface.solid and bool((surface.distance(starts - np.asarray(obstacle.center))[0] > 0).all())
 
 
 def has_ground(pieces: list[Part], low: float) -> bool:

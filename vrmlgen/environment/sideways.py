@@ -1,8 +1,9 @@
 """Whether an environment looks like it lies on its side (read with the wrong up axis): most of its
-surface faces one horizontal way, and it is taller than it is deep that way. A Z-up world (Blender's
+surface faces one horizontal way (more than ONE_WAY times as much as faces any other way), and it is
+taller than it is deep that way. A Z-up world (Blender's
 exports) read as Y-up has its ground and floors standing upright, so both hold; a town, a castle on
-its hills or a room with its floor and ceiling, the right way up, hold neither. A tower or a
-corridor narrower than it is tall can look alike: `up = "y"` says it stands as it is."""
+its hills or a room with its floor and ceiling, the right way up, hold neither, nor does a square
+tower. A corridor narrower than it is tall can look alike: `up = "y"` says it stands as it is."""
 
 from __future__ import annotations
 
@@ -11,6 +12,8 @@ import numpy as np
 from ..scenario.model import BoxObstacle, CylinderObstacle
 from .ground import footprint
 from .obstacles import Part
+
+ONE_WAY = 1.2  # the area facing the way most does is this many times the next way's, at least
 
 
 def lies_on_its_side(pieces: list[Part]) -> tuple[np.ndarray, float, float] | None:
@@ -21,7 +24,7 @@ def lies_on_its_side(pieces: list[Part]) -> tuple[np.ndarray, float, float] | No
     facing = sum(_facing(p) for p in pieces)
     values, vectors = np.linalg.eigh(facing)
     way = vectors[:, -1]  # the direction most area faces
-    if abs(way[1]) > np.sqrt(0.5) or values[-1] <= 0:
+    if abs(way[1]) > np.sqrt(0.5) or values[-1] <= ONE_WAY * values[-2]:
         return None
     way = np.array([way[0], 0.0, way[2]]) / np.hypot(way[0], way[2])
     spans = np.array([_span(p, way) for p in pieces])
