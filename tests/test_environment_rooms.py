@@ -173,6 +173,9 @@ def test_a_floor_in_one_mesh_with_the_walls_is_walked_on_and_the_walls_kept_out_
         result = vrmlgen.simulate(loaded)
         times[name] = [m.arrival_time for m in result.metrics]
         assert wall_distances(result, walls()).min() >= 0.3 - 1e-6 and inside_the_room(result)
+        # nearest to the walls at the start, 1 m from two of them; the floor, ground, is never touched
+        assert [min(m.min_clearance["obstacles"].values()) for m in result.metrics] == pytest.approx([0.7] * 4)
+        assert not [e for e in result.events if e.kind == "contact_start" and e.other not in result.agent_names]
     # 10 m at 1 m/s, the last metre slowed down (about ln(1 / 0.05) = 3 s for it), and the four of them
     # giving way to each other in the middle
     assert times["one"] == times["apart"] and all(12.0 <= t <= 13.0 for t in times["one"])
