@@ -1,5 +1,5 @@
-"""Where an environment goes: its up axis turned onto +Y, then the yaw about +Y, the scale and the
-translation (`[world.environment_placement]`); and the look of a world read with the wrong up axis."""
+"""Where an environment goes (`[world.environment_placement]`): scaled, its up axis turned onto +Y,
+turned by the yaw about +Y, then moved by the translation."""
 
 from __future__ import annotations
 

@@ -1,9 +1,9 @@
 """Whether an environment looks like it lies on its side (read with the wrong up axis): most of its
 surface faces one horizontal way (more than ONE_WAY times as much as faces any other way), and it is
-taller than it is deep that way. A Z-up world (Blender's
-exports) read as Y-up has its ground and floors standing upright, so both hold; a town, a castle on
-its hills or a room with its floor and ceiling, the right way up, hold neither, nor does a square
-tower. A corridor narrower than it is tall can look alike: `up = "y"` says it stands as it is."""
+taller than it is deep that way. A Z-up world (Blender's exports) read as Y-up has its ground and
+floors standing upright, so both hold; a town, a castle on its hills or a room with its floor and
+ceiling, the right way up, hold neither, nor does a square tower. A corridor narrower than it is
+tall can look alike: `up = "y"` says it stands as it is."""
 
 from __future__ import annotations
 
