@@ -52,7 +52,7 @@ class World:
     bounds: tuple[float, float, float, float] | None = spec(
         None, doc="Hard limits `[xmin, xmax, zmin, zmax]` for agent centres; none when absent.", unit="m")
     motion: Literal["ground", "free"] = spec("ground", doc="Default motion of the agents: `ground` keeps each at its start height (it walks the x-z plane), `free` lets it fly in 3D.")
-    environment: str | None = spec(None, doc="An existing world the agents move through: a VRML97 (.wrl), X3D (.x3d, .x3dv), glTF (.glb, .gltf), OBJ, STL or PLY file (gzipped too), relative to the scenario. Its shapes are obstacles, named after their DEF names, except those wholly below or above the agents' bodies (ground, roofs).")
+    environment: str | None = spec(None, doc="An existing world the agents move through: a VRML97 (.wrl), X3D (.x3d, .x3dv), glTF (.glb, .gltf), OBJ, STL or PLY file (gzipped too), relative to the scenario. Its shapes are obstacles, named after their DEF names, except those wholly below or above the agents' bodies (ground, roofs; of a mesh, its triangles alike: a room's floor and ceiling).")
     environment_placement: Placement = spec(Placement(), doc="Where the environment goes in the scenario's coordinates.")
 
 
