@@ -69,7 +69,8 @@ TOWN_X3D = """<?xml version="1.0" encoding="UTF-8"?>
 
 
 def town_obstacles(path):
-    return {o.name: o for o in environment.load(path, Placement(), [AGENT], set())[0].obstacles if o is not None}
+    """The obstacles of the world at `path`, read as it stands (up = "y": a tall egg alone needs no warning that it may lie on its side)."""
+    return {o.name: o for o in environment.load(path, Placement(up="y"), [AGENT], set())[0].obstacles if o is not None}
 
 
 @pytest.mark.parametrize("encoding", ["wrl", "x3dv", "x3d", "wrz", "x3d.gz"])
