@@ -34,7 +34,9 @@ def spec(default=_MISSING, *, doc: str, unit: str = "", gt=None, ge=None, le=Non
 @dataclass(frozen=True, kw_only=True)
 class Placement:
     translation: Vec3 = spec((0.0, 0.0, 0.0), doc="Where the environment's origin goes.", unit="m")
-    yaw: float = spec(0.0, doc="Rotation of the environment about +Y.", unit="deg")
+    up: Literal["y", "z", "x", "-y", "-z", "-x"] | None = spec(
+        None, doc="The environment's own up axis, turned onto +Y by the smallest turn before the yaw: `\"z\"` for a Z-up world (Blender's exports: its +Z up, -Y towards the viewer). Default +Y, with a warning when the world looks like it lies on its side (`\"y\"` says it does not).")
+    yaw: float = spec(0.0, doc="Rotation of the environment about +Y (after `up`).", unit="deg")
     scale: float = spec(1.0, doc="Uniform scale of the environment (e.g. 0.01 for a world modelled in centimetres).", gt=0)
 
 
@@ -50,7 +52,7 @@ class World:
     bounds: tuple[float, float, float, float] | None = spec(
         None, doc="Hard limits `[xmin, xmax, zmin, zmax]` for agent centres; none when absent.", unit="m")
     motion: Literal["ground", "free"] = spec("ground", doc="Default motion of the agents: `ground` keeps each at its start height (it walks the x-z plane), `free` lets it fly in 3D.")
-    environment: str | None = spec(None, doc="An existing world the agents move through: a VRML97 (.wrl), X3D (.x3d, .x3dv), glTF (.glb, .gltf), OBJ, STL or PLY file (gzipped too), relative to the scenario. Its shapes are obstacles, named after their DEF names, except those wholly below or above the agents' bodies (ground, roofs).")
+    environment: str | None = spec(None, doc="An existing world the agents move through: a VRML97 (.wrl), X3D (.x3d, .x3dv), glTF (.glb, .gltf), OBJ, STL or PLY file (gzipped too), relative to the scenario. Its shapes are obstacles, named after their DEF names, except those wholly below or above the agents' bodies (ground, roofs; of a mesh, its triangles alike: a room's floor and ceiling).")
     environment_placement: Placement = spec(Placement(), doc="Where the environment goes in the scenario's coordinates.")
 
 
