@@ -19,7 +19,10 @@ def run(args) -> int:
 
     with stage(args, "load"):
         scenario = load_scenario(args.scenario)
-    say(args, f"{args.scenario}: ok: '{scenario.name}', {len(scenario.agents)} agents, {len(scenario.obstacles)} obstacles")
+    stages = f", {len(scenario.stages)} stage{'s' if len(scenario.stages) != 1 else ''}" if scenario.stages else ""
+    say(args, f"{args.scenario}: ok: '{scenario.name}', {len(scenario.agents)} agents, {len(scenario.obstacles)} obstacles{stages}")
+    for line in stage_lines(scenario):
+        say(args, f"{args.scenario}: {line}")
     with stage(args, "ways to the goals"):
         unreachable = unreachable_agents(scenario)
     for who in _by_group(scenario, unreachable):
@@ -41,3 +44,27 @@ def _by_group(scenario, names) -> list[str]:
         else:
             lone.append(f"agent '{name}'")
     return lone + [f"{len(people)} of {crowd} ('{people[0]}'{', ...' if len(people) > 1 else ''})" for crowd, people in crowds.items()]
+
+
+def stage_lines(scenario) -> list[str]:
+    """A line per stage of the journeys: what it is, its rule, and whose journeys go through it."""
+    from ..scenario.stages import DISTANCE, SPOT_RADII, kind, spots
+    from ..sim.obstacles import ObstacleSet
+
+    obstacles = ObstacleSet(scenario.obstacles, scenario.field.obstacle_repulsion)
+    lines = []
+    for stage in scenario.stages:
+        users = [a for a in scenario.agents if stage.name in a.journey]
+        what = kind(stage)
+        if what == "waypoint":
+            text = f"a waypoint at ({stage.point[0]:g}, {stage.point[1]:g}), passed within {DISTANCE if stage.distance is None else stage.distance:g} m"
+        elif what == "area":
+            text = "an area, passed on stepping into it"
+        else:
+            count = len(spots(stage, max(a.radius for a in users), users[0].start[1], obstacles, scenario.field.contact_tolerance)) if users else 0
+            rule = (f"until {stage.until:g} s" if stage.until is not None else f"for {stage.wait:g} s each" if stage.wait is not None else
+                    f"{stage.batch or 1} every {stage.every:g} s from {stage.every if stage.first is None else stage.first:g} s")
+            text = f"a waiting area of {count} spots ({SPOT_RADII} radii apart), released {rule}"
+        who = ", ".join(_by_group(scenario, [a.name for a in users])) or "nobody"
+        lines.append(f"stage '{stage.name}': {text}; on the journeys of {who}")
+    return lines

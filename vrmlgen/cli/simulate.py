@@ -44,7 +44,19 @@ def metrics_table(result) -> str:
                      f"{m.V_norm:.3f}", f"{m.path_length:.3f}", f"{min(gaps):.3f}" if gaps else "-", m.status))
     widths = [max(len(row[c]) for row in rows) for c in range(len(rows[0]))]
     table = ["  ".join(cell.ljust(w) if c == 0 else cell.rjust(w) for c, (cell, w) in enumerate(zip(row, widths))) for row in rows]
-    return "\n".join(table + exits_lines(result) + waiting_lines(result))
+    return "\n".join(table + stages_lines(result) + exits_lines(result) + waiting_lines(result))
+
+
+def stages_lines(result) -> list[str]:
+    """A line per stage of the journeys that anyone reached: how many passed it (or were released from it) and when."""
+    lines = []
+    for stage in result.stages:
+        verb = "released from" if stage["kind"] == "waiting" else "passed"
+        when = f", the first at {stage['first']:.2f} s, the last at {stage['last']:.2f} s" if stage["passed"] else ""
+        waited = f", waiting {stage['waited'][0]:.2f}-{stage['waited'][1]:.2f} s" if stage.get("waited") else ""
+        still = f"; {stage['still']} still there at the end" if stage.get("still") else ""
+        lines.append(f"{verb} {stage['name']}: {stage['passed']} of {stage['reached']}{when}{waited}{still}")
+    return lines
 
 
 def waiting_lines(result) -> list[str]:

@@ -82,6 +82,8 @@ def resolve(scenario: Scenario) -> Scenario:
 def _aimed(who, where: str, y: float, radius: float, points: dict, obstacles):
     """`who` (an agent, a group or a source) with the goal of its (first) exit, every exit it names checked."""
     if who.exit is None:
+        if getattr(who, "exit_shares", None) is not None:
+            raise ScenarioError("expected exit_shares with a list of exits to share the people out among, got no exit", field=f"{where}.exit_shares")
         if who.goal is None:
             raise ScenarioError("expected a goal or an exit", field=f"{where}.goal")
         return who
@@ -95,6 +97,9 @@ def _aimed(who, where: str, y: float, radius: float, points: dict, obstacles):
             raise ScenarioError(f"no exit named '{name}'{known}", field=f"{where}.exit")
         if name in chosen[:k]:
             raise ScenarioError(f"expected each exit once, got '{name}' twice", field=f"{where}.exit")
+    shares = getattr(who, "exit_shares", None)
+    if shares is not None and len(shares) != len(chosen):
+        raise ScenarioError(f"expected a share for each of the {len(chosen)} exits of `exit`, got {len(shares)}", field=f"{where}.exit_shares")
     for key in ("goal", "goal_radius"):
         if getattr(who, key) is not None:
             raise ScenarioError(f"expected either a {key} or an exit (one leaves by an exit, it has no goal region), got both", field=f"{where}.{key}")
@@ -108,3 +113,29 @@ def _aimed(who, where: str, y: float, radius: float, points: dict, obstacles):
                                     f"from its surface, less than the radius {radius:g} m", field=f"{where}.exit")
     x, z = points[chosen[0]]
     return dataclasses.replace(who, goal=(x, y, z))
+
+
+def shared_out(scenario: Scenario, people) -> tuple:
+    """`people` (agents) with each person of a group or a source that gives `exit_shares` sent to one
+    of its exits: in turn by their numbers, each to the exit furthest behind its share so far (of
+    shares 3 and 1: A, A, B, A, A, A, B, A, ...), its goal that exit's point."""
+    crowds = [("group", scenario.groups), ("source", scenario.sources)]
+    if not any(c.exit_shares is not None for _, entries in crowds for c in entries):
+        return people
+    points = {e.name: point(shape(e, f"exits[{k}]")) for k, e in enumerate(scenario.exits)}
+    given = {(kind, k): names(c.exit) for kind, entries in crowds for k, c in enumerate(entries) if c.exit_shares is not None}
+    share = {(kind, k): np.array(c.exit_shares, float) / sum(c.exit_shares) for kind, entries in crowds for k, c in enumerate(entries)
+             if c.exit_shares is not None}
+    sent = {key: np.zeros(len(value)) for key, value in share.items()}
+    out = []
+    for agent in people:
+        key = ("group", agent.group) if agent.group is not None else ("source", agent.source) if agent.source is not None else None
+        if key not in given:
+            out.append(agent)
+            continue
+        count = sent[key]
+        e = int(np.argmax((count.sum() + 1) * share[key] - count))
+        count[e] += 1
+        x, z = points[given[key][e]]
+        out.append(dataclasses.replace(agent, exit=given[key][e], goal=(x, agent.start[1], z)))
+    return tuple(out)

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ScenarioError
-from . import exits, groups, schema, sources
+from . import exits, groups, schema, sources, stages
 from .checks import agent_where, check
 from .model import Agent, Mesh, MeshObstacle, PlaneObstacle, Scenario, WallObstacle
 
@@ -90,6 +90,7 @@ def from_dict(data: dict, source: Path | None = None) -> Scenario:
         world = dataclasses.replace(world, name=source.stem if source else "scenario")
     obstacles = tuple(_finish_obstacle(o, k, base) for k, o in enumerate(scenario.obstacles))
     scenario = exits.resolve(dataclasses.replace(scenario, obstacles=obstacles))  # who leaves by an exit heads for its point
+    scenario = stages.resolve(scenario)
     meshes: dict[Path, Mesh] = {}  # a group's mesh read once for all its people
     agents = tuple(_load_agent_mesh(a, k, base, meshes) for k, a in enumerate(_people(scenario)))
     loaded = None
@@ -101,6 +102,8 @@ def from_dict(data: dict, source: Path | None = None) -> Scenario:
             agents = _regrouped(dataclasses.replace(scenario, agents=agents[: len(scenario.agents)], obstacles=obstacles), loaded, base, meshes)
     scenario = dataclasses.replace(scenario, world=world, agents=agents, obstacles=obstacles, source=source, loaded_environment=loaded)
     check(scenario)
+    if scenario.stages:
+        stages.check_journeys(scenario)
     return scenario
 
 
@@ -119,7 +122,7 @@ def _environment(world, base: Path, agents, names: set[str]):
 
 def _people(scenario: Scenario) -> tuple[Agent, ...]:
     """The listed agents, then the groups' people, then the sources'."""
-    return groups.expand(scenario) + sources.expand(scenario)
+    return exits.shared_out(scenario, groups.expand(scenario) + sources.expand(scenario))
 
 
 def _regrouped(scenario: Scenario, loaded, base: Path, meshes: dict) -> tuple[Agent, ...]:

@@ -100,6 +100,7 @@ class Agent:
     start: Vec3 = spec(doc="Start position of the centre.", unit="m")
     goal: Vec3 | None = spec(None, doc="Goal position of the centre; give it or `exit`.", unit="m")
     exit: str | tuple[str, ...] | None = spec(None, doc="Name of the `[[exits]]` entry the agent leaves by, instead of a `goal`: it walks to the exit's point (`goal` is set to it) and leaves the simulation once its body reaches the exit; or a list of names: it leaves by the one of them it expects to be out soonest by (route, speed and the queue there), decided again every second.")
+    journey: tuple[str, ...] = spec((), doc="Names of `[[stages]]` entries the agent goes through in turn (waypoints it passes, areas it waits in) before it heads for its `goal` or `exit`.")
     goal_radius: float | None = spec(None, doc="Radius of the goal region: inside it the agent has arrived, and walks on towards the goal until it stops there or is held back; default `field.arrival_tolerance` (not with an `exit`).", unit="m", ge=MIN_LENGTH)
     motion: Literal["ground", "free"] | None = spec(None, doc="`ground` or `free`; default `world.motion`.")
     shape: Literal["sphere", "cylinder", "mesh"] = spec("sphere", doc="Drawn shape; collisions always use the bounding sphere of `radius`.")
@@ -136,6 +137,21 @@ class Area:
     center: tuple[float, float] | None = spec(None, doc="Centre `[x, z]` of a circle (with `radius`).", unit="m")
     radius: float | None = spec(None, doc="Radius of the circle.", unit="m", ge=MIN_LENGTH)
     polygon: tuple[tuple[float, float], ...] | None = spec(None, doc="Corners `[[x, z], ...]` of a polygon (at least three, its sides not crossing).", unit="m")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Stage:
+    """A stage of a journey: a waypoint people pass, or an area they wait in until they are released."""
+
+    name: str = spec(doc="Unique name, which agents, groups and sources give in their `journey`.")
+    point: tuple[float, float] | None = spec(None, doc="A waypoint `[x, z]`: who comes within `distance` of it has passed it and walks on to the next stage; give it or `area`.", unit="m")
+    distance: float | None = spec(None, doc="How near a waypoint's `point` one passes (the body's centre); default 0.5 m (waypoints only).", unit="m", ge=MIN_LENGTH)
+    area: Area | None = spec(None, doc="A waiting area (a table with `rectangle`, `center` and `radius`, or `polygon`): who steps into it stands at a free spot in it until released by `until`, `wait` or `every`; with none of them, reaching the area passes it.")
+    until: float | None = spec(None, doc="Who waits in the area is released at this time (or at once, coming later).", unit="s", ge=0)
+    wait: float | None = spec(None, doc="Each person is released this long after stepping into the area.", unit="s", ge=0)
+    every: float | None = spec(None, doc="Released in batches: `batch` people every `every` seconds (a ticket gate, a lift), those who stepped in first going first.", unit="s", gt=0)
+    batch: int | None = spec(None, doc="How many are released at each `every`; default 1.", ge=1)
+    first: float | None = spec(None, doc="Time of the first batch; default `every`.", unit="s", ge=0)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -177,6 +193,7 @@ class Group:
     seed: int = spec(0, doc="Seed of the draws of the people's places, radii and speeds.", ge=0)
     radius: Spread = spec(RADIUS, doc="Radius of each person's body, drawn: a number, a range `[low, high]` (uniform) or `{mean, sd, min, max}` (normal, truncated to min..max; these default to mean -/+ 3 sd).", unit="m", ge=MIN_LENGTH)
     max_speed: Spread = spec(SPEED, doc="Maximum (walking) speed of each person, drawn as `radius` is; default Weidmann's 1.34 +/- 0.26 m/s within 0.5..2.", unit="m/s", gt=0)
+    exit_shares: tuple[float, ...] | None = spec(None, doc="With a list of exits: instead of each choosing, the people are shared out among them in these proportions (`[3, 1]`: three in four by the first), in turn by their numbers.", gt=0)
 
 
 @_with_agent_fields
@@ -194,6 +211,7 @@ class Source:
     seed: int = spec(0, doc="Seed of the draws of the people's entry spots, radii and speeds.", ge=0)
     radius: Spread = spec(RADIUS, doc="Radius of each person's body, drawn as a group's.", unit="m", ge=MIN_LENGTH)
     max_speed: Spread = spec(SPEED, doc="Maximum (walking) speed of each person, drawn as a group's; default Weidmann's 1.34 +/- 0.26 m/s within 0.5..2.", unit="m/s", gt=0)
+    exit_shares: tuple[float, ...] | None = spec(None, doc="With a list of exits: instead of each choosing, the people are shared out among them in these proportions (`[3, 1]`: three in four by the first), in turn by their numbers.", gt=0)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -285,6 +303,7 @@ class Scenario:
     groups: tuple[Group, ...] = spec((), doc="Crowds placed in an area, each expanded to agents.")
     sources: tuple[Source, ...] = spec((), doc="People released into an area over time, each expanded to agents that enter at their release.")
     exits: tuple[Exit, ...] = spec((), doc="Where people leave the world (door lines and areas on the ground).")
+    stages: tuple[Stage, ...] = spec((), doc="Waypoints and waiting areas that journeys go through.")
     obstacles: tuple[Obstacle, ...] = spec((), doc="Static and dynamic obstacles.")
     source: Path | None = dataclasses.field(default=None, compare=False, repr=False)
     loaded_environment: object | None = dataclasses.field(default=None, compare=False, repr=False)  # environment.Environment

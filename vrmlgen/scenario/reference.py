@@ -10,12 +10,12 @@ import types
 import typing
 from pathlib import Path
 
-from .model import OBSTACLE_KINDS, Agent, Area, Color, Exit, Field, Group, Motion, Obstacle, Placement, Response, Source, Spread, World
+from .model import OBSTACLE_KINDS, Agent, Area, Color, Exit, Field, Group, Motion, Obstacle, Placement, Response, Source, Spread, Stage, World
 from .schema import schema_fields
 
 BEGIN, END = "<!-- fields:begin -->", "<!-- fields:end -->"
 
-SECTIONS = [("[world]", World), ("[world.environment_placement]", Placement), ("[field]", Field), ("[response]", Response), ("[[agents]]", Agent), ("[[groups]]", Group), ("[[sources]]", Source), ("area (of a group, a source or an exit)", Area), ("[[exits]]", Exit),
+SECTIONS = [("[world]", World), ("[world.environment_placement]", Placement), ("[field]", Field), ("[response]", Response), ("[[agents]]", Agent), ("[[groups]]", Group), ("[[sources]]", Source), ("area (of a group, a source, an exit or a stage)", Area), ("[[exits]]", Exit), ("[[stages]]", Stage),
             ("[[obstacles]] (every type)", Obstacle)] + [
     (f'[[obstacles]] type = "{kind}"', cls) for kind, cls in OBSTACLE_KINDS.items()] + [("motion (of an obstacle)", Motion)]
 

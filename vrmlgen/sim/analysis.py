@@ -180,19 +180,21 @@ def transitions(states: np.ndarray):
 
 
 def agent_metrics(times, positions, starts, goals, radius, sensor, within, names, obstacle_names, obstacle_gaps, agent_gap, no_way, exits=None,
-                  waiting=None):
+                  waiting=None, stages=None):
     """The per-agent figures of the paper (|V|, unit vector) and of a simulation (path, arrival,
     clearance), and how each run ended (`STATUSES`); `within` (T, N) says who had arrived when,
     `exits` (N,) the exit each agent left by (None: it did not leave; a leaver counts as within its
     goal region from its last frame on, and its status is "left"), `waiting` (N,) bool who was
-    released but never got in (status "waiting")."""
+    released but never got in (status "waiting"), `stages` (N,) the stage of its journey each is
+    still at when the run ends (None: done, or none; status "on journey")."""
     final = positions[-1]
     steps = _lengths(positions[1:] - positions[:-1])
     left = _lengths(final - goals)
     exits = [None] * len(names) if exits is None else exits
     waiting = np.zeros(len(names), bool) if waiting is None else waiting
-    status = ["left" if e is not None else "waiting" if out else state
-              for e, out, state in zip(exits, waiting, end_status(times, positions, radius, sensor, within[-1], no_way))]
+    stages = [None] * len(names) if stages is None else stages
+    status = ["left" if e is not None else "waiting" if out else "on journey" if stage is not None else state
+              for e, out, stage, state in zip(exits, waiting, stages, end_status(times, positions, radius, sensor, within[-1], no_way))]
     v = final - starts
     v_norm = np.sqrt(np.einsum("ij,ij->i", v, v))
     unit = np.where(v_norm[:, None] > 0, v / np.where(v_norm > 0, v_norm, 1.0)[:, None], v)

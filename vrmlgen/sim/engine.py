@@ -35,6 +35,7 @@ import numpy as np
 from ..scenario.model import Scenario
 from . import choice, fields, kernels, neighbors
 from .exits import Exits
+from .journeys import Journeys
 from .navigation import Navigation
 from .obstacles import ObstacleSet
 
@@ -61,6 +62,7 @@ class Simulation:
         self.n = len(agents)
         self.positions = np.array([a.start for a in agents], float).reshape(-1, 3)
         self.goals = np.array([a.goal for a in agents], float).reshape(-1, 3)
+        self._final_goals = self.goals.copy()  # (N, 3) the goals past the journeys
         self.radius = np.array([a.radius for a in agents], float)
         self.sensor = np.array([a.sensor_radius for a in agents], float)
         self.max_speed = np.array([a.max_speed for a in agents], float)
@@ -92,17 +94,26 @@ class Simulation:
         self.near_obstacles = neighbors.NearObstacles(self.obstacles, self.obstacle_reach)
         self._sides = (np.empty(0, np.int64), np.empty(0))  # the side each agent passes each obstacle in range on: keys a·M + m, sides
         self.goal_radius = np.array([a.goal_radius or fp.arrival_tolerance for a in agents], float)
-        self.goal_id = np.unique(self.goals, axis=0, return_inverse=True)[1].reshape(-1)  # one id per goal point
         self.exits = Exits(scenario)
-        self._leaving = self.exits.of >= 0  # (N,) heads for an exit: walks through its point, never gathers at it
+        self.journeys = None
+        if any(a.journey for a in agents):
+            self.journeys = Journeys(scenario, self.positions, self.obstacles)
+            on = np.flatnonzero(self.journeys.current() >= 0)
+            self.goals[on] = self.journeys.goals(on)
+            self.goal_radius[on] = fp.arrival_tolerance
+            to_goal = self.goals[on] - self.positions[on]  # facing the first stage
+            self.headings[on] = np.arctan2(-to_goal[:, 2], to_goal[:, 0])
+        self._final_radius = np.array([a.goal_radius or fp.arrival_tolerance for a in agents], float)
+        self._journeying = np.zeros(self.n, bool) if self.journeys is None else self.journeys.current() >= 0  # (N,) its journey not done
+        self._leaving = (self.exits.of >= 0) & ~self._journeying  # (N,) heads for an exit: walks through its point, never gathers at it
+        self._through = self._leaving if self.journeys is None else self._leaving | self.journeys.through()  # (N,) walks through its goal point
         self.gone = np.zeros(self.n, bool)  # (N,) has left by its exit: out of the simulation
         self.exit_step = np.full(self.n, -1)  # (N,) the step after which it left (0: at the start), -1 while in
         self.waiting = np.array([a.source is not None for a in agents], bool).reshape(-1)  # (N,) released by a source, not in yet
         self.enter_step = np.zeros(self.n, int)  # (N,) the step after which it entered (0: in from the start)
         self._out = self.gone | self.waiting  # (N,) out of the simulation: left, or not in yet
         self._steps = 0
-        self._shared = (np.bincount(self.goal_id, minlength=self.n)[self.goal_id] > 1) & ~self._leaving  # (N,) gathers with others at its goal
-        self._shared_goals = bool(self._shared.any())
+        self._regoal()
         gap = self.goals - self.positions
         self.arrived = np.einsum("ij,ij->i", gap, gap) <= self.goal_radius**2  # in the goal region, or standing in the crowd gathered at a shared goal
         self._at_rest = np.zeros(self.n, bool)  # (N,) arrived and standing in the crowd at a shared goal for REST: stands until something moves it
@@ -128,24 +139,29 @@ class Simulation:
             self.choice = choice.ExitChoice(self.exits, self.radius, self.sensor, self.max_speed, self.ground, self.navigation)
         self._choose_every = max(1, round(choice.EVERY / self.dt))
         self._enter()
+        if self.journeys is not None:
+            self._journey()
         self._leave()
         self._choose(np.arange(self.n))
 
+    @property
+    def at_goal(self) -> np.ndarray:
+        """(N,) arrived, its journey (if any) done: `arrived` less those still on a stage."""
+        return self.arrived & ~self._journeying
+
+    def _regoal(self) -> None:
+        """The goals' ids (one per goal point) and who gathers with others at its goal, after goals changed."""
+        self.goal_id = np.unique(self.goals, axis=0, return_inverse=True)[1].reshape(-1)
+        self._shared = (np.bincount(self.goal_id, minlength=self.n)[self.goal_id] > 1) & ~self._through  # (N,) gathers with others at its goal
+        self._shared_goals = bool(self._shared.any())
+
     def _navigation(self, scenario, static):
-        obstacles = self.obstacles
-
-        def static_surface(points, limit):
-            return obstacles.clearance(points, static, limit)
-
-        finite = static & np.isfinite(obstacles.bound)
-        extent = None
-        if finite.any():
-            lo = (obstacles.start[finite] - obstacles.bound[finite, None]).min(axis=0)
-            hi = (obstacles.start[finite] + obstacles.bound[finite, None]).max(axis=0)
-            extent = (lo[0], hi[0], lo[2], hi[2])
         # the grid covers every exit's point where people choose among exits
-        targets = np.insert(self.exits.points, 1, self.positions[0, 1], axis=1) if self.exits.choosing.any() else None
-        return Navigation(static_surface, extent, self.positions, self.goals, self.radius, self.sensor, self.ground, scenario.world.bounds, targets)
+        targets = self.exits.points if self.exits.choosing.any() or self.journeys is not None else np.empty((0, 2))
+        if self.journeys is not None:  # and every stage's point and spot, and the exits people head for after them
+            targets = np.vstack([targets, self.journeys.targets()])
+        targets = np.insert(targets, 1, self.positions[0, 1], axis=1) if len(targets) else None
+        return Navigation.among(self.obstacles, static, self.positions, self.goals, self.radius, self.sensor, self.ground, scenario.world.bounds, targets)
 
     def step(self) -> None:
         """Advance one time step (several sub-steps if the speeds demand it); then bring the routes up
@@ -157,10 +173,43 @@ class Simulation:
         self._arrive(before)
         self._leave()
         entered = self._enter()
+        if self.journeys is not None:
+            entered = np.concatenate([entered, self._journey()])
         if self._steps % self._choose_every == 0 or self.exits.choosing[entered].any():
             self._choose(entered)
         if self.navigation is not None:
             self.navigation.refresh(self.positions, self._refresh_every)
+
+    def _journey(self) -> np.ndarray:
+        """Move the journeys on (`journeys.Journeys.update`) and send whoever's stage changed to its
+        new goal: a stage's point, its spot in a waiting area, or after the last stage its goal or exit
+        (whose choice it then makes afresh); the indices of those now on their way out by an exit."""
+        changed, done = self.journeys.update(self.t, self.positions, ~self._out, self._after_journey)
+        if not len(changed):
+            return done
+        on = changed[self._journeying[changed] & (self.journeys.current()[changed] >= 0)]
+        self.goals[on] = self.journeys.goals(on)
+        self._journeying[done] = False
+        leaving = done[self.exits.of[done] >= 0]
+        self.goals[leaving, 0], self.goals[leaving, 2] = self.exits.points[self.exits.of[leaving]].T
+        rest = done[self.exits.of[done] < 0]
+        self.goals[rest] = self._final_goals[rest]
+        self.goal_radius[done] = self._final_radius[done]
+        self._leaving[leaving] = True
+        self._through = self._leaving | self.journeys.through()
+        self._regoal()
+        gap = self.goals[changed] - self.positions[changed]
+        self.arrived[changed] = np.einsum("ij,ij->i", gap, gap) <= self.goal_radius[changed] ** 2
+        self._at_rest[changed], self._still[changed] = False, 0.0
+        if self.navigation is not None:
+            self.navigation.retarget(changed, self.positions)
+        return leaving
+
+    def _after_journey(self, agents) -> np.ndarray:
+        """(A, 2) the x, z each of `agents` heads for after its journey: its exit's point, or its goal."""
+        leaving = self.exits.of[agents] >= 0
+        return np.where(leaving[:, None], self.exits.points[np.maximum(self.exits.of[agents], 0)] if len(self.exits.points) else 0.0,
+                        self._final_goals[agents][:, [0, 2]])
 
     def _leave(self) -> None:
         """Take out of the simulation the agents whose bodies reach their exits now."""
@@ -181,16 +230,33 @@ class Simulation:
         if self._any_dynamic:  # a moving obstacle on the spot keeps it taken
             rows, _, d, _ = self.obstacles.within(self.positions[due], self.obstacles.centers(self.t), self.radius[due] + tol, self.obstacles.dynamic)
             due = np.delete(due, rows[d < self.radius[due[rows]] + tol])
-        inside = np.flatnonzero(~self._out)
-        centres, radii, entered = self.positions[inside], self.radius[inside], []
-        for a in due:
-            gap = np.sqrt(np.einsum("ij,ij->i", centres - self.positions[a], centres - self.positions[a])) - radii - self.radius[a]
-            if (gap >= tol).all():
-                entered.append(a)
-                centres, radii = np.vstack([centres, self.positions[a : a + 1]]), np.append(radii, self.radius[a])
-        entered = np.array(entered, int)
+        entered = self._free(due, tol)
         self.waiting[entered], self._out[entered], self.enter_step[entered] = False, False, self._steps
         return entered
+
+    def _free(self, due, tol) -> np.ndarray:
+        """Those of `due` (in order of release) whose spot no body in the world stands on (within
+        `tol` of theirs), nor one of `due` let in before them: one neighbour query for all of them,
+        then, among those whose spots clash with each other, the earlier first."""
+        from scipy.spatial import cKDTree
+
+        inside = np.flatnonzero(~self._out)
+        spots, reach = self.positions[due], self.radius[due] + tol
+        if len(inside):
+            pairs = cKDTree(self.positions[inside]).sparse_distance_matrix(cKDTree(spots), float(reach.max() + self.radius[inside].max()), output_type="ndarray")
+            taken = pairs["v"] - self.radius[inside][pairs["i"]] < reach[pairs["j"]]
+            due, spots, reach = (x[np.setdiff1d(np.arange(len(due)), pairs["j"][taken])] for x in (due, spots, reach))
+        if len(due) < 2:
+            return due
+        pairs = cKDTree(spots).query_pairs(float(2 * reach.max()), output_type="ndarray")  # (P, 2), i < j: i released first
+        clash = pairs[np.linalg.norm(spots[pairs[:, 0]] - spots[pairs[:, 1]], axis=1) < reach[pairs[:, 0]] + reach[pairs[:, 1]] - tol]
+        if not len(clash):
+            return due
+        keep = np.ones(len(due), bool)
+        for k in np.unique(clash.ravel()):  # only the few whose spots clash, in order of release
+            if keep[k]:
+                keep[clash[:, 1][clash[:, 0] == k]] = False
+        return due[keep]
 
     def _choose(self, fresh) -> None:
         """Send everyone in who chooses among exits to the one `choice` picks; those `fresh`
@@ -205,7 +271,7 @@ class Simulation:
         agents = who[changed]
         self.exits.of[agents] = picked[changed]
         self.goals[agents, 0], self.goals[agents, 2] = self.exits.points[picked[changed]].T
-        self.goal_id = np.unique(self.goals, axis=0, return_inverse=True)[1].reshape(-1)
+        self._regoal()
         if self.navigation is not None:
             self.navigation.retarget(agents, self.positions)
 
@@ -286,7 +352,7 @@ class Simulation:
         fields (eq. 6; other people only steer), no faster than the gap ahead allows within the
         time gap (`fields.headway`), then no faster towards any body than keeps it apart (`_contacts`)."""
         fp = self.field
-        direction, velocity, approach = fields.attraction(pos, self.goals, self.max_speed, fp.slowdown_distance, self.h, self._route, self._leaving)
+        direction, velocity, approach = fields.attraction(pos, self.goals, self.max_speed, fp.slowdown_distance, self.h, self._route, self._through)
         push = np.zeros_like(pos)
         a, m, d, normal = near
         if len(a):

@@ -60,6 +60,21 @@ class Navigation:
         self._calls = 0
         self.route(self.blocked(walkers, starts), starts)
 
+    @classmethod
+    def among(cls, obstacles, static, starts, goals, radius, sensor, ground, world_bounds=None, targets=None) -> Navigation:
+        """The navigation round the obstacles `static` (M,) bool of an `ObstacleSet`, the grid
+        covering their bounded ones."""
+        def static_surface(points, limit):
+            return obstacles.clearance(points, static, limit)
+
+        finite = static & np.isfinite(obstacles.bound)
+        extent = None
+        if finite.any():
+            lo = (obstacles.start[finite] - obstacles.bound[finite, None]).min(axis=0)
+            hi = (obstacles.start[finite] + obstacles.bound[finite, None]).max(axis=0)
+            extent = (lo[0], hi[0], lo[2], hi[2])
+        return cls(static_surface, extent, starts, goals, radius, sensor, ground, world_bounds, targets)
+
     def refresh(self, positions, every: int = 1) -> None:
         """Route the agents within their sensor range of a wall whose way ahead, as far as the
         sensor reaches, has become blocked; let the routed ones whose straight way is clear again

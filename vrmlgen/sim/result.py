@@ -17,7 +17,7 @@ from ..errors import ResultError, shown
 
 _ARRAYS = ("times", "positions", "headings", "obstacle_positions", "spd_detect", "ssd_detect")
 EVENT_KINDS = ("detect_start", "detect_end", "contact_start", "contact_end", "pushed")
-STATUSES = ("arrived", "left", "held back", "stopped", "en route", "no way", "waiting")
+STATUSES = ("arrived", "left", "held back", "stopped", "en route", "no way", "waiting", "on journey")
 CSV_CHUNK_ROWS = 1 << 18  # rows of the CSV formatted at a time (about 15 MB of text)
 NPZ_LEVEL = 1  # deflate level of the archive's entries: as small as level 6 on results (within 3 %), twice as fast
 NPZ_STORED_ABOVE = 4 << 20  # bytes: floating-point arrays larger than this are stored, not deflated
@@ -71,6 +71,7 @@ class SimResult:
     metrics: tuple[AgentMetrics, ...] = field(default=())
     frames: np.ndarray | None = None  # (N, 2) each agent's first and last frame (it appears, it leaves); None: every frame.
     # Outside its frames an agent's position holds its first or last one, and its flags are off.
+    stages: tuple[dict, ...] = ()  # per stage of the journeys that anyone reached: name, kind, reached, passed, first, last, times (, still, waited)
 
     def spans(self) -> np.ndarray:
         """(N, 2) each agent's first and last frame: `frames`, or the whole run."""
@@ -100,11 +101,15 @@ class SimResult:
                 f"{len(self.events)} events)")
 
     def metrics_json(self) -> dict:
-        return {"agents": [asdict(m) for m in self.metrics]} | self._exits_json()
+        return {"agents": [asdict(m) for m in self.metrics]} | self._exits_json() | self._stages_json()
 
     def metrics_text(self) -> str:
         """The `.metrics.json` text: `metrics_json()` with an indent of 2 and a final newline."""
-        return json.dumps({"agents": [_fields(m) for m in self.metrics]} | self._exits_json(), indent=2, allow_nan=False) + "\n"
+        return json.dumps({"agents": [_fields(m) for m in self.metrics]} | self._exits_json() | self._stages_json(), indent=2, allow_nan=False) + "\n"
+
+    def _stages_json(self) -> dict:
+        """`{"stages": [...]}`: who passed each stage of the journeys when; nothing without journeys."""
+        return {"stages": [dict(s) for s in self.stages]} if self.stages else {}
 
     def _exits_json(self) -> dict:
         """`{"exits": [{name, left, first, last, times}]}`: who left by each exit when; nothing without departures."""
@@ -178,7 +183,7 @@ class SimResult:
         """The archive's `meta`: the names, events and metrics as `json.dumps(..., sort_keys=True)`
         writes them, the events (most of it) formatted here, twice as fast."""
         parts = {"name": self.name, "agent_names": self.agent_names, "obstacle_names": self.obstacle_names,
-                 "dynamic_names": self.dynamic_names, "metrics": [_fields(m) for m in self.metrics]}
+                 "dynamic_names": self.dynamic_names, "metrics": [_fields(m) for m in self.metrics]} | ({"stages": list(self.stages)} if self.stages else {})
         texts = {key: json.dumps(value, sort_keys=True) for key, value in parts.items()} | {"events": _events_json(self.events)}
         return "{" + ", ".join(f"{json.dumps(key)}: {texts[key]}" for key in sorted(texts)) + "}"
 
@@ -195,7 +200,7 @@ class SimResult:
                 arrays = {k: data[k] for k in _ARRAYS + (("frames",) if "frames" in data else ())}
             result = cls(name=meta["name"], agent_names=tuple(meta["agent_names"]), obstacle_names=tuple(meta["obstacle_names"]),
                          dynamic_names=tuple(meta["dynamic_names"]), events=tuple(Event(**e) for e in meta["events"]),
-                         metrics=tuple(AgentMetrics(**m) for m in meta["metrics"]), **arrays)
+                         metrics=tuple(AgentMetrics(**m) for m in meta["metrics"]), stages=tuple(meta.get("stages", ())), **arrays)
         except OSError as error:
             raise ResultError(f"{path}: cannot read: {error.strerror or error}") from None
         except (ValueError, KeyError, TypeError, EOFError, zipfile.BadZipFile, json.JSONDecodeError) as error:

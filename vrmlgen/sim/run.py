@@ -18,10 +18,10 @@ def simulate(scenario: Scenario, search=None, progress=None) -> SimResult:
     positions = np.empty((steps + 1, sim.n, 3))
     headings = np.empty((steps + 1, sim.n))
     arrived = np.empty((steps + 1, sim.n), bool)
-    positions[0], headings[0], arrived[0] = sim.positions, sim.headings, sim.arrived
+    positions[0], headings[0], arrived[0] = sim.positions, sim.headings, sim.at_goal
     for k in range(1, steps + 1):
         sim.step()
-        positions[k], headings[k], arrived[k] = sim.positions, sim.headings, sim.arrived
+        positions[k], headings[k], arrived[k] = sim.positions, sim.headings, sim.at_goal
         if progress is not None:
             progress(k, steps)
     times = np.round(np.arange(steps + 1) * scenario.world.time_step, 9)
@@ -46,8 +46,9 @@ def simulate(scenario: Scenario, search=None, progress=None) -> SimResult:
         obstacle_positions=track, spd_detect=found.spd, ssd_detect=found.ssd,
         events=found.log.events(times, names, obstacles.names, obstacles.methods),
         metrics=analysis.agent_metrics(times, positions, positions[0], sim.goals, sim.radius, sim.sensor, arrived, names,
-                                       obstacles.names, found.obstacle_gaps, found.agent_gap, no_way, _exits_taken(sim), sim.waiting),
-        frames=frames,
+                                       obstacles.names, found.obstacle_gaps, found.agent_gap, no_way, _exits_taken(sim), sim.waiting,
+                                       _stage_now(sim)),
+        frames=frames, stages=() if sim.journeys is None else tuple(sim.journeys.summary()),
     )
 
 
@@ -56,3 +57,11 @@ def _exits_taken(sim) -> list[str | None] | None:
     if not sim.exits.any:
         return None
     return [sim.exits.names[sim.exits.of[a]] if sim.gone[a] else None for a in range(sim.n)]
+
+
+def _stage_now(sim) -> list[str | None] | None:
+    """The stage each agent is at when the run ends (None: its journey is done, or it had none), or None without journeys."""
+    if sim.journeys is None:
+        return None
+    stage = sim.journeys.current()
+    return [None if s < 0 or sim.gone[a] else sim.journeys.names[s] for a, s in enumerate(stage)]
