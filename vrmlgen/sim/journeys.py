@@ -121,7 +121,7 @@ class Journeys:
         if len(stepped_in):
             self.reached[stepped_in, self.at[stepped_in]] = t
             self.standing[stepped_in], self.entered[stepped_in] = True, t
-            self._give_spots(stepped_in, stage, onward)
+            self._give_spots(stepped_in, stage, positions, onward)
         released = self._released(t, stage, on)
         done = np.concatenate([passed, released])
         if len(released):
@@ -132,18 +132,21 @@ class Journeys:
         changed = np.unique(np.concatenate([done, stepped_in[self.standing[stepped_in]]]))
         return changed, done[self.current()[done] < 0]
 
-    def _give_spots(self, agents, stage, onward) -> None:
+    def _give_spots(self, agents, stage, positions, onward) -> None:
         """A spot of its area for each of `agents` (just stepped in): of the least taken, the one
-        nearest where it goes next (one each among those stepping in together)."""
+        whose walk there and detour on the way to where it goes next add up least (one each
+        among those stepping in together, their sum least)."""
         from scipy.optimize import linear_sum_assignment
 
         after = self._onward(agents, onward)
+        here = positions[agents][:, [0, 2]]
         for s in np.unique(stage[agents]):
             mine = np.flatnonzero(stage[agents] == s)
             spots, taken = self.spots[s], self.taken[self.offset[s] : self.offset[s] + len(self.spots[s])]
             for chunk in np.array_split(mine, -(-len(mine) // len(spots))):
-                near = np.linalg.norm(spots[None, :, :] - after[chunk, None, :], axis=2)
-                cost = near + taken[None, :] * (1.0 + near.max())
+                walk = np.linalg.norm(spots[None, :, :] - here[chunk, None, :], axis=2)
+                way = 2 * walk + np.linalg.norm(spots[None, :, :] - after[chunk, None, :], axis=2)  # the walk there and the detour
+                cost = way + taken[None, :] * (1.0 + way.max())
                 rows, cols = linear_sum_assignment(cost)
                 self.spot[agents[chunk[rows]]] = cols
                 np.add.at(taken, cols, 1)
