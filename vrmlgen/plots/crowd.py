@@ -17,13 +17,13 @@ _RC = {"font.size": 10, "axes.titlesize": 11, "axes.labelsize": 10, "legend.font
 
 def analyse_run(run, places=None):
     """PedPy's analyses of a run (`runs.Run`) at `places`, by default those found in it (its
-    doors and exits, `trajectories/places.py`): an `Analysis`, None where there is nothing to measure."""
+    doors, exits and waiting areas, `trajectories/places.py`): an `Analysis`, None where there is nothing to measure."""
     from ..trajectories.analysis import analyse
     from ..trajectories.geometry import walkable_area
     from ..trajectories.places import find_places
 
     walkable = run.walkable if run.walkable is not None else walkable_area(run.scenario)
-    places = find_places(run.result, walkable, run.scenario.exits) if places is None else places
+    places = find_places(run.result, walkable, run.scenario.exits, run.scenario.stages) if places is None else places
     return analyse(run.result, walkable, places) if places else None
 
 

@@ -72,11 +72,29 @@ def resolve(scenario: Scenario) -> Scenario:
         if exit_.name in points:
             raise ScenarioError(f"expected a unique name, '{exit_.name}' is also an earlier exit", field=f"exits[{k}].name")
         points[exit_.name] = point(shape(exit_, f"exits[{k}]"))
+    _apart(scenario)
     obstacles = ObstacleSet(scenario.obstacles if points else (), scenario.field.obstacle_repulsion)  # only exits are checked against them
     agents = tuple(_aimed(a, f"agents[{k}]", a.start[1], a.radius, points, obstacles) for k, a in enumerate(scenario.agents))
     groups = tuple(_aimed(g, f"groups[{k}]", g.y, g.radius.high, points, obstacles) for k, g in enumerate(scenario.groups))
     sources = tuple(_aimed(s, f"sources[{k}]", s.y, s.radius.high, points, obstacles) for k, s in enumerate(scenario.sources))
     return dataclasses.replace(scenario, agents=agents, groups=groups, sources=sources)
+
+
+def _apart(scenario: Scenario) -> None:
+    """ScenarioError for a group's or a source's area that overlaps an exit its people leave by (they would leave as they appear)."""
+    import shapely
+
+    if not scenario.exits:
+        return
+    shapes = [(e.name, shape(e, f"exits[{k}]")) for k, e in enumerate(scenario.exits)]
+    for kind, entries in (("group", scenario.groups), ("source", scenario.sources)):
+        for k, crowd in enumerate(entries):
+            where = f"{kind}s[{k}].area"
+            area = ground_shape(crowd.area, where)
+            mine = () if crowd.exit is None else names(crowd.exit)
+            for name, geometry in shapes:
+                if name in mine and shapely.intersects(area, geometry) and not shapely.touches(area, geometry):
+                    raise ScenarioError(f"{kind} '{crowd.name}': its area overlaps exit '{name}' (its people would leave as they appear)", field=where)
 
 
 def _aimed(who, where: str, y: float, radius: float, points: dict, obstacles):

@@ -31,12 +31,33 @@ class Place:
     area: object | None = None
 
 
-def find_places(result, walkable, exits=()) -> list[Place]:
+def find_places(result, walkable, exits=(), stages=()) -> list[Place]:
     """The doors of `walkable` (a shapely Polygon) and the exits of `result` (a SimResult), each
     with its line and area: doors first, from the left, then exits in the order of the first to
-    leave by each. `exits`: the scenario's `Exit`s; the line of one that is a line is parallel to it."""
+    leave by each, then the waiting areas of `stages` (the scenario's `Stage`s) that anyone reached,
+    as areas without a line. `exits`: the scenario's `Exit`s; the line of one that is a line is parallel to it."""
     plan = np.stack([result.positions[..., 0], -result.positions[..., 2]], axis=-1)  # (T, N, 2)
-    return _door_places(result, plan, walkable) + _exit_places(result, plan, walkable, {e.name: e.segment for e in exits})
+    return (_door_places(result, plan, walkable) + _exit_places(result, plan, walkable, {e.name: e.segment for e in exits})
+            + _waiting_places(result, walkable, stages))
+
+
+def _waiting_places(result, walkable, stages) -> list[Place]:
+    """A place for each waiting area of the journeys that anyone reached: its area in the plan (x, -z),
+    where it is convex and walkable (PedPy measures convex areas only)."""
+    import shapely.affinity
+
+    from ..scenario.groups import ground_shape
+    from ..scenario.stages import kind
+
+    reached = {s["name"] for s in result.stages if s["reached"]}
+    places = []
+    for k, stage in enumerate(stages):
+        if kind(stage) != "waiting" or stage.name not in reached:
+            continue
+        area = shapely.affinity.scale(ground_shape(stage.area, f"stages[{k}].area"), 1.0, -1.0, origin=(0, 0))
+        if area.convex_hull.area - area.area < 1e-9 and walkable.buffer(TOUCH).contains(area):
+            places.append(Place(f"stage {stage.name}", None, area))
+    return places
 
 
 def _door_places(result, plan, walkable) -> list[Place]:
