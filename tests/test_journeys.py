@@ -188,3 +188,13 @@ def test_a_stage_or_journey_that_cannot_be_used_is_one_line_exit_2_and_nothing_w
         done = run_cli(*command, path)
         assert done.returncode == 2 and done.stderr == f"vrmlgen: error: {path}: {message}\n", done.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_the_report_measures_in_a_waiting_area_that_anyone_stepped_into():
+    from vrmlgen.trajectories.geometry import walkable_area
+    from vrmlgen.trajectories.places import find_places
+
+    scenario = from_dict(gate({"until": 2}, count=6, duration=12.0))
+    places = find_places(simulate(scenario), walkable_area(scenario), scenario.exits, scenario.stages)
+    queue, = [p for p in places if p.name == "stage Gate"]
+    assert queue.line is None and queue.area.equals(shapely.box(-4, -3, 4, 3))  # in the plan, (x, -z)
