@@ -23,7 +23,13 @@ again every `choice.EVERY` seconds.
 
 A person released by a source is `waiting` until its release time has come and no body (nor
 moving obstacle) stands on its spot: out of the simulation as the gone are, at its spot in
-`positions`; `enter_step` is the step it entered after.
+`positions`; `enter_step` is the step it entered after. Those due at once are looked up in one
+neighbour query, then let in in the order of release, none onto another let in before it.
+
+Someone on a journey heads for its stage (`journeys.Journeys`): it walks through a waypoint's
+point, or an area's, as through an exit's, and stands at its spot in a waiting area as at a goal;
+each step ends with the journeys moved on, a changed stage a changed goal (and route). Only once
+its journey is done does it head for its goal or exit, and only then may it leave or choose.
 """
 
 from __future__ import annotations
