@@ -72,6 +72,7 @@ def resolve(scenario: Scenario) -> Scenario:
         if exit_.name in points:
             raise ScenarioError(f"expected a unique name, '{exit_.name}' is also an earlier exit", field=f"exits[{k}].name")
         points[exit_.name] = point(shape(exit_, f"exits[{k}]"))
+    _apart(scenario)
     obstacles = ObstacleSet(scenario.obstacles if points else (), scenario.field.obstacle_repulsion)  # only exits are checked against them
     agents = tuple(_aimed(a, f"agents[{k}]", a.start[1], a.radius, points, obstacles) for k, a in enumerate(scenario.agents))
     groups = tuple(_aimed(g, f"groups[{k}]", g.y, g.radius.high, points, obstacles) for k, g in enumerate(scenario.groups))
@@ -79,9 +80,28 @@ def resolve(scenario: Scenario) -> Scenario:
     return dataclasses.replace(scenario, agents=agents, groups=groups, sources=sources)
 
 
+def _apart(scenario: Scenario) -> None:
+    """ScenarioError for a group's or a source's area that overlaps an exit its people leave by (they would leave as they appear)."""
+    import shapely
+
+    if not scenario.exits:
+        return
+    shapes = [(e.name, shape(e, f"exits[{k}]")) for k, e in enumerate(scenario.exits)]
+    for kind, entries in (("group", scenario.groups), ("source", scenario.sources)):
+        for k, crowd in enumerate(entries):
+            where = f"{kind}s[{k}].area"
+            area = ground_shape(crowd.area, where)
+            mine = () if crowd.exit is None else names(crowd.exit)
+            for name, geometry in shapes:
+                if name in mine and shapely.intersects(area, geometry) and not shapely.touches(area, geometry):
+                    raise ScenarioError(f"{kind} '{crowd.name}': its area overlaps exit '{name}' (its people would leave as they appear)", field=where)
+
+
 def _aimed(who, where: str, y: float, radius: float, points: dict, obstacles):
     """`who` (an agent, a group or a source) with the goal of its (first) exit, every exit it names checked."""
     if who.exit is None:
+        if getattr(who, "exit_shares", None) is not None:
+            raise ScenarioError("expected exit_shares with a list of exits to share the people out among, got no exit", field=f"{where}.exit_shares")
         if who.goal is None:
             raise ScenarioError("expected a goal or an exit", field=f"{where}.goal")
         return who
@@ -95,6 +115,9 @@ def _aimed(who, where: str, y: float, radius: float, points: dict, obstacles):
             raise ScenarioError(f"no exit named '{name}'{known}", field=f"{where}.exit")
         if name in chosen[:k]:
             raise ScenarioError(f"expected each exit once, got '{name}' twice", field=f"{where}.exit")
+    shares = getattr(who, "exit_shares", None)
+    if shares is not None and len(shares) != len(chosen):
+        raise ScenarioError(f"expected a share for each of the {len(chosen)} exits of `exit`, got {len(shares)}", field=f"{where}.exit_shares")
     for key in ("goal", "goal_radius"):
         if getattr(who, key) is not None:
             raise ScenarioError(f"expected either a {key} or an exit (one leaves by an exit, it has no goal region), got both", field=f"{where}.{key}")
@@ -108,3 +131,29 @@ def _aimed(who, where: str, y: float, radius: float, points: dict, obstacles):
                                     f"from its surface, less than the radius {radius:g} m", field=f"{where}.exit")
     x, z = points[chosen[0]]
     return dataclasses.replace(who, goal=(x, y, z))
+
+
+def shared_out(scenario: Scenario, people) -> tuple:
+    """`people` (agents) with each person of a group or a source that gives `exit_shares` sent to one
+    of its exits: in turn by their numbers, each to the exit furthest behind its share so far (of
+    shares 3 and 1: A, A, B, A, A, A, B, A, ...), its goal that exit's point."""
+    crowds = [("group", scenario.groups), ("source", scenario.sources)]
+    if not any(c.exit_shares is not None for _, entries in crowds for c in entries):
+        return people
+    points = {e.name: point(shape(e, f"exits[{k}]")) for k, e in enumerate(scenario.exits)}
+    given = {(kind, k): names(c.exit) for kind, entries in crowds for k, c in enumerate(entries) if c.exit_shares is not None}
+    share = {(kind, k): np.array(c.exit_shares, float) / sum(c.exit_shares) for kind, entries in crowds for k, c in enumerate(entries)
+             if c.exit_shares is not None}
+    sent = {key: np.zeros(len(value)) for key, value in share.items()}
+    out = []
+    for agent in people:
+        key = ("group", agent.group) if agent.group is not None else ("source", agent.source) if agent.source is not None else None
+        if key not in given:
+            out.append(agent)
+            continue
+        count = sent[key]
+        e = int(np.argmax((count.sum() + 1) * share[key] - count))
+        count[e] += 1
+        x, z = points[given[key][e]]
+        out.append(dataclasses.replace(agent, exit=given[key][e], goal=(x, agent.start[1], z)))
+    return tuple(out)
