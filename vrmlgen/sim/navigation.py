@@ -30,6 +30,7 @@ COARSE = 8  # a straight way is sampled every r/2, every COARSE-th sample first
 ALIGNED = 0.5  # cos 60°: a routed agent whose route turns it farther from the straight line keeps to the route
 LOCAL_CELL, LOCAL_MARGIN = 4, 3  # a local field: cells of 4 r (no coarser than the whole grid's), 3 sensor ranges (plus r) beyond the way
 FIELD_SHARE = 16  # agents sharing a goal that pay for its field (a march over the grid costs some hundred searches of one way)
+RESTING = 1e-6  # m: a way that keeps a body this close to a surface (one resting on a slope) is not blocked by it
 SIZE_CLASS, SENSOR_CLASS = 0.025, 0.05  # m: bodies route as their radius rounded up to this (sensor ranges to the nearest), so a crowd of drawn sizes shares a few fields
 
 
@@ -120,9 +121,8 @@ class Navigation:
         left = local[~self._fields.covers(self._field_of[local], positions[local])]
         self.routed[left] = self._local[left] = False
         self.route(left, positions)
-        # a routed agent the field sends well away from the straight line has no clear straight way to
-        # try; one on a way heads straight for its goal once that is the next waypoint in sight
-        routed = np.flatnonzero(self.routed & ~self._on_way)
+        # a routed agent the route sends well away from the straight line has no clear straight way to try
+        routed = np.flatnonzero(self.routed)
         self.direct[routed] = False
         tried = routed[self._aligned[routed]]
         self.direct[tried] = ~self._way(tried, positions)[0]
@@ -147,7 +147,7 @@ class Navigation:
             on = np.zeros(len(at), bool)
             if len(more):
                 keys = self._route_keys(at[more])
-                as_clear = np.minimum(_comfortable(keys[:, 3], keys[:, 4], self.grid.cell), clearance[self.grid.nearest(np.insert(aim[more], 1, y, axis=1))])
+                as_clear = np.minimum(keys[:, 3] + _comfort(keys[:, 3], keys[:, 4], self.grid.cell), clearance[self.grid.nearest(np.insert(aim[more], 1, y, axis=1))])
                 ahead = np.column_stack(self.grid.locate(self._way_points[self._aim[at[more]] + 1]))
                 on[more] = ways.all_in_sight(clearance, here[more], ahead, as_clear - self.grid.cell, skip[more])
             # one at its waypoint (within the radius) that cannot see the next, or that has lost
@@ -211,7 +211,7 @@ class Navigation:
             if not len(way):
                 self.routed[a] = self._on_way[a] = False
                 continue
-            want = _comfortable(radius, reach, grid.cell)
+            want = radius + _comfort(radius, reach, grid.cell)
             clearance = self._clearance(gy)
             way = ways.centred(way, clearance, want, radius - grid.cell, math.ceil(want / grid.cell))
             kept = way[ways.pulled(way, clearance, want, grid.cell)] if len(way) > 1 else way
@@ -240,7 +240,7 @@ class Navigation:
         agents = np.asarray(agents, int)
         radius = self.radius[agents]
         nearest, _, _ = _clearances(self.static_surface, positions[agents], self.goals[agents], radius, 3 * float(radius.max(initial=0.0)))
-        return agents[nearest < radius]
+        return agents[nearest < radius - RESTING]
 
     def _way(self, agents, positions, ahead=None):
         """Whether the straight way of each of `agents` to its goal (or its first `ahead` metres) is
@@ -279,7 +279,7 @@ class Navigation:
                 end = starts + way * np.minimum(1.0, (ahead[a] + beyond) / length)[:, None]
                 both, at, where = _clearances(self.static_surface, np.vstack([starts, middle]), np.vstack([middle, end]), np.tile(radius, 2), limit)
                 nearest, measured, here[due], where = both[: len(a)], np.minimum(both[: len(a)], both[len(a) :]), at[: len(a)], where[: len(a)]
-            blocked[due] = nearest < radius
+            blocked[due] = nearest < radius - RESTING
             self._blocked_at[a] = np.where(blocked[due], where, np.nan)
             self._measured(a, starts, measured, nearest, beyond, ahead is None, limit)
         return blocked, here
@@ -308,7 +308,7 @@ class Navigation:
         point = p + way * np.minimum(1.0, at[k] / length)[:, None]
         d = _measured(self.static_surface, np.vstack([point, p]), limit)
         nearest, here = d[: len(a)], d[len(a) :]
-        still = nearest < self.radius[a]
+        still = nearest < self.radius[a] - RESTING
         a = a[still]
         self._measured(a, p[still], nearest[still], nearest[still], np.where(ahead is None, np.inf, self.sensor[a]), ahead is None, limit)
         return k[still], here[still]
@@ -577,15 +577,15 @@ class _Fields:
 def _walking(grid, clearance, radius, reach):
     """Where a body of `radius` fits on the grid (within a cell of it: narrow gaps stay open), and
     how fast (share of full speed) it walks there: slower near walls, so that routes keep to the
-    middle, full speed from `_comfortable` on."""
-    comfort = _comfortable(radius, reach, grid.cell) - radius
+    middle, full speed from `_comfort` past the body on."""
+    comfort = _comfort(radius, reach, grid.cell)
     speed = SLOWEST + (1 - SLOWEST) * np.sqrt(np.clip((clearance - radius) / comfort, 0.0, 1.0))
     return clearance >= radius - grid.cell, speed
 
 
-def _comfortable(radius, reach, cell):
-    """The clearance at which a body of `radius` and sensor `reach` walks at full speed: halfway to the sensor range (at least a cell past the body)."""
-    return radius + np.maximum((reach - radius) / 2, cell)
+def _comfort(radius, reach, cell):
+    """How far past its body a body of `radius` and sensor `reach` walks at full speed: halfway to the sensor range (at least a cell)."""
+    return np.maximum((reach - radius) / 2, cell)
 
 
 def _filled(time, reached, cell):
