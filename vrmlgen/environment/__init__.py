@@ -164,5 +164,5 @@ def _mesh_parts(path: Path, placement: np.ndarray) -> list[Part]:
             continue
         world = placement @ matrix
         vertices = np.asarray(mesh.vertices, float) @ world[:3, :3].T + world[:3, 3]
-        pieces.append(mesh_part(str(node), vertices, np.asarray(mesh.faces, np.int64), path))
+        pieces.append(mesh_part(str(node), vertices, np.asarray(mesh.faces, np.int64), path, within=(str(node),)))
     return pieces

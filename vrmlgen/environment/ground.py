@@ -14,6 +14,7 @@ from .obstacles import Part
 
 REACH = 1e-6  # m: a surface this far above the body's top still carries it (rounding)
 MAX_SLOPE = math.radians(35)  # the steepest surface a body rests on: the climbable limit
+CIRCLE_POINTS = 256  # the points of a cylinder's or sphere's outline seen from above
 RESTING = 1e-7  # m: a body rests on a surface when it is no nearer to it than its radius less this
 
 
@@ -93,6 +94,21 @@ def _level_triangles(piece: Part) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     length = np.linalg.norm(normal, axis=1)
     corners = corners[(np.abs(normal[:, 1]) >= math.cos(MAX_SLOPE) * length) & (length > 0)]
     return corners, corners.min(axis=1), corners.max(axis=1)
+
+
+def outline(piece: Part) -> np.ndarray:
+    """Points (K, 2) on the ground (x, z) whose convex hull is the piece seen from above: a mesh's
+    points, a turned box's corners, a round one's circle (CIRCLE_POINTS, on it)."""
+    if piece.vertices is not None:
+        return piece.vertices[np.unique(piece.faces)][:, [0, 2]]
+    kind, fields = piece.primitive
+    centre = np.asarray(fields["center"])[[0, 2]]
+    if "radius" in fields:
+        angle = np.linspace(0, 2 * np.pi, CIRCLE_POINTS, endpoint=False)
+        return centre + fields["radius"] * np.column_stack([np.cos(angle), np.sin(angle)])
+    c, s = np.cos(fields["yaw"]), np.sin(fields["yaw"])
+    half = np.array([[1, 1], [1, -1], [-1, -1], [-1, 1]]) * (fields["size"][0] / 2, fields["size"][2] / 2)
+    return centre + half @ np.array([[c, -s], [s, c]])  # the box's x axis lies along (cos yaw, -sin yaw)
 
 
 def footprint(piece: Part) -> tuple[np.ndarray, np.ndarray]:

@@ -33,6 +33,7 @@ class Part:
     vertices: np.ndarray | None = None
     faces: np.ndarray | None = None
     color: tuple[float, float, float] | None = None
+    within: tuple[str, ...] = ()  # the names of the nodes it is part of (DEF names; a glTF node's name)
 
 
 def parts(found: list[Placed], placement: np.ndarray) -> list[Part]:
@@ -43,22 +44,22 @@ def parts(found: list[Placed], placement: np.ndarray) -> list[Part]:
         try:
             primitive = _primitive(item.geometry, matrix)
             if primitive is not None and np.all(np.abs(np.hstack([np.ravel(v) for v in primitive[1].values()])) <= NUMBER_LIMIT):
-                out.append(Part(item.name, *_heights(*primitive), primitive=primitive, color=item.color))
+                out.append(Part(item.name, *_heights(*primitive), primitive=primitive, color=item.color, within=item.within))
                 continue
             local, faces = triangles(item.geometry)
         except ScenarioError as error:
             raise in_file(error, item.source) from None
         if len(faces):
-            out.append(mesh_part(item.name, local @ matrix[:3, :3].T + matrix[:3, 3], faces, item.source, item.color))
+            out.append(mesh_part(item.name, local @ matrix[:3, :3].T + matrix[:3, 3], faces, item.source, item.color, item.within))
     return out
 
 
-def mesh_part(name: str, vertices: np.ndarray, faces: np.ndarray, source, color=None) -> Part:
+def mesh_part(name: str, vertices: np.ndarray, faces: np.ndarray, source, color=None, within: tuple[str, ...] = ()) -> Part:
     """A mesh piece of the file `source`, its points in scenario coordinates (within NUMBER_LIMIT of the origin)."""
     if not np.all(np.abs(vertices) <= NUMBER_LIMIT):
         raise ScenarioError(f"{name}: expected its points within {NUMBER_LIMIT:g} m of the origin once placed", file=str(source))
     ys = vertices[np.unique(faces), 1]
-    return Part(name, float(ys.min()), float(ys.max()), vertices=vertices, faces=faces, color=color)
+    return Part(name, float(ys.min()), float(ys.max()), vertices=vertices, faces=faces, color=color, within=within)
 
 
 def obstacles(pieces: list[Part], low: float, high: float, names: set[str], starts: np.ndarray) -> list:

@@ -28,6 +28,7 @@ class Placed:
     name: str  # see `placed`
     source: str  # the file it is in
     color: tuple[float, float, float] | None = None  # its Material's diffuseColor
+    within: tuple[str, ...] = ()  # the DEF names of the nodes above it, its Shape's and its geometry's
 
 
 def placed(nodes: list[SceneNode], source: Path, read) -> tuple[list[Placed], list[Path]]:
@@ -39,7 +40,7 @@ def placed(nodes: list[SceneNode], source: Path, read) -> tuple[list[Placed], li
     geometry's DEF name, else its geometry's type."""
     found: list[Placed] = []
     walk = _Walk(read, found)
-    walk.file(nodes, np.eye(4), (None, None), Path(source), ())
+    walk.file(nodes, np.eye(4), (None, None, ()), Path(source), ())
     return found, list(dict.fromkeys(walk.assets))
 
 
@@ -62,10 +63,10 @@ class _Walk:
                 raise in_file(error, source) from None
 
     def visit(self, node, matrix, names, source, files) -> None:
-        own, nearest = names
+        own, nearest, within = names
         if node.name:
-            own, nearest = (node.name if self.uses[id(node)] == 1 else own), node.name
-        _visit(self, node, matrix, (own, nearest), source, files)
+            own, nearest, within = (node.name if self.uses[id(node)] == 1 else own), node.name, (*within, node.name)
+        _visit(self, node, matrix, (own, nearest, within), source, files)
 
 
 def _count_uses(nodes, uses: dict, seen: set, assets: list, source: Path) -> None:
@@ -87,7 +88,8 @@ def _visit(walk, node, matrix, names, source, files) -> None:
         geometry = node.node("geometry")
         if geometry is not None and geometry.type in GEOMETRY:
             name = names[0] or names[1] or geometry.name or geometry.type
-            walk.found.append(Placed(geometry, matrix, name, str(source), _diffuse(node)))
+            within = (*names[2], geometry.name) if geometry.name else names[2]
+            walk.found.append(Placed(geometry, matrix, name, str(source), _diffuse(node), within))
     elif kind == "Transform":
         walk.nodes(node.nodes("children"), matrix @ transform_matrix(node), names, source, files)
     elif kind == "Switch":

@@ -55,9 +55,9 @@ def ground_shape(area: Area, where: str):
     import shapely
     from shapely.geometry import Point, Polygon, box
 
-    given = [key for key in ("rectangle", "center", "polygon") if getattr(area, key) is not None]
+    given = [key for key in ("rectangle", "center", "polygon", "node") if getattr(area, key) is not None]
     if len(given) != 1:
-        raise ScenarioError(f"expected one of rectangle, center (with radius) or polygon, got {', '.join(given) or 'none'}", field=where)
+        raise ScenarioError(f"expected one of rectangle, center (with radius), polygon or node, got {', '.join(given) or 'none'}", field=where)
     if (area.center is None) != (area.radius is None):
         raise ScenarioError("a circle needs both center and radius", field=f"{where}.{'radius' if area.radius is None else 'center'}")
     if area.rectangle is not None:

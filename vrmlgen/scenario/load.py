@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ScenarioError
-from . import exits, groups, schema, sources, stages
+from . import exits, footprints, groups, schema, sources, stages
 from .checks import agent_where, check
 from .model import Agent, Mesh, MeshObstacle, PlaneObstacle, Scenario, WallObstacle
 
@@ -89,7 +89,8 @@ def from_dict(data: dict, source: Path | None = None) -> Scenario:
     if not world.name:
         world = dataclasses.replace(world, name=source.stem if source else "scenario")
     obstacles = tuple(_finish_obstacle(o, k, base) for k, o in enumerate(scenario.obstacles))
-    scenario = exits.resolve(dataclasses.replace(scenario, obstacles=obstacles))  # who leaves by an exit heads for its point
+    scenario = footprints.resolve(dataclasses.replace(scenario, world=world, obstacles=obstacles), base)  # areas given by the environment's nodes
+    scenario = exits.resolve(scenario)  # who leaves by an exit heads for its point
     scenario = stages.resolve(scenario)
     meshes: dict[Path, Mesh] = {}  # a group's mesh read once for all its people
     agents = tuple(_load_agent_mesh(a, k, base, meshes) for k, a in enumerate(_people(scenario)))

@@ -133,12 +133,13 @@ class Spread:
 
 @dataclass(frozen=True, kw_only=True)
 class Area:
-    """A region of the ground (x, z): one rectangle, circle or polygon."""
+    """A region of the ground (x, z): one rectangle, circle or polygon, or a node of the environment."""
 
     rectangle: tuple[float, float, float, float] | None = spec(None, doc="A rectangle `[xmin, xmax, zmin, zmax]` (as `world.bounds`).", unit="m")
     center: tuple[float, float] | None = spec(None, doc="Centre `[x, z]` of a circle (with `radius`).", unit="m")
     radius: float | None = spec(None, doc="Radius of the circle.", unit="m", ge=MIN_LENGTH)
     polygon: tuple[tuple[float, float], ...] | None = spec(None, doc="Corners `[[x, z], ...]` of a polygon (at least three, its sides not crossing).", unit="m")
+    node: str | None = spec(None, doc="The DEF name of a node of `world.environment` (a Shape, or a Transform or Group: all the geometry below it; of a glTF file, a node's name): the convex hull of its geometry seen from above, once the environment is placed (a platform's top, a painted floor, a turned box's rectangle).")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -148,7 +149,7 @@ class Stage:
     name: str = spec(doc="Unique name, which agents, groups and sources give in their `journey`.")
     point: tuple[float, float] | None = spec(None, doc="A waypoint `[x, z]`: who comes within `distance` of it has passed it and walks on to the next stage; give it or `area`.", unit="m")
     distance: float | None = spec(None, doc="How near a waypoint's `point` one passes (the body's centre); default 0.5 m (waypoints only).", unit="m", ge=MIN_LENGTH)
-    area: Area | None = spec(None, doc="A waiting area (a table with `rectangle`, `center` and `radius`, or `polygon`): who steps into it stands at a free spot in it until released by `until`, `wait` or `every`; with none of them, reaching the area passes it.")
+    area: Area | None = spec(None, doc="A waiting area (a table with `rectangle`, `center` and `radius`, `polygon`, or `node`): who steps into it stands at a free spot in it until released by `until`, `wait` or `every`; with none of them, reaching the area passes it.")
     until: float | None = spec(None, doc="Who waits in the area is released at this time (or at once, coming later).", unit="s", ge=0)
     wait: float | None = spec(None, doc="Each person is released this long after stepping into the area.", unit="s", ge=0)
     every: float | None = spec(None, doc="Released in batches: `batch` people every `every` seconds (a ticket gate, a lift), those who stepped in first going first.", unit="s", gt=0)
@@ -162,7 +163,7 @@ class Exit:
 
     name: str = spec(doc="Unique name, which agents and groups give as their `exit`.")
     segment: tuple[tuple[float, float], tuple[float, float]] | None = spec(None, doc="A line `[[x1, z1], [x2, z2]]` (a door): a body that reaches it (its centre within its radius of the line, from either side) has left.", unit="m")
-    area: Area | None = spec(None, doc="Or an area (a table with `rectangle`, `center` and `radius`, or `polygon`): a body that reaches it (its centre within its radius of the area, or inside it) has left.")
+    area: Area | None = spec(None, doc="Or an area (a table with `rectangle`, `center` and `radius`, `polygon`, or `node`): a body that reaches it (its centre within its radius of the area, or inside it) has left.")
     capacity: float | None = spec(None, doc="How many people pass it per second, for those who choose among exits; default 1.3 persons/s per metre of the segment's length (of an area: of the shorter side of the smallest rectangle round it).", unit="1/s", gt=0)
 
 
@@ -188,7 +189,7 @@ class Group:
     """A crowd placed in an area; it expands to agents named `<name>-0001`, `<name>-0002`, ..."""
 
     name: str = spec(doc="Unique name; its people are named after it, `<name>-0001` on (as many digits as the count has, at least four).")
-    area: Area = spec(doc="Where the people start: a table with `rectangle`, `center` and `radius`, or `polygon`.")
+    area: Area = spec(doc="Where the people start: a table with `rectangle`, `center` and `radius`, `polygon`, or `node`.")
     count: int | None = spec(None, doc="Number of people; give it or `density`.", ge=1)
     density: float | None = spec(None, doc="People per square metre of the area (`count` = density x area, rounded).", unit="1/m²", gt=0)
     y: float = spec(0.0, doc="Height of the people's centres (the y of their starts).", unit="m")
@@ -203,7 +204,7 @@ class Source:
     """People released into an area over time, named `<name>-0001`, `<name>-0002`, ... in the order they are released."""
 
     name: str = spec(doc="Unique name; its people are named after it, `<name>-0001` on (as many digits as the count has, at least four).")
-    area: Area = spec(doc="Where the people enter: a table with `rectangle`, `center` and `radius`, or `polygon`.")
+    area: Area = spec(doc="Where the people enter: a table with `rectangle`, `center` and `radius`, `polygon`, or `node`.")
     rate: float | None = spec(None, doc="People released per second, from `start_time` on (with `count` or `end_time`); or give `schedule`.", unit="1/s", gt=0)
     start_time: float = spec(0.0, doc="Time of the first release at `rate`.", unit="s", ge=0)
     end_time: float | None = spec(None, doc="Releases at `rate` stop before this time.", unit="s", gt=0)
