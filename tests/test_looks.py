@@ -88,6 +88,17 @@ def test_overview_and_top_frame_the_whole_run(example, shape):
         assert np.abs(xy).max() <= 1.0, f"{name} loses agents at {shape}: {np.abs(xy).max():.3f}"
 
 
+def test_a_long_wall_counts_in_the_run_box_by_its_corners_not_its_bounding_sphere():
+    from vrmlgen.world.build import _scene_box
+
+    # a wall 20 m long, 2 m tall, 0.2 m thick along x (its bounding sphere: radius 10.05, which
+    # would reach 10 m above and across it); one body of radius 0.5 walking from z = 5 to z = 6
+    scenario = from_dict({"world": {"duration": 1}, "obstacles": [{"type": "wall", "name": "W", "start": [-10, 0, 0], "end": [10, 0, 0], "height": 2, "thickness": 0.2}],
+                          "agents": [{"name": "A", "start": [0, 0, 5], "goal": [0, 0, 6]}]})
+    low, high = _scene_box(scenario, vrmlgen.simulate(scenario))
+    assert low == pytest.approx((-10, -0.5, -0.1)) and high[:2] == pytest.approx((10, 2)) and 5.5 < high[2] < 6.5
+
+
 def test_the_overview_looks_over_the_buildings(crossing):
     scenario, result, world, _ = crossing
     position, orientation, _ = viewpoint(world, "VP_OVERVIEW")

@@ -202,22 +202,25 @@ def environment_view(environment, place, def_of) -> tuple[Node, EnvironmentView]
 
 def _scene_box(scenario: Scenario, result: SimResult) -> tuple[np.ndarray, np.ndarray]:
     """The bounding box of the whole run: every agent over every frame and every bounded
-    obstacle (a moving one along its track); planes and the drawn ground do not count."""
+    obstacle (a static one by its axis-aligned box, a moving one along its track); planes and the
+    drawn ground do not count."""
     radius = np.array([a.radius for a in scenario.agents])
     points = [result.positions.min(axis=0), result.positions.max(axis=0)]  # each agent's extremes over the run
     radii = [radius, radius]
     dynamic = {name: k for k, name in enumerate(result.dynamic_names)}
     for o in scenario.obstacles:
-        bound = bound_of(o)
-        if math.isfinite(bound):
-            track = result.obstacle_positions[:, dynamic[o.name]] if o.name in dynamic else center_of(o)[None]
-            points.append(track)
-            radii.append(np.full(len(track), bound))
+        if o.name in dynamic and math.isfinite(bound_of(o)):
+            points.append(result.obstacle_positions[:, dynamic[o.name]])
+            radii.append(np.full(len(points[-1]), bound_of(o)))
+    boxes = _occluders(scenario)
+    points.append(boxes.reshape(-1, 3))
+    radii.append(np.zeros(len(points[-1])))
     return framing.bounding_box(np.concatenate(points), np.concatenate(radii))
 
 
 def _occluders(scenario: Scenario) -> np.ndarray:
-    """(M, 2, 3) axis-aligned boxes round the static bounded obstacles: what can hide an agent."""
+    """(M, 2, 3) axis-aligned boxes round the static bounded obstacles: what can hide an agent
+    (a box or a wall by its turned corners, the others by their bounding sphere)."""
     boxes = []
     for o in scenario.obstacles:
         o = o.as_box() if isinstance(o, WallObstacle) else o
