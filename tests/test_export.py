@@ -142,6 +142,23 @@ def test_detection_states_by_hand(fig10):
     assert palette.delta_e(agent, scenario.agents[d1].color) >= palette.MIN_DELTA_E  # D1 is orange: the agent colour is another
 
 
+def test_without_the_agent_response_a_body_keeps_its_colour_while_it_sees_another(fig10):
+    """`response.agents = false`: A1 seeing D1 (14.2-15.15 s) stays in its own colour, its SSD of
+    Rock1 and SPD of Block1 still show; the live script is given no other agent to detect."""
+    import dataclasses
+
+    scenario, result = fig10
+    states = palette.detection_states(result, agents_too=False)
+    frame = lambda t: int(np.searchsorted(result.times, t))  # noqa: E731
+    assert [int(states[frame(t), 0]) for t in (8.5, 8.55, 11.15, 14.2, 15.1, 30.0)] == [palette.OWN, palette.SSD, palette.OWN, palette.OWN, palette.OWN, palette.SPD]
+    fed = {}
+    for agents in (True, False):
+        world = vrmlgen.build_world(dataclasses.replace(scenario, response=dataclasses.replace(scenario.response, agents=agents)), result, colors="live")
+        tree = etree.fromstring(render(world, "w.x3d").encode(), etree.XMLParser(no_network=True))
+        fed[agents] = set(tree.xpath("//ROUTE[@toNode='A1_SCRIPT']/@fromNode"))
+    assert fed[True] - fed[False] == {"B1_POS", "C1_POS", "D1_POS"} and "A1_POS" in fed[False]
+
+
 def test_reduced_files_are_a_tenth_of_unreduced(fig10, tmp_path):
     scenario, result = fig10
     full = render(vrmlgen.build_world(scenario, result, position_tolerance=0, heading_tolerance=0), "w.x3d")

@@ -197,7 +197,7 @@ def _colours(run: plots.Run) -> np.ndarray:
     response, agent = run.scenario.response, run.scenario.agents[0]
     named = ["#" + "".join(f"{round(c * 255):02x}" for c in rgb) + f" ({what})" for what, rgb in (
         ("own", agent.color), ("spd_color", response.spd_color), ("ssd_color", response.ssd_color), ("agent_color", response.agent_color))]
-    return np.array(named, dtype=object)[palette.detection_states(run.result)[:, 0]]
+    return np.array(named, dtype=object)[palette.detection_states(run.result, response.agents)[:, 0]]
 
 
 def _yes(flag) -> str:

@@ -75,6 +75,7 @@ class Response:
     spd_color: Color = spec((1.0, 1.0, 0.0), doc="Agent colour while its sensor detects a plane-like object (box, wall, plane): SPD. A world shows another (an Okabe-Ito colour) where this one is too like a colour of the scene.")
     ssd_color: Color = spec((0.8, 0.5, 1.0), doc="Agent colour while its sensor detects a sphere-like obstacle (sphere, cylinder, mesh): SSD. The default purple is lighter than the default agent blue, so that colour-blind viewers tell them apart.")
     agent_color: Color = spec((0.9, 0.62, 0.0), doc="Agent colour while its sensor detects another agent (SSD between two agents), so that the pairs that see each other stand out from detections of obstacles. SPD's colour comes first, then this one, then SSD's.")
+    agents: bool = spec(True, doc="Whether an agent shows `agent_color` while it detects another agent; `false` leaves the people of a crowd, who always see each other, in their own colours (their detections of obstacles still show).")
     mode: Literal["baked", "live"] = spec("baked", doc="Colour response precomputed (every viewer) or computed by a live Script node (viewers that run scripts).")
 
 

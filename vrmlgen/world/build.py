@@ -96,7 +96,7 @@ def build_world(scenario: Scenario, result: SimResult, *, colors: str | None = N
 
     detection = palette.detection_colors(scenario)  # SPD, SSD, agent
     colours = np.array([[a.color for a in scenario.agents]] + [[c] * len(scenario.agents) for c in detection])
-    states = palette.detection_states(result)  # indices into colours
+    states = palette.detection_states(result, scenario.response.agents)  # indices into colours
     frames = result.spans()
     all_pos_keys = animate.position_keys(times, result.positions, position_tolerance, frames)
     followed = [a.name for a in scenario.agents].index(follow) if follow else 0

@@ -50,14 +50,21 @@ def detection_colors(scenario) -> tuple[tuple, tuple, tuple]:
     return chosen[0], chosen[1], chosen[2]
 
 
-def detection_states(result) -> np.ndarray:
+def detection_states(result, agents_too: bool = True) -> np.ndarray:
     """(T, N) every agent's state in every frame (OWN, SPD, SSD, AGENT): the first that holds of
-    SPD, another agent (from the detection events), SSD."""
+    SPD, another agent (from the detection events), SSD; without `agents_too`, SPD, then SSD of
+    an obstacle (SSD's flag also holds for agents, so its events say which)."""
+    if agents_too:
+        return np.where(result.spd_detect, SPD, np.where(_seeing(result, True), AGENT, np.where(result.ssd_detect, SSD, OWN)))
+    return np.where(result.spd_detect, SPD, np.where(result.ssd_detect & _seeing(result, False), SSD, OWN))
+
+
+def _seeing(result, agents_seen: bool) -> np.ndarray:
+    """(T, N) whether each agent detects some other agent (`agents_seen`) or some obstacle, in every frame."""
     agents = {name: k for k, name in enumerate(result.agent_names)}
     turns = {"detect_start": 1, "detect_end": -1}
-    found = [e for e in result.events if e.kind in turns and e.other in agents]
+    found = [e for e in result.events if e.kind in turns and (e.other in agents) == agents_seen]
     changes = np.zeros((len(result.times) + 1, len(agents)), int)
     frame = np.searchsorted(result.times, np.array([e.time for e in found], float))
     np.add.at(changes, (frame, np.array([agents[e.agent] for e in found], int)), np.array([turns[e.kind] for e in found], int))
-    sees_agent = np.cumsum(changes, axis=0)[:-1] > 0
-    return np.where(result.spd_detect, SPD, np.where(sees_agent, AGENT, np.where(result.ssd_detect, SSD, OWN)))
+    return np.cumsum(changes, axis=0)[:-1] > 0

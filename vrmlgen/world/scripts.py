@@ -26,7 +26,8 @@ def clock_start() -> tuple[list, list[Route]]:
 
 def sensor_script(scenario, a: int, agent_defs, obstacle_defs, dynamic, detection_colors) -> tuple[Script, list[Route]]:
     """Agent a's live sensor: fed its own, the obstacles' and the other agents' positions through
-    ROUTEs; it shows `detection_colors` (SPD, SSD, agent) as the baked colours do."""
+    ROUTEs (the agents' only with `response.agents`); it shows `detection_colors` (SPD, SSD, agent)
+    as the baked colours do."""
     agent, def_ = scenario.agents[a], agent_defs[a]
     rows, routes, moving = [], [Route(f"{def_}_POS", "value_changed", f"{def_}_SCRIPT", "set_position")], []
     for obstacle, odef in zip(scenario.obstacles, obstacle_defs):
@@ -34,7 +35,7 @@ def sensor_script(scenario, a: int, agent_defs, obstacle_defs, dynamic, detectio
             moving.append(len(rows))
             routes.append(Route(f"{odef}_POS", "value_changed", f"{def_}_SCRIPT", f"set_object{len(rows)}"))
         rows.append(_row(obstacle))
-    for b, other in enumerate(scenario.agents):
+    for b, other in enumerate(scenario.agents if scenario.response.agents else ()):  # the others, when their detection shows
         if b != a:
             moving.append(len(rows))
             routes.append(Route(f"{agent_defs[b]}_POS", "value_changed", f"{def_}_SCRIPT", f"set_object{len(rows)}"))
