@@ -44,6 +44,14 @@ def test_tracks_hold_the_keys_within_half_a_quantum():
     assert header["palette"] == [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]] and colours.tolist() == [1, 1, 0, 0]
 
 
+def test_a_hidden_body_keeps_a_scale_of_one_quantum_not_zero():
+    # shown 0..0.5, hidden after: 1e-4 is a tenth of the 1 mm quantum, and would round to 0
+    shown = Node("PositionInterpolator", "A_VIS", key=[0.0, 0.5, 0.5, 1.0], keyValue=[(1, 1, 1), (1, 1, 1), (1e-4,) * 3, (1e-4,) * 3])
+    header = tracks.encode([shown], [Route("A_VIS", "value_changed", "A", "set_scale")], tolerance=0.01)
+    _, _, deltas, _, _ = read_back(header)
+    assert np.cumsum(deltas, axis=0).tolist() == [[1000] * 3, [1000] * 3, [1] * 3, [1] * 3]
+
+
 def crowd_world(n: int):
     agents = [{"name": f"A{k}", "start": [k * 1.5 - 200, 0.5, -5], "goal": [k * 1.5 - 200, 0.5, 5], "radius": 0.5, "sensor_radius": 0.6}
               for k in range(n)]

@@ -56,13 +56,20 @@ def encode(interpolators: list[Node], routes: list, tolerance: float) -> dict:
     quantum = max(tolerance * QUANTUM_SHARE, MIN_QUANTUM)
     palette, colour = np.unique(np.concatenate([values[i] for i in step] or [np.zeros((0, 3))]), axis=0, return_inverse=True)
     index = [np.searchsorted(table, k) for k in keys]
-    ints = [*(index[i] for i in linear), *(_deltas(np.rint(values[i] / quantum)) for i in linear), *(index[i] for i in step), colour.reshape(-1)]
+    ints = [*(index[i] for i in linear), *(_deltas(_quantised(values[i], quantum, routes[i].to_field)) for i in linear), *(index[i] for i in step), colour.reshape(-1)]
     binary = table.astype("<f8").tobytes() + b"".join(np.asarray(part).astype("<i4").tobytes() for part in ints)
     header = {"keys": len(table), "quantum": quantum, "palette": palette.round(6).tolist(),
               "linear": [_target(routes[i], len(keys[i])) for i in linear],
               "step": [_target(routes[i], len(keys[i])) for i in step]}
     header["data"] = base64.b64encode(zlib.compress(binary, 6)).decode("ascii")
     return header
+
+
+def _quantised(values: np.ndarray, quantum: float, field: str) -> np.ndarray:
+    """The values in whole quanta; a scale at least one (a hidden body's 1e-4 would round to 0,
+    which X3DOM cannot invert: it warns every frame)."""
+    whole = np.rint(values / quantum)
+    return np.maximum(whole, 1) if field == "set_scale" else whole
 
 
 def _deltas(values: np.ndarray) -> np.ndarray:
