@@ -190,6 +190,8 @@ def test_identifiers_and_unique_names():
     assert [namer.base(n) for n in ("CLOCK", "A", "A", "A_POS", "x-y", "x_y")] == ["CLOCK_2", "A", "A_2", "A_POS_2", "x_y", "x_y_2"]  # A_POS is A's interpolator
     # a name whose suffixed names are taken moves aside
     assert Namer(["B_POS"]).base("B") == "B_2"
+    # the crowd pages' InstancedShapes and Materials are nobody's name; names like them otherwise are
+    assert [Namer().base(n) for n in ("CROWD_0", "CROWD_12_MAT", "CROWD_x", "CROWD")] == ["CROWD_0_2", "CROWD_12_MAT_2", "CROWD_x", "CROWD"]
 
 
 @pytest.fixture(scope="module")

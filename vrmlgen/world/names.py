@@ -4,6 +4,7 @@ The scheme users route to: an agent's or obstacle's Transform is DEF'd with its 
 identifier (`[A-Za-z_][A-Za-z0-9_]*`, other characters become `_`, a leading digit gets `_`, a
 keyword of the grammars a trailing `_`);
 its other nodes add a suffix (`A1_POS`, `A1_MAT`, ...). A name that would clash gets `_2`, `_3`...
+(so does one of the crowd pages' own, `CROWD_<n>`).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ KEYWORDS = frozenset({
     "PROFILE", "UNIT", "AS", "Script", "X3D", "head", "Scene",
 })
 SUFFIXES = ("BODY", "SHAPE", "MAT", "POS", "ROT", "COL", "SENSOR", "PATH", "SCRIPT", "FOLLOW", "VIS")
+INSTANCES = re.compile(r"CROWD_[0-9]+(_MAT)?")  # the crowd pages' InstancedShapes and their Materials (`writers.instances`)
 
 
 def identifier(name: str) -> str:
@@ -36,7 +38,7 @@ class Namer:
     def base(self, name: str) -> str:
         stem = identifier(name)
         candidate, k = stem, 1
-        while candidate in self.used or any(f"{candidate}_{s}" in self.used for s in SUFFIXES):
+        while candidate in self.used or INSTANCES.fullmatch(candidate) or any(f"{candidate}_{s}" in self.used for s in SUFFIXES):
             k += 1
             candidate = f"{stem}_{k}"
         self.used.add(candidate)
