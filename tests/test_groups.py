@@ -261,3 +261,17 @@ def test_check_warns_once_for_a_group_that_no_way_leads_out(tmp_path):
     assert checked.returncode == 0
     assert warnings == [f"{path}: warning: no way leads agent 'Lone' to its goal (enclosed, or behind a gap narrower than the body)",
                         f"{path}: warning: no way leads 12 of group 'G01' ('G01-0001', ...) to their goal (enclosed, or behind a gap narrower than the body)"]
+
+
+def test_check_warns_of_goals_too_close_for_both_bodies(tmp_path):
+    # 0.4 m apart for two bodies of 0.3 m (0.6 m), goal regions 0.05 m: one cannot stand at its goal;
+    # 0.8 m apart, or the same point (a gathering), are fine
+    agents = [{"name": n, "start": [x, 0, -5], "goal": [g, 0, 5], "radius": 0.3} for n, x, g in
+              (("A", -3, 0.0), ("B", -1, 0.4), ("C", 1, 1.2), ("D", 3, 1.2))]
+    path = tmp_path / "close.toml"
+    path.write_text(tomli_w.dumps({"world": {"duration": 5}, "agents": agents}))
+    checked = run_cli("check", path)
+    assert checked.returncode == 0
+    assert [line for line in checked.stderr.splitlines() if "warning" in line] == [
+        f"{path}: warning: the goals of agents 'A' and 'B' are 0.4 m apart, too close for both bodies to stand on them "
+        "(within their goal regions): one of them will not arrive"]

@@ -28,7 +28,35 @@ def run(args) -> int:
     for who in _by_group(scenario, unreachable):
         print(f"{args.scenario}: warning: no way leads {who} to {'its' if who.startswith('agent') else 'their'} goal "
               "(enclosed, or behind a gap narrower than the body)", file=sys.stderr)
+    close = crowded_goals(scenario)
+    for a, b, d in close[:MAX_CLOSE]:
+        print(f"{args.scenario}: warning: the goals of agents '{a}' and '{b}' are {d:.3g} m apart, too close for both "
+              "bodies to stand on them (within their goal regions): one of them will not arrive", file=sys.stderr)
+    if len(close) > MAX_CLOSE:
+        print(f"{args.scenario}: warning: and {len(close) - MAX_CLOSE} more pairs of goals as close", file=sys.stderr)
     return 0
+
+
+MAX_CLOSE = 5  # pairs of too close goals named; the rest counted
+
+
+def crowded_goals(scenario) -> list[tuple[str, str, float]]:
+    """(name, name, distance) of the agents whose goal points differ but lie too close for both
+    bodies to stand within their goal regions (a shared point is a gathering, and an exit is left)."""
+    import numpy as np
+    from scipy.spatial import cKDTree
+
+    agents = [a for a in scenario.agents if a.exit is None and a.goal is not None]
+    if len(agents) < 2:
+        return []
+    goals = np.array([a.goal for a in agents], float)
+    radius = np.array([a.radius for a in agents], float)
+    slack = np.array([a.goal_radius or scenario.field.arrival_tolerance for a in agents], float)
+    pairs = cKDTree(goals).query_pairs(2 * float(radius.max()), output_type="ndarray")
+    d = np.linalg.norm(goals[pairs[:, 0]] - goals[pairs[:, 1]], axis=1)
+    i, j = pairs.T
+    close = (d > 0) & (d + slack[i] + slack[j] < radius[i] + radius[j])
+    return sorted((agents[p].name, agents[q].name, float(e)) for p, q, e in zip(i[close], j[close], d[close]))
 
 
 def _by_group(scenario, names) -> list[str]:
