@@ -121,8 +121,10 @@ class Navigation:
         left = local[~self._fields.covers(self._field_of[local], positions[local])]
         self.routed[left] = self._local[left] = False
         self.route(left, positions)
-        # a routed agent the route sends well away from the straight line has no clear straight way to try
-        routed = np.flatnonzero(self.routed)
+        # a routed agent the field sends well away from the straight line has no clear straight way to
+        # try; one on a way heads for its goal once that is the next waypoint in sight, as clear as
+        # the way (a straight line that only just fits, past a building's corner, would hold it there)
+        routed = np.flatnonzero(self.routed & ~self._on_way)
         self.direct[routed] = False
         tried = routed[self._aligned[routed]]
         self.direct[tried] = ~self._way(tried, positions)[0]
