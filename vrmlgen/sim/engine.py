@@ -100,6 +100,7 @@ class Simulation:
         self.near_obstacles = neighbors.NearObstacles(self.obstacles, self.obstacle_reach)
         self._sides = (np.empty(0, np.int64), np.empty(0))  # the side each agent passes each obstacle in range on: keys a·M + m, sides
         self.goal_radius = np.array([a.goal_radius or fp.arrival_tolerance for a in agents], float)
+        self._final_radius = self.goal_radius.copy()  # (N,) the goal regions past the journeys
         self.exits = Exits(scenario)
         self.journeys = None
         if any(a.journey for a in agents):
@@ -109,7 +110,6 @@ class Simulation:
             self.goal_radius[on] = fp.arrival_tolerance
             to_goal = self.goals[on] - self.positions[on]  # facing the first stage
             self.headings[on] = np.arctan2(-to_goal[:, 2], to_goal[:, 0])
-        self._final_radius = np.array([a.goal_radius or fp.arrival_tolerance for a in agents], float)
         self._journeying = np.zeros(self.n, bool) if self.journeys is None else self.journeys.current() >= 0  # (N,) its journey not done
         self._leaving = (self.exits.of >= 0) & ~self._journeying  # (N,) heads for an exit: walks through its point, never gathers at it
         self._through = self._leaving if self.journeys is None else self._leaving | self.journeys.through()  # (N,) walks through its goal point

@@ -42,11 +42,11 @@ class Journeys:
         self.at = np.zeros(self.n, int)  # (N,) how many of its stages each has done
         self.y = starts[:, 1].copy()
         self.kind = np.array([KINDS.index(format_.kind(s)) for s in stages], int)
-        self.shapes = [None if s.area is None else ground_shape(s.area, f"stages[{k}].area") for k, s in enumerate(stages)]
+        self.shapes, points = places(stages)
         for shape in self.shapes:
             if shape is not None:
                 shapely.prepare(shape)
-        self.point = np.array([s.point if s.point is not None else _inside_point(shape) for s, shape in zip(stages, self.shapes)], float).reshape(-1, 2)
+        self.point = np.array(points, float).reshape(-1, 2)
         self.distance = np.array([format_.DISTANCE if s.distance is None else s.distance for s in stages], float)
         self.until = np.array([np.nan if s.until is None else s.until for s in stages])
         self.wait = np.array([np.nan if s.wait is None else s.wait for s in stages])
@@ -201,6 +201,12 @@ class Journeys:
         return out
 
 
+def places(stages) -> tuple[list, list]:
+    """Each stage's area on the ground (None for a waypoint) and the point people head for there."""
+    shapes = [None if s.area is None else ground_shape(s.area, f"stages[{k}].area") for k, s in enumerate(stages)]
+    return shapes, [s.point if s.point is not None else _inside_point(shape) for s, shape in zip(stages, shapes)]
+
+
 def _inside_point(shape) -> tuple[float, float]:
     """Where people head for an area: its centroid, or a point inside it where that lies outside."""
     middle = shape.centroid
@@ -224,8 +230,7 @@ def no_way(scenario, obstacles):
     if not (agents and scenario.field.navigation and walls.any()):
         return None
     index = {s.name: k for k, s in enumerate(scenario.stages)}
-    shapes = {k: None if s.area is None else ground_shape(s.area, f"stages[{k}].area") for k, s in enumerate(scenario.stages)}
-    point = {k: s.point if s.point is not None else _inside_point(shapes[k]) for k, s in enumerate(scenario.stages)}
+    point = dict(enumerate(places(scenario.stages)[1]))
     exits = {e.name: k for k, e in enumerate(scenario.exits)}
     from .exits import Exits
 
