@@ -114,11 +114,26 @@ def test_bodies_lie_in_the_area_apart_and_clear_of_every_obstacle(area):
     assert inside.all()
 
 
-def test_a_later_group_keeps_clear_of_the_listed_agents_and_the_groups_before_it():
+def test_groups_keep_clear_of_the_listed_agents_in_areas_side_by_side():
     listed = [{"name": f"L{k}", "start": [k - 3.0, 0, 0], "goal": [k - 3.0, 0, 9], "radius": 0.4} for k in range(7)]
-    loaded = scenario(group(count=50), group(name="G02", count=50, seed=1), agents=listed)
+    loaded = scenario(group(count=50), group(name="G02", count=50, seed=1, area={"rectangle": [-6, 6, 6, 12]}), agents=listed)
     assert len(loaded.agents) == 107 and overlapping_pairs(loaded.agents) == 0
     assert [a.group for a in loaded.agents] == [None] * 7 + [0] * 50 + [1] * 50
+
+
+@pytest.mark.parametrize("later, message", [
+    ({"groups": [group(name="G02", area={"center": [5, 5], "radius": 2})]},
+     "groups[1].area: group 'G02': its area overlaps the area of group 'G01' (each crowd stands in an area of its own)"),
+    ({"sources": [{"name": "In", "area": {"rectangle": [5, 8, -1, 1]}, "rate": 1, "count": 3, "goal": [20, 0, 0]}]},
+     "sources[0].area: source 'In': its area overlaps the area of group 'G01' (each crowd stands in an area of its own)"),
+])
+def test_crowds_whose_areas_overlap_are_refused_naming_the_later_one(tmp_path, capsys, later, message):
+    data = {"world": {"duration": 5}, "groups": [group(), *later.get("groups", ())], "sources": later.get("sources", [])}
+    path = tmp_path / "overlap.toml"
+    path.write_text(tomli_w.dumps(data))
+    assert main(["simulate", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err == f"vrmlgen: error: {path}: {message}\n" and not (tmp_path / "out").exists()
 
 
 def test_drawn_speeds_follow_the_default_weidmann_distribution_and_radii_the_default_range():
@@ -248,19 +263,43 @@ def test_a_group_of_mesh_bodies_reads_its_mesh_once():
     assert len(people) == 6 and len({id(a.loaded_mesh) for a in people}) == 1 and people[0].loaded_mesh.faces.shape == (24, 3)
 
 
-def test_check_warns_once_for_a_group_that_no_way_leads_out(tmp_path):
-    # the goal stands in a closed square of walls: no one of the group can reach it
-    walls = [{"type": "wall", "name": f"W{k}", "start": list(a), "end": list(b), "thickness": 0.2}
+ENCLOSURE = [{"type": "wall", "name": f"W{k}", "start": list(a), "end": list(b), "thickness": 0.2}  # a closed square round (20, 0)
              for k, (a, b) in enumerate((((18, 0, -2), (22, 0, -2)), ((22, 0, -2), (22, 0, 2)), ((22, 0, 2), (18, 0, 2)), ((18, 0, 2), (18, 0, -2))))]
-    data = {"world": {"duration": 5}, "agents": [{"name": "Lone", "start": [-8, 0, 8], "goal": [20, 0, 0]}],
-            "groups": [group(count=12)], "obstacles": walls}
+
+
+def test_check_warns_of_a_lone_agent_that_no_way_leads_to_its_goal(tmp_path):
+    data = {"world": {"duration": 5}, "agents": [{"name": "Lone", "start": [-8, 0, 8], "goal": [20, 0, 0]}], "obstacles": ENCLOSURE}
     path = tmp_path / "enclosed.toml"
     path.write_text(tomli_w.dumps(data))
     checked = run_cli("check", path)
     warnings = [line for line in checked.stderr.splitlines() if "warning" in line]
     assert checked.returncode == 0
-    assert warnings == [f"{path}: warning: no way leads agent 'Lone' to its goal (enclosed, or behind a gap narrower than the body)",
-                        f"{path}: warning: no way leads 12 of group 'G01' ('G01-0001', ...) to their goal (enclosed, or behind a gap narrower than the body)"]
+    assert warnings == [f"{path}: warning: no way leads agent 'Lone' to its goal (enclosed, or behind a gap narrower than the body)"]
+
+
+def test_the_half_fenced_group_has_eight_people_inside_the_enclosure():
+    # placed as the refusal below places them (the walls kept clear of), without navigation's check
+    people = from_dict({"world": {"duration": 5}, "field": {"navigation": False}, "obstacles": ENCLOSURE,
+                        "groups": [group(count=12, area={"rectangle": [16, 20, -1.5, 1.5]}, goal=[0, 0, 0])]}).agents
+    assert sum(a.start[0] > 18 for a in people) == 8
+
+
+@pytest.mark.parametrize("crowd, message", [
+    ({"groups": [group(count=12)]}, "groups[0].goal: no way leads 12 of group 'G01' ('G01-0001', ...) from their starts to their goal"),
+    # half the area lies in the enclosure: those fenced in (8, as `fenced_in` counts them) cannot reach the goal outside it
+    ({"groups": [group(count=12, area={"rectangle": [16, 20, -1.5, 1.5]}, goal=[0, 0, 0])]},
+     "groups[0].goal: no way leads 8 of group 'G01' ('G01-0001', ...) from their starts to their goal"),
+    ({"sources": [{"name": "In", "area": {"rectangle": [-8, -6, -1, 1]}, "rate": 1, "count": 3, "exit": "Pen"}],
+      "exits": [{"name": "Pen", "area": {"rectangle": [19, 21, -1, 1]}}]},
+     "sources[0].exit: no way leads 3 of source 'In' ('In-0001', ...) from their starts to exit 'Pen'"),
+])
+def test_a_crowd_that_no_way_leads_to_its_goal_or_exit_is_refused(tmp_path, crowd, message):
+    path = tmp_path / "enclosed.toml"
+    path.write_text(tomli_w.dumps({"world": {"duration": 5}, "obstacles": ENCLOSURE, **crowd}))
+    for command in (("check", path), ("simulate", path, "--out", tmp_path / "out")):
+        done = run_cli(*command)
+        assert done.returncode == 2 and done.stderr.startswith(f"vrmlgen: error: {path}: {message} (enclosed") and done.stderr.count("\n") == 1, done.stderr
+    assert not (tmp_path / "out").exists()
 
 
 def test_check_warns_of_goals_too_close_for_both_bodies(tmp_path):

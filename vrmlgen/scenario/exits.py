@@ -118,6 +118,8 @@ def _aimed(who, where: str, y: float, radius: float, points: dict, obstacles):
     shares = getattr(who, "exit_shares", None)
     if shares is not None and len(shares) != len(chosen):
         raise ScenarioError(f"expected a share for each of the {len(chosen)} exits of `exit`, got {len(shares)}", field=f"{where}.exit_shares")
+    if shares is not None and who.exit_choice != "quickest":
+        raise ScenarioError(f"expected either exit_shares or exit_choice = '{who.exit_choice}': shared out, people do not choose", field=f"{where}.exit_choice")
     for key in ("goal", "goal_radius"):
         if getattr(who, key) is not None:
             raise ScenarioError(f"expected either a {key} or an exit (one leaves by an exit, it has no goal region), got both", field=f"{where}.{key}")

@@ -35,6 +35,20 @@ def expand(scenario: Scenario) -> tuple[Agent, ...]:
     return tuple(agents)
 
 
+def apart(scenario: Scenario) -> None:
+    """ScenarioError for a group's or a source's area that overlaps an earlier one's: each crowd
+    stands in an area of its own (a mixed crowd is one group with spread radii and speeds)."""
+    seen = []
+    for kind, entries in (("group", scenario.groups), ("source", scenario.sources)):
+        for k, crowd in enumerate(entries):
+            where = f"{kind}s[{k}].area"
+            area = ground_shape(crowd.area, where)
+            for other, shape in seen:
+                if area.intersection(shape).area > 1e-9:
+                    raise ScenarioError(f"{kind} '{crowd.name}': its area overlaps the area of {other} (each crowd stands in an area of its own)", field=where)
+            seen.append((f"{kind} '{crowd.name}'", area))
+
+
 def people(group: Group, k: int, scenario: Scenario, obstacles, placed) -> list[Agent]:
     """The people of `groups[k]`, clear of `obstacles` and of the agents `placed` before."""
     where = f"groups[{k}]"

@@ -90,6 +90,7 @@ def from_dict(data: dict, source: Path | None = None) -> Scenario:
         world = dataclasses.replace(world, name=source.stem if source else "scenario")
     obstacles = tuple(_finish_obstacle(o, k, base) for k, o in enumerate(scenario.obstacles))
     scenario = footprints.resolve(dataclasses.replace(scenario, world=world, obstacles=obstacles), base)  # areas given by the environment's nodes
+    groups.apart(scenario)
     scenario = exits.resolve(scenario)  # who leaves by an exit heads for its point
     scenario = stages.resolve(scenario)
     meshes: dict[Path, Mesh] = {}  # a group's mesh read once for all its people
@@ -103,8 +104,8 @@ def from_dict(data: dict, source: Path | None = None) -> Scenario:
             agents = _regrouped(dataclasses.replace(scenario, agents=agents[: len(scenario.agents)], obstacles=obstacles), loaded, base, meshes)
     scenario = dataclasses.replace(scenario, world=world, agents=agents, obstacles=obstacles, source=source, loaded_environment=loaded)
     check(scenario)
-    if scenario.stages:
-        stages.check_journeys(scenario)
+    if scenario.stages or scenario.groups or scenario.sources:
+        stages.check_ways(scenario)
     return scenario
 
 

@@ -103,6 +103,7 @@ class Agent:
     start: Vec3 = spec(doc="Start position of the centre.", unit="m")
     goal: Vec3 | None = spec(None, doc="Goal position of the centre; give it or `exit`.", unit="m")
     exit: str | tuple[str, ...] | None = spec(None, doc="Name of the `[[exits]]` entry the agent leaves by, instead of a `goal`: it walks to the exit's point (`goal` is set to it) and leaves the simulation once its body reaches the exit; or a list of names: it leaves by the one of them it expects to be out soonest by (route, speed and the queue there), decided again every second.")
+    exit_choice: Literal["quickest", "nearest"] = spec("quickest", doc="With a list of exits, which one to head for: `quickest`, the one it expects to be out soonest by (its route over its speed plus the people ahead of it there over the exit's capacity); `nearest`, the one of the shortest route round the walls, whatever the queue.")
     journey: tuple[str, ...] = spec((), doc="Names of `[[stages]]` entries the agent goes through in turn (waypoints it passes, areas it waits in) before it heads for its `goal` or `exit`.")
     goal_radius: float | None = spec(None, doc="Radius of the goal region: inside it the agent has arrived, and walks on towards the goal until it stops there or is held back; default `field.arrival_tolerance` (not with an `exit`).", unit="m", ge=MIN_LENGTH)
     motion: Literal["ground", "free"] | None = spec(None, doc="`ground` or `free`; default `world.motion`.")

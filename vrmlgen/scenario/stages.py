@@ -122,9 +122,10 @@ def spots(stage: Stage, radius: float, y: float, obstacles, tol: float) -> np.nd
     return sites[~blocked]
 
 
-def check_journeys(scenario: Scenario) -> None:
-    """ScenarioError for a stage its people cannot use: a waypoint inside an obstacle, a waiting area
-    with no spot, or one that no way leads to from where they come (`sim.journeys.no_way`)."""
+def check_ways(scenario: Scenario) -> None:
+    """ScenarioError for a stage its people cannot use (a waypoint inside an obstacle, a waiting area
+    with no spot, or one that no way leads to from where they come), or a crowd that no way leads
+    to its goal or exit (`sim.journeys.no_way`)."""
     from ..sim.journeys import no_way
     from ..sim.obstacles import ObstacleSet
 

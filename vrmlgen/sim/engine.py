@@ -142,7 +142,8 @@ class Simulation:
         self._parking = np.column_stack([PARK + spacing * np.arange(self.n), self.positions[:, 1], np.full(self.n, PARK)])
         self.choice = None
         if self.exits.choosing.any():
-            self.choice = choice.ExitChoice(self.exits, self.radius, self.sensor, self.max_speed, self.ground, self.navigation)
+            nearest = np.array([a.exit_choice == "nearest" for a in agents], bool)
+            self.choice = choice.ExitChoice(self.exits, self.radius, self.sensor, self.max_speed, self.ground, nearest, self.navigation)
         self._choose_every = max(1, round(choice.EVERY / self.dt))
         self._enter()
         if self.journeys is not None:

@@ -218,14 +218,16 @@ def _inside_point(shape) -> tuple[float, float]:
 def no_way(scenario, obstacles):
     """A ScenarioError for the first leg of a journey that no way leads along round the static
     obstacles (from a start to the first stage, from one stage to the next, from the last to each
-    exit of the list: to none of them), for the smallest body and the widest sensor of those who
-    go it; None if every leg has a way (or the navigation is off)."""
+    exit of the list: to none of them), or for a group's or a source's people whom none leads from
+    their starts to their goal (or to any of their exits), for the smallest body and the widest
+    sensor of those who go it; None if every leg has a way (or the navigation is off). A lone
+    agent with no way to its goal is `vrmlgen check`'s warning, not a fault."""
     from ..errors import ScenarioError
     from ..scenario.checks import agent_where
     from ..scenario.exits import names as exit_names
     from .navigation import Navigation
 
-    agents = [a for a in scenario.agents if a.journey and (a.motion or scenario.world.motion) == "ground"]
+    agents = [a for a in scenario.agents if (a.journey or a.group is not None or a.source is not None) and (a.motion or scenario.world.motion) == "ground"]
     walls = ~obstacles.dynamic & np.array([o.repulsive for o in scenario.obstacles], bool)
     if not (agents and scenario.field.navigation and walls.any()):
         return None
@@ -237,7 +239,8 @@ def no_way(scenario, obstacles):
     exit_points = Exits(scenario).points
     y = agents[0].start[1]
     starts = np.array([a.start for a in agents], float)
-    every = np.vstack([starts[:, [0, 2]], list(point.values()), exit_points])
+    goals = np.array([a.goal for a in agents if not a.journey and a.exit is None], float).reshape(-1, 3)
+    every = np.vstack([starts[:, [0, 2]], np.array(list(point.values())).reshape(-1, 2), exit_points.reshape(-1, 2), goals[:, [0, 2]]])
     cover = np.insert(every, 1, y, axis=1)
     radius, sensor = min(a.radius for a in agents), max(a.sensor_radius for a in agents)
     navigation = Navigation.among(obstacles, walls, cover[:1], cover[:1], np.array([radius]), np.array([sensor]), np.array([True]),
@@ -246,6 +249,21 @@ def no_way(scenario, obstacles):
     def reaches(target_xz, points_xz) -> np.ndarray:
         return np.isfinite(navigation.travel_time((target_xz[0], y, target_xz[1]), radius, sensor, np.insert(np.asarray(points_xz, float).reshape(-1, 2), 1, y, axis=1)))
 
+    crowds: dict[tuple, list[int]] = {}  # (goal x, z) or the exits' names -> the crowd's people without a journey
+    for a, agent in enumerate(agents):
+        if not agent.journey:
+            crowds.setdefault(exit_names(agent.exit) if agent.exit is not None else (agent.goal[0], agent.goal[2]), []).append(a)
+    for target, who in crowds.items():
+        leaving = isinstance(target[0], str)
+        ends = [exit_points[exits[name]] for name in target] if leaving else [target]
+        ok = np.logical_or.reduce([reaches(end, starts[who][:, [0, 2]]) for end in ends])
+        if not ok.all():
+            lost = [who[k] for k in np.flatnonzero(~ok)]
+            first = agents[lost[0]]
+            where = agent_where(first, scenario.agents.index(first))
+            aim = f"{'exit' if len(target) == 1 else 'any of the exits'} {', '.join(repr(n) for n in target)}" if leaving else "their goal"
+            return ScenarioError(f"no way leads {_crowd(scenario, first, lost, where)} from their starts to {aim} (enclosed, or behind a gap narrower "
+                                 "than the body)", field=f"{where}.{'exit' if leaving else 'goal'}")
     legs: dict[tuple, list[int]] = {}  # (from: -1 the start or a stage, to: a stage) -> the agents who go it
     for a, agent in enumerate(agents):
         stops = [index[name] for name in agent.journey]
@@ -262,14 +280,11 @@ def no_way(scenario, obstacles):
             lost = [who[k] for k in np.flatnonzero(~ok)]
             first = agents[lost[0]]
             where = agent_where(first, scenario.agents.index(first))
-            crowd = where.split("[")[0][:-1]
-            named = (f"{len(lost)} of {crowd} '{_entry(scenario, first).name}' ('{first.name}'{', ...' if len(lost) > 1 else ''})" if crowd != "agent"
-                     else f"agent '{first.name}'")
-            return ScenarioError(f"no way leads {named} from {'their starts' if len(lost) > 1 else 'its start'} to stage '{stage.name}' (enclosed, or "
+            return ScenarioError(f"no way leads {_crowd(scenario, first, lost, where)} from {'their starts' if len(lost) > 1 else 'its start'} to stage '{stage.name}' (enclosed, or "
                                  f"behind a gap narrower than the body)", field=f"{where}.journey")
     ends: dict[tuple, list[int]] = {}  # (the last stage, the exits) -> the agents
     for a, agent in enumerate(agents):
-        if agent.exit is not None:
+        if agent.journey and agent.exit is not None:
             ends.setdefault((index[agent.journey[-1]], exit_names(agent.exit)), []).append(a)
     for (last, listed), who in ends.items():
         if not any(reaches(exit_points[exits[name]], [point[last]])[0] for name in listed):
@@ -281,6 +296,10 @@ def no_way(scenario, obstacles):
     return None
 
 
-def _entry(scenario, agent):
-    """The group or source entry of a crowd's person."""
-    return scenario.groups[agent.group] if agent.group is not None else scenario.sources[agent.source]
+def _crowd(scenario, first, lost, where: str) -> str:
+    """The people `lost` named as a phrase: "12 of group 'G' ('G-0001', ...)", or "agent 'A'"."""
+    crowd = where.split("[")[0][:-1]
+    if crowd == "agent":
+        return f"agent '{first.name}'"
+    entry = scenario.groups[first.group] if first.group is not None else scenario.sources[first.source]
+    return f"{len(lost)} of {crowd} '{entry.name}' ('{first.name}'{', ...' if len(lost) > 1 else ''})"
