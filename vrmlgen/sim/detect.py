@@ -76,6 +76,10 @@ def box_distance(points, centers, half_sizes, yaws):
     faces; inside, to the nearest face). Compiled per pair (`kernels.box_distance`)."""
     points, centers, half_sizes = (np.asarray(a, float) for a in (points, centers, half_sizes))
     yaws = np.asarray(yaws, float)
+    if points.ndim == 2 and points.shape == centers.shape == half_sizes.shape and yaws.shape == points.shape[:1]:  # pairs, as the engine asks
+        d, n = np.empty(len(points)), np.empty(points.shape)
+        kernels.box_distance(*map(np.ascontiguousarray, (points, centers, half_sizes, yaws)), d, n)
+        return d, n
     shape = np.broadcast_shapes(points.shape[:-1], centers.shape[:-1], half_sizes.shape[:-1], yaws.shape)
     flat = [np.ascontiguousarray(np.broadcast_to(a, (*shape, 3)).reshape(-1, 3)) for a in (points, centers, half_sizes)]
     d, n = np.empty(len(flat[0])), np.empty((len(flat[0]), 3))

@@ -295,6 +295,9 @@ class Simulation:
 
     def _substep(self) -> None:
         t1 = self.t + self.h
+        if self._out.all():  # nobody in the world (all gone, or not in yet): only time passes
+            self.t = t1
+            return
         centers = self.obstacles.centers(t1)
         start = self.positions
         previous = pos = self._in_play()  # free of any overlap with static obstacles and agents

@@ -112,7 +112,7 @@ class Navigation:
         walk it (the field is coarser than the exact repulsion that centres them in a door); at
         every `every`-th call."""
         self._calls += 1
-        if self._calls % every:
+        if self._calls % every or not self.ground.any():  # not this call, or nobody left to route
             return
         fresh = np.flatnonzero(self.ground & ~self.routed & ~self.unreachable)
         blocked, here = self._way(fresh, positions, self.sensor + self.radius)

@@ -16,6 +16,9 @@ from ..scenario.model import (BoxObstacle, CylinderObstacle, MeshObstacle, Motio
 from . import detect, meshes
 
 
+ALL_PAIRS = 4096  # up to this many (point, obstacle) pairs of a size class, comparing them all beats a k-d tree
+
+
 class Path:
     """The polyline an obstacle's centre follows: start, then the motion's waypoints."""
 
@@ -165,7 +168,13 @@ class ObstacleSet:
                 return np.fromiter(itertools.chain.from_iterable(found), int, counts.sum()), np.repeat(members, counts)
 
             for members, tree, bound in self._static_index():
-                if len(points) > 4 * len(members):  # fewer obstacles than points: look the points up
+                if len(points) * len(members) <= ALL_PAIRS:  # a few of each: compare every pair's centres
+                    found_rows, found = np.divmod(np.arange(len(points) * len(members)), len(members))
+                    found = members[found]
+                    offset = points[found_rows] - self.start[found]
+                    near = np.flatnonzero(np.einsum("ij,ij->i", offset, offset) <= (bound + reach[found_rows]) ** 2)
+                    found_rows, found = found_rows[near], found[near]
+                elif len(points) > 4 * len(members):  # fewer obstacles than points: look the points up
                     found_rows, found = around(members, bound + widest)
                 else:
                     found_rows, found = _nearest_within(tree, points, bound + widest)
