@@ -291,3 +291,18 @@ def test_a_changed_environment_or_a_file_it_inlines_redoes_its_scenario(tmp_path
     assert run_cli("batch", scenarios, "--out", out, "--format", "x3d").stdout.splitlines()[1].startswith("skipped")
     (scenarios / "world" / "shed.wrl").write_text((scenarios / "world" / "shed.wrl").read_text().replace("1 0 6", "2 0 6"))
     assert run_cli("batch", scenarios, "--out", out, "--format", "x3d").stdout.splitlines()[1].startswith("ok")
+
+
+def test_a_world_part_not_read_in_a_worker_is_said_as_the_commands_say_it_and_strict_fails_that_scenario(tmp_path):
+    folder, out = tmp_path / "in", tmp_path / "out"
+    folder.mkdir()
+    (folder / "w.wrl").write_text('#VRML V2.0 utf8\nShape { geometry Box { } }\nInline { url "/nowhere/gate.wrl" }\n')
+    (folder / "s.toml").write_text('[world]\nduration = 1\nenvironment = "w.wrl"\n[[agents]]\nname = "A"\nstart = [5, 0, 0]\ngoal = [6, 0, 0]\n')
+    (folder / "t.toml").write_text('[world]\nduration = 1\n[[agents]]\nname = "B"\nstart = [0, 0, 0]\ngoal = [1, 0, 0]\n')
+    fact = f"{folder / 'w.wrl'}: Inline (line 3): file not found: url '/nowhere/gate.wrl' (looked for /nowhere/gate.wrl, {folder / 'gate.wrl'})"
+    read = run_cli("batch", folder, "--out", out, "--format", "x3d", "--quiet")
+    assert read.returncode == 0 and read.stderr == f"vrmlgen: warning: {fact}; read without it (--strict refuses it)\n"
+    strict = run_cli("batch", folder, "--out", tmp_path / "strict", "--format", "x3d", "--strict")
+    assert strict.returncode == 1 and strict.stderr == ""
+    entries = {e["name"]: e for e in json.loads((tmp_path / "strict" / "manifest.json").read_text())["scenarios"]}
+    assert entries["s"]["status"] == "failed" and entries["s"]["error"] == fact and entries["t"]["status"] == "ok"

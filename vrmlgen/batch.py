@@ -13,13 +13,14 @@ import glob
 import hashlib
 import json
 import os
+import warnings
 from concurrent.futures import BrokenExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from . import __version__
 from .atomic import safe_stem, write_files
-from .errors import ExportError, ScenarioError, VrmlgenError, printable
+from .errors import ExportError, LooksWrong, NotRead, ScenarioError, VrmlgenError, printable
 from .scenario import examples
 from .scenario.load import PARSERS, load_scenario, read_data
 from .scenario.model import MeshObstacle, Scenario
@@ -51,6 +52,7 @@ class Task:
     stem: str
     options: ExportOptions
     scenario: Scenario | None = None
+    strict: bool = False  # a part of a world that cannot be read fails the scenario (`--strict`)
 
 
 @dataclass(frozen=True)
@@ -59,6 +61,10 @@ class Outcome:
     metrics: list[dict] = field(default_factory=list)
     meshes: dict[str, str] = field(default_factory=dict)
     error: str | None = None
+    warnings: tuple[tuple[str, str], ...] = ()  # (kind, message) of the worker's NotRead and LooksWrong warnings, said again by the caller
+
+
+TOLD = {kind.__name__: kind for kind in (NotRead, LooksWrong)}  # the warnings a worker hands back
 
 
 @dataclass(frozen=True)
@@ -73,6 +79,23 @@ class Report:
 
 
 def run_task(task: Task) -> Outcome:
+    """`_run_task` in a worker: its NotRead and LooksWrong warnings come back in the outcome (for the
+    caller to say where its user sees them), a NotRead fails the scenario if `task.strict`."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        if task.strict:
+            warnings.simplefilter("error", NotRead)
+        outcome = _run_task(task)
+    told = []
+    for said in caught:
+        if said.category.__name__ in TOLD:
+            told.append((said.category.__name__, str(said.message)))
+        else:
+            warnings.showwarning(said.message, said.category, said.filename, said.lineno)
+    return dataclasses.replace(outcome, warnings=tuple(told))
+
+
+def _run_task(task: Task) -> Outcome:
     """Load (unless given), simulate and render one scenario, or read and render one trajectory file;
     any failure comes back as its message."""
     try:
@@ -212,7 +235,7 @@ def read_manifest(out: Path) -> dict | None:
         raise ExportError(f"{path}: not a vrmlgen manifest ({error}); remove it or run with --force") from None
 
 
-def run_batch(inputs: list[Input], out, options: ExportOptions, executor, *, force: bool = False, progress=None) -> Report:
+def run_batch(inputs: list[Input], out, options: ExportOptions, executor, *, force: bool = False, strict: bool = False, progress=None) -> Report:
     """Run every input not already done on `executor`; write outputs and the manifest as each finishes.
 
     `progress(entry, status)` is called once per input: status "skipped", "ok" or "failed"."""
@@ -248,10 +271,12 @@ def run_batch(inputs: list[Input], out, options: ExportOptions, executor, *, for
     futures = {}
     try:
         for k in todo:
-            futures[executor.submit(run_task, Task(inputs[k].source, stems[k], options, inputs[k].scenario))] = k
+            futures[executor.submit(run_task, Task(inputs[k].source, stems[k], options, inputs[k].scenario, strict))] = k
         for future in as_completed(futures):
             k = futures[future]
             outcome = _written(out, _outcome(future))
+            for kind, message in outcome.warnings:
+                warnings.warn(TOLD[kind](message))
             record(k, _entry(inputs[k], stems[k], outcome, out), "failed" if outcome.error else "ok")
             save()
             if progress:

@@ -87,7 +87,7 @@ def _run(args, inputs, options):
     shown = False if args.quiet else args.progress
     with stage(args, "batch"), _executor(args) as executor, _Progress(len(inputs), shown) as progress:
         try:
-            report = run_batch(inputs, args.out, options, executor, force=args.force, progress=progress)
+            report = run_batch(inputs, args.out, options, executor, force=args.force, strict=args.strict, progress=progress)
         except KeyboardInterrupt:
             progress.close()
             finished = len(read_manifest(args.out)["scenarios"])
