@@ -190,6 +190,37 @@ def test_a_gltf_scene_gives_its_meshes_by_node_name(tmp_path):
     assert kiosk.min(0) == pytest.approx((2, -0.5, -1)) and kiosk.max(0) == pytest.approx((4, 1.5, 1))
 
 
+def test_a_gltf_environment_is_drawn_in_its_base_colours(tmp_path):
+    import trimesh
+    from lxml import etree
+    from PIL import Image
+    from trimesh.visual.material import PBRMaterial
+
+    def box(extents, at):
+        mesh = trimesh.creation.box(extents=extents)
+        mesh.apply_translation(at)
+        return mesh
+
+    red, floor, blue, plain = box((2, 1, 2), (4, 0.5, 0)), box((20, 0.1, 20), (0, -0.05, 0)), box((1, 1, 1), (-4, 0.5, 0)), box((1, 1, 1), (0, 0.5, -6))
+    red.visual = trimesh.visual.TextureVisuals(material=PBRMaterial(baseColorFactor=[255, 0, 0, 255]))
+    # a texture of columns of greens 200 and 100 (mean 150), under a factor that halves green
+    stripes = Image.fromarray(np.tile(np.array([[[0, 200, 0], [0, 100, 0]]], np.uint8), (8, 4, 1)))
+    uv = np.random.default_rng(0).uniform(0, 1, (len(floor.vertices), 2))
+    floor.visual = trimesh.visual.TextureVisuals(uv=uv, material=PBRMaterial(baseColorTexture=stripes, baseColorFactor=[255, 128, 255, 255]))
+    blue.visual.face_colors = [0, 0, 255, 255]
+    scene = trimesh.Scene()
+    for name, mesh in (("Red", red), ("Floor", floor), ("Blue", blue), ("Plain", plain)):
+        scene.add_geometry(mesh, node_name=name)
+    scene.export(tmp_path / "room.glb")
+    (tmp_path / "s.toml").write_text('[world]\nduration = 1\nenvironment = "room.glb"\n[[agents]]\nname = "A"\nstart = [0, 0.5, 3]\ngoal = [0, 0.5, 2]\nradius = 0.3\n')
+    done = run_cli("export", tmp_path / "s.toml", "--out", tmp_path / "out", "--format", "x3d", "--quiet")
+    assert done.returncode == 0, done.stderr
+    materials = {m.get("DEF"): [float(v) for v in m.get("diffuseColor").split()] for m in etree.parse(str(tmp_path / "out" / "s.x3d")).iter("Material") if m.get("DEF")}
+    assert materials["Red_MAT"] == [1, 0, 0] and materials["Blue_MAT"] == [0, 0, 1]
+    assert materials["Floor_MAT"] == pytest.approx([0, 128 / 255 * 150 / 255, 0], abs=1e-4)  # the factor times the texture's mean
+    assert materials["Plain_MAT"] == [0.6, 0.6, 0.6]  # no colour of its own: the obstacles' default
+
+
 @pytest.mark.parametrize("text, words", [
     ('#VRML V2.0 utf8\nEXTERNPROTO Lamp [ ] "lamps.wrl#Lamp"\nTransform { children Lamp { } }\n',
      ("PROTO Lamp is an EXTERNPROTO (defined in lamps.wrl#Lamp)", "line 3")),

@@ -164,5 +164,26 @@ def _mesh_parts(path: Path, placement: np.ndarray) -> list[Part]:
             continue
         world = placement @ matrix
         vertices = np.asarray(mesh.vertices, float) @ world[:3, :3].T + world[:3, 3]
-        pieces.append(mesh_part(str(node), vertices, np.asarray(mesh.faces, np.int64), path, within=(str(node),)))
+        pieces.append(mesh_part(str(node), vertices, np.asarray(mesh.faces, np.int64), path, color=base_color(mesh.visual), within=(str(node),)))
     return pieces
+
+
+def base_color(visual) -> tuple[float, float, float] | None:
+    """A trimesh mesh's colour as one RGB (0-1): its material's base colour (glTF's
+    `baseColorFactor`, an OBJ's diffuse colour) times its texture's mean colour, or its faces' mean
+    colour; None where it has none of these (it is drawn in the default grey)."""
+    material = getattr(visual, "material", None)
+    if material is not None:
+        factor = getattr(material, "baseColorFactor", None)
+        factor = getattr(material, "diffuse", None) if factor is None and not hasattr(material, "baseColorFactor") else factor
+        image = getattr(material, "baseColorTexture", None) or getattr(material, "image", None)
+        if factor is None and image is None:
+            return None
+        rgb = np.ones(3) if factor is None else np.asarray(factor, float)[:3] / 255
+        if image is not None:
+            rgb = rgb * np.asarray(image.convert("RGB"), float).reshape(-1, 3).mean(axis=0) / 255
+    elif getattr(visual, "kind", None) in ("face", "vertex"):
+        rgb = np.asarray(visual.face_colors, float)[:, :3].mean(axis=0) / 255
+    else:
+        return None
+    return tuple(round(float(c), 4) for c in rgb)
