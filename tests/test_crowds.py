@@ -110,7 +110,9 @@ def door_run(width, seed, repulsion=None):
     return times, xyz
 
 
-DOORS = [(1.0, 11, None), (2.0, 12, None), (1.0, 13, (5.0, 10.0)), (1.2, 14, (10.0, 1.0))]  # width, seed, (agent, obstacle) repulsion
+# width, seed, (agent, obstacle) repulsion: the defaults; a door just two bodies wide, both repulsions
+# at their strongest (two side by side in it held each other there); posts that barely repel
+DOORS = [(1.0, 11, None), (2.0, 12, None), (0.8, 13, (15.0, 15.0)), (1.2, 14, (10.0, 1.0))]
 
 
 @pytest.mark.parametrize("width, seed, repulsion", DOORS)

@@ -55,6 +55,8 @@ GATHER = 0.5  # a gap below this share of the smaller radius: two people stand t
 NO_PAIRS = (np.empty(0, int), np.empty(0, int), np.empty(0), np.empty((0, 3)))  # (agent, obstacle, d, n) without obstacles
 SHORTEST = 1 / 8  # a step that still penetrates is halved down to this share of it, then undone
 PARK = 1e7  # m: gone agents wait out the run for the neighbour searches at x = PARK + k·spacing, z = PARK, out of everyone's reach
+PINNED_ROOM = 0.4  # a static obstacle within this share of the radius of an agent's side leaves it no room to step aside
+SIDE = 0.7  # |cos| between an obstacle's normal and the way below which it stands at the agent's side (not straight ahead or behind)
 MIN_SLOPE = 0.04  # a ground agent pushed out along a surface this steep (|n_xz|² below it) moves at most 25 x the depth
 
 
@@ -372,7 +374,9 @@ class Simulation:
                 push += fields.obstacle_field(a, d, normal, self.sensor[a], self.obstacles.repulsion[m], direction, tangential, side, self.radius[a])
                 # the fields bend and slow an agent but never stop it or turn it back: only bodies block
                 push = fields.keep_progress(push, velocity)
-        cap = self._headway(pos, direction, velocity, i, j, delta, dist2) if len(i) else None
+                if len(i):  # nor press it into a body beside it
+                    push = fields.apart(push, delta, np.sqrt(dist2), self.radius, i, j)
+        cap = self._headway(pos, direction, velocity, i, j, delta, dist2, self._pinned(near, direction)) if len(i) else None
         if len(i) and self.agent_k.any():
             # no sidestep round a crowd gathered at one's own goal: one joins it instead of circling it
             joining = (self.goal_id[i] == self.goal_id[j]) & (self.arrived[i] | self.arrived[j])
@@ -399,7 +403,16 @@ class Simulation:
         velocity[~active] = 0.0
         return velocity
 
-    def _headway(self, pos, direction, velocity, i, j, delta, dist2) -> np.ndarray:
+    def _pinned(self, near, direction) -> np.ndarray:
+        """(N,) whose side a static obstacle stands at (beside or ahead-beside, within
+        `PINNED_ROOM` of the radius from its body), leaving it no room to step aside."""
+        a, m, d, normal = near
+        pinned = np.zeros(self.n, bool)
+        beside = self._static[m] & (d < (1 + PINNED_ROOM) * self.radius[a]) & (np.abs(np.einsum("ij,ij->i", normal, direction[a])) < SIDE)
+        pinned[a[beside]] = True
+        return pinned
+
+    def _headway(self, pos, direction, velocity, i, j, delta, dist2, pinned) -> np.ndarray:
         """Each agent's speed limit (N,): its maximum speed, or less where the body in its way
         (`fields.headway`) is nearer than the time gap lets it walk at that speed."""
         left = np.einsum("ij,ij->i", pos - self.goals, pos - self.goals)  # who goes first: the one nearer its goal (then the lower index)
@@ -408,7 +421,7 @@ class Simulation:
         # only a body nearer than this can hold an agent below its full speed
         slows = np.flatnonzero(dist2 < (2 * self._r_max + self._v_max * self.time_gap) ** 2)
         cap = fields.headway(direction, velocity, delta[slows], dist2[slows], self.radius, i[slows], j[slows], self.time_gap, left,
-                             (passed[0][slows], passed[1][slows]))
+                             (passed[0][slows], passed[1][slows]), pinned)
         return np.minimum(self.max_speed, cap)
 
     def _relax(self, pos, new, centers, active, touch, i, j, target) -> np.ndarray:

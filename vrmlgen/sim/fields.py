@@ -21,6 +21,8 @@ BIAS = 0.2  # |lateral share of the normal| below which an obstacle counts as de
 HOLD = 0.75  # the largest share of the attraction's speed that repulsions may take back
 ALONGSIDE = 0.1  # an object the way passes by steers by the share of its repulsion the way turns towards it, beyond this cos (6 degrees)
 IN_WAY = 0.8  # a body stands in an agent's way when its line passes closer than this share of their two radii (people walk staggered)
+PINNED = 1.05  # the share for an agent with a wall at its side: it cannot step aside, so a body beside it ahead is in its way
+BESIDE = 0.5  # a body within this share of the smaller radius of touching stands beside an agent: nothing presses the two together
 
 
 def repulsion_magnitude(d, reach, k):
@@ -117,13 +119,28 @@ def clamp(velocity, max_speed):
     return velocity * np.minimum(1.0, max_speed / np.maximum(speed, 1e-12))[:, None]
 
 
-def headway(way, velocity, delta, dist2, radius, i, j, time_gap, left, passed=None):
+def apart(push, delta, dist, radius, i, j) -> np.ndarray:
+    """The pushes (N, 3) without their parts towards a body beside the agent (the pairs (i, j),
+    offsets `delta = p_j - p_i`, within `BESIDE` of touching): the walls' fields centre people in a
+    door, and would press two side by side in it into each other, an arch that holds."""
+    near = np.flatnonzero(dist - radius[i] - radius[j] < BESIDE * np.minimum(radius[i], radius[j]))
+    u = delta[near] / np.maximum(dist[near], 1e-12)[:, None]  # from i towards j
+    p, q = i[near], j[near]
+    out = push.copy()
+    np.subtract.at(out, p, np.maximum(np.einsum("ij,ij->i", push[p], u), 0.0)[:, None] * u)
+    np.subtract.at(out, q, np.minimum(np.einsum("ij,ij->i", push[q], u), 0.0)[:, None] * u)
+    return out
+
+
+def headway(way, velocity, delta, dist2, radius, i, j, time_gap, left, passed=None, pinned=None):
     """Per agent, the speed (N,) at which it closes the gap to the body in its way ahead (along its
     unit direction `way` (N, 3) to the goal) within `time_gap` (+inf where nothing is in its way):
     the collision-free speed model's `gap / T`. A body counts as in the way when the line passes
     it closer than `IN_WAY` of the two radii: one offset by more is passed with a slight sidestep
     that the contacts let slide, so that a crowd walks staggered (the zipper of a bottleneck)
-    rather than in single file. An agent waits only for those with less `left`
+    rather than in single file; for an agent `pinned` (N,) by a wall at its side, which has no room
+    to sidestep, closer than `PINNED` of them (two side by side at a door just as wide as they are
+    go one after the other). An agent waits only for those with less `left`
     (N,) to go than itself (ties: the lower index first): a total order, so that no ring of agents
     each waiting for the next forms; one in the way of an agent that goes first is pushed aside by
     the contacts. Nobody waits for one coming towards it (its `velocity` against the way): the two
@@ -134,5 +151,5 @@ def headway(way, velocity, delta, dist2, radius, i, j, time_gap, left, passed=No
     no = np.zeros(len(i), bool)
     passed_i, passed_j = (no, no) if passed is None else (np.asarray(passed[0], bool), np.asarray(passed[1], bool))
     kernels.headway(way, velocity, np.ascontiguousarray(delta, float), dist2, radius, np.asarray(i, np.int64), np.asarray(j, np.int64),
-                    float(time_gap), left, passed_i, passed_j, IN_WAY, cap)
+                    float(time_gap), left, passed_i, passed_j, np.where(pinned, PINNED, IN_WAY) if pinned is not None else np.full(len(way), IN_WAY), cap)
     return cap

@@ -57,8 +57,8 @@ def _cap(velocity, i, limit):
 def headway(way, velocity, delta, dist2, radius, i, j, time_gap, left, passed_i, passed_j, in_way, cap):
     """`fields.headway` over the pairs, into `cap` (N,), in one pass: for each pair, each agent that
     waits for the other (the one with more `left` to go, ties to the higher index; not one whose
-    `passed_*` flag is set) and has it in its way ahead, not coming towards it, is held to
-    `gap / time_gap`."""
+    `passed_*` flag is set) and has it in its way ahead (its line passing within `in_way[me]` of
+    the two radii), not coming towards it, is held to `gap / time_gap`."""
     for k in range(len(i)):
         p, q = i[k], j[k]
         reach2 = (radius[p] + radius[q]) ** 2
@@ -70,7 +70,7 @@ def headway(way, velocity, delta, dist2, radius, i, j, time_gap, left, passed_i,
             if along <= 0.0:
                 continue
             off2 = dist2[k] - along * along
-            if off2 >= in_way * in_way * reach2:
+            if off2 >= in_way[me] * in_way[me] * reach2:
                 continue
             if velocity[other, 0] * way[me, 0] + velocity[other, 1] * way[me, 1] + velocity[other, 2] * way[me, 2] < 0.0:
                 continue  # coming towards it
