@@ -9,7 +9,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from vrmlgen.scenario import from_dict
-from vrmlgen.sim import Simulation, navigation, simulate, ways
+from vrmlgen.sim import Simulation, navigation, ways
 
 
 def search(cost, start, goal, greed):
@@ -134,25 +134,3 @@ def test_a_crowd_of_drawn_sizes_to_one_goal_shares_a_field_per_size_class():
     assert nav.routed.sum() >= navigation.FIELD_SHARE and not nav._on_way.any()
     classes = len(np.unique(np.ceil(sim.radius / navigation.SIZE_CLASS - 1e-9)))
     assert len(nav._fields.fields) == classes <= 3
-
-
-def closed_room(door: float) -> dict:
-    """A corridor along x (z from -1 to 1, x 0 to 30); north of it a room (x 10 to 28, z -1 to -6)
-    whose door, at x 12-13, is closed by a leaf `door` m thick (the walls are 0.2 m); the goal is
-    in the room, above the corridor's far part, so that its nearest reachable point is no door."""
-    def wall(name, a, b, thickness=0.2):
-        return {"type": "wall", "name": name, "start": [a[0], 0, a[1]], "end": [b[0], 0, b[1]], "thickness": thickness}
-
-    walls = [wall("South", (0, 1), (30, 1)), wall("NorthWest", (0, -1), (12, -1)), wall("Door", (12, -1), (13, -1), door),
-             wall("NorthEast", (13, -1), (30, -1)), wall("RoomW", (10, -1), (10, -6)), wall("RoomE", (28, -1), (28, -6)),
-             wall("RoomN", (10, -6), (28, -6)), wall("EndW", (0, -1), (0, 1)), wall("EndE", (30, -1), (30, 1))]
-    return {"world": {"duration": 30}, "obstacles": walls,
-            "agents": [{"name": "A", "start": [1, 0, 0], "goal": [25, 0, -4], "radius": 0.25, "max_speed": 1.2}]}
-
-
-def test_someone_whose_goal_is_behind_a_closed_door_waits_at_the_door():
-    result = simulate(from_dict(closed_room(0.05)))
-    final = result.positions[-1, 0]
-    assert result.metrics[0].status == "no way"
-    # at the door's middle (12.5, -1), pressed to its leaf: z = -1 + 0.025 + 0.25 (the body's radius past its face)
-    assert abs(final[0] - 12.5) < 0.3 and final[2] == pytest.approx(-0.725, abs=0.05)

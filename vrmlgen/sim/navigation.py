@@ -25,7 +25,6 @@ from . import ways
 
 MAX_CELLS = 250_000  # per field: the cell grows for large grounds
 SLOWEST = 0.1  # walking speed (share) where the clearance is nil; full speed halfway to the sensor range
-BARRIER = 0.01  # speed (share) at which a way to a goal no way leads to crosses an obstacle: 1 cm of it costs 1 m
 CHUNK = 1 << 16  # points per distance query (bounds the pair arrays)
 COARSE = 8  # a straight way is sampled every r/2, every COARSE-th sample first
 ALIGNED = 0.5  # cos 60°: a routed agent whose route turns it farther from the straight line keeps to the route
@@ -56,7 +55,6 @@ class Navigation:
         self._times: dict[tuple, np.ndarray] = {}  # (goal, radius, sensor) -> the travel time over the grid (+inf where no way)
         self._fields = _Fields()
         self._shared: dict[tuple, int] = {}  # (goal, radius, sensor) -> its field over the whole grid
-        self._barred: dict[tuple, int] = {}  # (goal, radius, sensor) -> its field through the static obstacles (`_Field.through`)
         self._field_of = np.full(len(starts), -1)  # (N,) each routed agent's field
         self._local = np.zeros(len(starts), bool)  # (N,) that field is its own, over the neighbourhood of its way
         self.routed = np.zeros(len(starts), bool)  # (N,) has a field
@@ -211,8 +209,9 @@ class Navigation:
         for k, (a, (gx, gy, gz, radius, reach)) in enumerate(zip(agents, self._route_keys(agents))):
             self._scratch[3] += 1
             way = ways.cheapest(self._cost(gy, radius, reach), start_r[k] * cols + start_c[k], goal_r[k] * cols + goal_c[k], g, parent, stamp, self._scratch[3])
+            self.unreachable[a] = not len(way)
             if not len(way):
-                self._to_barrier(a, (gx, gy, gz, radius, reach))
+                self.routed[a] = self._on_way[a] = False
                 continue
             want = radius + _comfort(radius, reach, grid.cell)
             clearance = self._clearance(gy)
@@ -336,7 +335,9 @@ class Navigation:
                 gx, gy, gz, r, reach = key
                 self._shared[key] = self._fields.add(_Field.solve(self.grid, self._clearance(gy), np.array([gx, gz]), r, reach))
             reaches = bool(self._fields.fields[self._shared[key]].reaches(positions[a : a + 1])[0])
-            self._join(a, self._shared[key]) if reaches else self._to_barrier(a, key)
+            self.unreachable[a] = not reaches
+            if reaches:
+                self._join(a, self._shared[key])
 
     def _local_field(self, a, position, key) -> _Field:
         gx, gy, gz, r, reach = key
@@ -347,17 +348,7 @@ class Navigation:
         """How far the clearance matters: the speed depends on it up to the sensor range (or a cell past the body)."""
         return max(float(self.sensor.max()), float(self.radius.max()) + grid.cell)
 
-    def _to_barrier(self, a, key) -> None:
-        """Agent `a`, to whose goal no way leads, heads for where its way would go on if the
-        static obstacles could be crossed, at the least crossing (a closed door): there it stands."""
-        if key not in self._barred:
-            gx, gy, gz, r, reach = key
-            self._barred[key] = self._fields.add(_Field.through(self.grid, self._clearance(gy), np.array([gx, gz]), r, reach))
-        self._join(a, self._barred[key])
-        self.unreachable[a] = True
-
     def _join(self, a, field: int) -> None:
-        self.unreachable[a] = False
         self._field_of[a], self._on_way[a] = field, False
         self.routed[a], self._room[a], self._blocked_for[a] = True, 0.0, 0.0  # a routed agent's way is the whole way to the goal
 
@@ -513,22 +504,12 @@ class _Field:
         time = cls.march(grid, clearance, goal_xz, radius, reach)
         return cls(grid, goal_xz, time, ~np.ma.getmaskarray(time))
 
-    @classmethod
-    def through(cls, grid: _Grid, clearance: np.ndarray, goal_xz, radius: float, reach: float) -> _Field:
-        """The field of a goal no way leads to: the travel time as if a body crossed the cells it
-        does not fit at `BARRIER` of its speed, so that the way downhill ends at the thinnest
-        obstacle between it and the goal (a closed door) rather than the nearest point to it."""
-        return cls(grid, goal_xz, cls.march(grid, clearance, goal_xz, radius, reach, BARRIER), np.ones(grid.shape, bool))
-
     @staticmethod
-    def march(grid: _Grid, clearance: np.ndarray, goal_xz, radius: float, reach: float, barrier: float = 0.0) -> np.ma.MaskedArray:
-        """The travel time to the goal over the grid by fast marching, masked where no way leads
-        (or, with a `barrier` speed, crossing the cells a body does not fit that slowly)."""
+    def march(grid: _Grid, clearance: np.ndarray, goal_xz, radius: float, reach: float) -> np.ma.MaskedArray:
+        """The travel time to the goal over the grid by fast marching, masked where no way leads."""
         import skfmm
 
         free, speed = _walking(grid, clearance, radius, reach)
-        if barrier:
-            speed, free = np.where(free, speed, barrier), np.ones_like(free)
         rows, cols = grid.locate(goal_xz[None])
         phi = np.ones(grid.shape)
         phi[min(max(int(round(rows[0])), 0), grid.shape[0] - 1), min(max(int(round(cols[0])), 0), grid.shape[1] - 1)] = -1.0
