@@ -124,3 +124,28 @@ def test_the_side_is_kept_while_the_obstacle_is_in_range():
     d2, normal2 = detect.sphere_distance([[0, 0, 0]], [[1.0, 0, -0.5]], [0.2])  # now to the left
     assert fields.choose_sides(side, d2, normal2, np.array([2.0]), direction).tolist() == [-1.0]
     assert fields.choose_sides(side, d2 + 5, normal2, np.array([2.0]), direction).tolist() == [0.0]  # out of range
+
+
+def test_the_walls_push_presses_no_agent_into_a_body_beside_it():
+    # 0 and 1 side by side 0.45 m apart (a gap of 0.05 m, within half a radius), 2 far off; the
+    # walls push 0 ahead (+x) and towards 1 (+z), 1 towards 0 (-z) and back, 2 towards 0 (-z)
+    pos = np.array([[0.0, 0, 0], [0.0, 0, 0.45], [0.0, 0, 3.0]])
+    radius = np.full(3, 0.2)
+    push = np.array([[1.0, 0, 1.0], [-0.5, 0, -0.5], [0.0, 0, -1.0]])
+    i, j = np.array([0, 0, 1]), np.array([1, 2, 2])
+    delta = pos[j] - pos[i]
+    out = fields.apart(push, delta, np.linalg.norm(delta, axis=1), radius, i, j)
+    assert out.tolist() == [[1.0, 0, 0.0], [-0.5, 0, 0.0], [0.0, 0, -1.0]]  # the parts towards the neighbour gone; 2 is no neighbour
+
+
+def test_an_agent_with_a_wall_at_its_side_waits_for_a_body_beside_it_ahead():
+    # 1 stands 0.05 m ahead of 0 and 0.41 m to its side: outside 0.8 of the two radii (0.32 m), within
+    # 1.05 of them (0.42 m); 1 is nearer its goal, so 0 is the one that would wait
+    way = np.array([[1.0, 0, 0], [1.0, 0, 0]])
+    velocity = way * 1.0
+    delta = np.array([[0.05, 0, 0.41]])
+    dist2 = np.einsum("ij,ij->i", delta, delta)
+    args = (way, velocity, delta, dist2, np.full(2, 0.2), np.array([0]), np.array([1]), 0.5, np.array([10.0, 5.0]))
+    assert fields.headway(*args).tolist() == [math.inf, math.inf]  # staggered: it walks on
+    # pinned, it waits: 0.41 m across is clear of the two radii (0.4 m), so the gap is the 0.05 m ahead, closed at 0.05 / 0.5 = 0.1 m/s
+    assert fields.headway(*args, pinned=np.array([True, False])) == pytest.approx([0.1, math.inf])
