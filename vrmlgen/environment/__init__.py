@@ -174,8 +174,7 @@ def base_color(visual) -> tuple[float, float, float] | None:
     colour; None where it has none of these (it is drawn in the default grey)."""
     material = getattr(visual, "material", None)
     if material is not None:
-        factor = getattr(material, "baseColorFactor", None)
-        factor = getattr(material, "diffuse", None) if factor is None and not hasattr(material, "baseColorFactor") else factor
+        factor = material.baseColorFactor if hasattr(material, "baseColorFactor") else getattr(material, "diffuse", None)
         image = getattr(material, "baseColorTexture", None) or getattr(material, "image", None)
         if factor is None and image is None:
             return None

@@ -43,10 +43,14 @@ def apart(scenario: Scenario) -> None:
         for k, crowd in enumerate(entries):
             where = f"{kind}s[{k}].area"
             area = ground_shape(crowd.area, where)
-            for other, shape in seen:
-                if area.intersection(shape).area > 1e-9:
-                    raise ScenarioError(f"{kind} '{crowd.name}': its area overlaps the area of {other} (each crowd stands in an area of its own)", field=where)
+            if (other := overlapped(area, seen)) is not None:
+                raise ScenarioError(f"{kind} '{crowd.name}': its area overlaps the area of {other} (each crowd stands in an area of its own)", field=where)
             seen.append((f"{kind} '{crowd.name}'", area))
+
+
+def overlapped(area, earlier):
+    """The first key of `earlier` ((key, shape) pairs) whose shape overlaps `area` by more than a touch, or None."""
+    return next((key for key, shape in earlier if area.intersection(shape).area > 1e-9), None)
 
 
 def people(group: Group, k: int, scenario: Scenario, obstacles, placed) -> list[Agent]:

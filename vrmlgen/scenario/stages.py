@@ -19,7 +19,7 @@ import difflib
 import numpy as np
 
 from ..errors import ScenarioError
-from .groups import Blocked, ground_shape, sites_in
+from .groups import Blocked, ground_shape, overlapped, sites_in
 from .model import Scenario, Stage
 
 DISTANCE = 0.5  # m: how near a waypoint one passes, by default
@@ -62,9 +62,8 @@ def resolve(scenario: Scenario) -> Scenario:
             if getattr(stage, key) is not None and stage.every is None:
                 raise ScenarioError(f"{who}: `{key}` belongs to batches: give `every` too", field=f"{where}.{key}")
         area = ground_shape(stage.area, f"{where}.area")
-        for j, other in areas:
-            if area.intersection(other).area > 1e-9:
-                raise ScenarioError(f"{who}: its area overlaps the area of stage '{scenario.stages[j].name}'", field=f"{where}.area")
+        if (j := overlapped(area, areas)) is not None:
+            raise ScenarioError(f"{who}: its area overlaps the area of stage '{scenario.stages[j].name}'", field=f"{where}.area")
         areas.append((k, area))
     from .exits import shape
 

@@ -364,6 +364,7 @@ class Simulation:
         fields (eq. 6; other people only steer), no faster than the gap ahead allows within the
         time gap (`fields.headway`), then no faster towards any body than keeps it apart (`_contacts`)."""
         fp = self.field
+        dist = np.sqrt(dist2)
         direction, velocity, approach = fields.attraction(pos, self.goals, self.max_speed, fp.slowdown_distance, self.h, self._route, self._through)
         push = np.zeros_like(pos)
         a, m, d, normal = near
@@ -375,12 +376,12 @@ class Simulation:
                 # the fields bend and slow an agent but never stop it or turn it back: only bodies block
                 push = fields.keep_progress(push, velocity)
                 if len(i):  # nor press it into a body beside it
-                    push = fields.apart(push, delta, np.sqrt(dist2), self.radius, i, j)
+                    push = fields.apart(push, delta, dist, self.radius, i, j)
         cap = self._headway(pos, direction, velocity, i, j, delta, dist2, self._pinned(near, direction)) if len(i) else None
         if len(i) and self.agent_k.any():
             # no sidestep round a crowd gathered at one's own goal: one joins it instead of circling it
             joining = (self.goal_id[i] == self.goal_id[j]) & (self.arrived[i] | self.arrived[j])
-            crowd = fields.pair_field(delta, np.sqrt(dist2), self.radius, self.sensor, self.agent_k, direction, i, j,
+            crowd = fields.pair_field(delta, dist, self.radius, self.sensor, self.agent_k, direction, i, j,
                                       np.where(joining, 0.0, fp.tangential))
             # other people steer an agent, no faster sideways than the headway lets it walk on (one
             # held in a queue keeps its place in it); how fast it may go is the headway's to say
@@ -399,7 +400,7 @@ class Simulation:
         if cap is not None:
             velocity = fields.clamp(velocity, cap)
         walls = np.flatnonzero((d < self.radius[a] + 2 * self.cap + SKIN) & self._static[m] & active[a]) if len(a) else np.empty(0, int)
-        velocity = self._contacts(velocity, delta, dist2, i, j, active, (a[walls], d[walls], normal[walls]))
+        velocity = self._contacts(velocity, delta, dist, i, j, active, (a[walls], d[walls], normal[walls]))
         velocity[~active] = 0.0
         return velocity
 
@@ -481,12 +482,11 @@ class Simulation:
             k = rows[too_far]
             new[k] = pos[k] + step[too_far] * (self.step_cap[k] / length[too_far])[:, None]
 
-    def _contacts(self, velocity, delta, dist2, i, j, movable, walls) -> np.ndarray:
+    def _contacts(self, velocity, delta, dist, i, j, movable, walls) -> np.ndarray:
         """Bodies that could touch within the sub-step close in on each other (and on static
         obstacles, the pairs `walls`: agent, d, normal) no faster than their gap allows: the excess
         is taken off, shared between two agents that may move, so that bodies in contact slide past
         each other and follow instead of jamming (`kernels.speculative_contacts`)."""
-        dist = np.sqrt(dist2)
         gap = dist - self.radius[i] - self.radius[j]
         near = np.flatnonzero(gap <= 2 * self.cap + self.field.contact_tolerance)
         w_agent, w_d, w_normal = walls
