@@ -7,7 +7,7 @@ import subprocess
 import sys
 
 # an export of two people who meet head on beside a post: the contact constraints, the headway, the
-# agents' field, box distances, the agent pairs' states and the keyframe reduction all run; then how
+# agents' field, the post's field, box distances, the agent pairs' states and the keyframe reduction all run; then how
 # each compiled loop of the package was had, from numba's own counters
 RUN = """
 import json, sys
@@ -57,7 +57,7 @@ def test_a_later_run_loads_every_compiled_loop_from_the_cache(tmp_path):
     loops_of_a_run(scenario, tmp_path / "first")  # compiles whatever is not cached yet (the first run after install)
     later = loops_of_a_run(scenario, tmp_path / "later")
     ran = {name for name, (signatures, _, _) in later.items() if signatures}
-    assert {"speculative_contacts", "headway", "pair_field", "box_distance", "pair_changes", "ramer_douglas_peucker"} <= ran, ran
+    assert {"speculative_contacts", "headway", "pair_field", "obstacle_field", "box_distance", "pair_changes", "ramer_douglas_peucker"} <= ran, ran
     for name in ran:
         signatures, hits, misses = later[name]
         assert (hits, misses) == (signatures, 0), f"{name}: {hits} signatures loaded from the cache, {misses} compiled again"

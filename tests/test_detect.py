@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from vrmlgen.sim import detect, fields
+from vrmlgen.sim import detect, fields, kernels
 
 
 def test_spd_eq3_signed_distance_to_a_plane():
@@ -89,7 +89,7 @@ def test_ssd_states_of_table_2():
 
 def test_eq6_repulsion_magnitude():
     k, reach = 10.0, 2.0
-    assert fields.repulsion_magnitude(np.array([0.5, 2.0, 2.5, 0.0]), reach, k).tolist() == [7.5, 0.0, 0.0, 10.0]
+    assert kernels.repulsion(np.array([0.5, 2.0, 2.5, 0.0]), reach, k).tolist() == [7.5, 0.0, 0.0, 10.0]
 
 
 def test_repulsion_points_away_and_sidesteps_round_the_nearer_side():
@@ -149,3 +149,16 @@ def test_an_agent_with_a_wall_at_its_side_waits_for_a_body_beside_it_ahead():
     assert fields.headway(*args).tolist() == [math.inf, math.inf]  # staggered: it walks on
     # pinned, it waits: 0.41 m across is clear of the two radii (0.4 m), so the gap is the 0.05 m ahead, closed at 0.05 / 0.5 = 0.1 m/s
     assert fields.headway(*args, pinned=np.array([True, False])) == pytest.approx([0.1, math.inf])
+
+
+def test_two_bound_for_one_goal_whose_ways_meet_go_one_after_the_other():
+    # at a door's mouth: 0 at z = -0.2 heads (0.6, 0, 0.8) to the middle, 1 at z = +0.2 heads (0.6, 0, -0.8);
+    # each walks towards the other (0.6·0.6 - 0.8·0.8 = -0.28 < 0); 0 is nearer its goal, so 1 is the one that would wait
+    way = np.array([[0.6, 0, 0.8], [0.6, 0, -0.8]])
+    delta = np.array([[0.0, 0, 0.4]])  # p_1 - p_0: the two touch
+    args = (way, way * 1.0, delta, np.einsum("ij,ij->i", delta, delta), np.full(2, 0.2), np.array([0]), np.array([1]), 0.5, np.array([10.0, 11.0]))
+    # bound for two goals (a counterflow), neither waits: they pass each other
+    assert fields.headway(*args, goal=np.array([0, 1])).tolist() == [math.inf, math.inf]
+    # bound for one: 0 lies 0.32 m along 1's way and 0.24 m across it, inside 0.8 of the two radii
+    # (0.32 m), and the gap along the way is 0.32 - sqrt(0.4² - 0.24²) = 0: 1 stands until 0 has gone
+    assert fields.headway(*args, goal=np.array([0, 0])) == pytest.approx([math.inf, 0.0], abs=1e-12)

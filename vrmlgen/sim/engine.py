@@ -127,7 +127,6 @@ class Simulation:
         self._at_rest = np.zeros(self.n, bool)  # (N,) arrived and standing in the crowd at a shared goal for REST: stands until something moves it
         self._still = np.zeros(self.n)  # (N,) s: how long each agent has stood
         self.time_gap = fp.time_gap
-        self._r_max, self._v_max = float(self.radius.max(initial=0.0)), float(self.max_speed.max(initial=0.0))
         self.search = search or neighbors.for_size(self.n)
         self._any_dynamic = bool(self.obstacles.dynamic.any())
         self._static = ~self.obstacles.dynamic
@@ -224,7 +223,10 @@ class Simulation:
         """Take out of the simulation the agents whose bodies reach their exits now."""
         if not self.exits.any:
             return
-        left = self.exits.reached(self.positions, self.radius, np.flatnonzero(self._leaving & ~self._out))
+        leaving = np.flatnonzero(self._leaving & ~self._out)
+        if not len(leaving):  # nobody on the way out (all gone, or none in yet)
+            return
+        left = self.exits.reached(self.positions, self.radius, leaving)
         self.gone[left], self._out[left], self.exit_step[left] = True, True, self._steps
         if self.navigation is not None:
             self.navigation.forget(left)
@@ -419,10 +421,7 @@ class Simulation:
         left = np.einsum("ij,ij->i", pos - self.goals, pos - self.goals)  # who goes first: the one nearer its goal (then the lower index)
         # nobody waits behind someone who has arrived: they walk round (or join the crowd at a shared goal)
         passed = (self.arrived[j], self.arrived[i])
-        # only a body nearer than this can hold an agent below its full speed
-        slows = np.flatnonzero(dist2 < (2 * self._r_max + self._v_max * self.time_gap) ** 2)
-        cap = fields.headway(direction, velocity, delta[slows], dist2[slows], self.radius, i[slows], j[slows], self.time_gap, left,
-                             (passed[0][slows], passed[1][slows]), pinned)
+        cap = fields.headway(direction, velocity, delta, dist2, self.radius, i, j, self.time_gap, left, passed, pinned, self.goal_id)
         return np.minimum(self.max_speed, cap)
 
     def _relax(self, pos, new, centers, active, touch, i, j, target) -> np.ndarray:
@@ -496,11 +495,9 @@ class Simulation:
         u = delta[near] / np.maximum(dist[near], 1e-12)[:, None]  # from a towards b
         share = self._shares(movable, a, b)[0]
         out = velocity.copy()
-        kernels.speculative_contacts(
-            out, np.concatenate([a, w_agent]).astype(np.int64), np.concatenate([b, np.full(len(w_agent), -1)]).astype(np.int64),
-            np.ascontiguousarray(np.vstack([u, -w_normal * self.axes[w_agent]])),
-            np.concatenate([np.maximum(gap[near] - 2 * SKIN, 0.0), np.maximum(w_d - self.radius[w_agent] - 2 * SKIN, 0.0)]) / self.h,
-            np.concatenate([share, np.ones(len(w_agent))]), self.max_speed, CONTACT_PASSES)
+        kernels.speculative_contacts(out, a.astype(np.int64), b.astype(np.int64), np.ascontiguousarray(u), np.maximum(gap[near] - 2 * SKIN, 0.0) / self.h, share,
+                                     w_agent.astype(np.int64), np.ascontiguousarray(-w_normal * self.axes[w_agent]),
+                                     np.maximum(w_d - self.radius[w_agent] - 2 * SKIN, 0.0) / self.h, self.max_speed, CONTACT_PASSES)
         return out if self._level else out * self.axes
 
     def _shares(self, active, i, j):

@@ -25,12 +25,6 @@ PINNED = 1.05  # the share for an agent with a wall at its side: it cannot step 
 BESIDE = 0.5  # a body within this share of the smaller radius of touching stands beside an agent: nothing presses the two together
 
 
-def repulsion_magnitude(d, reach, k):
-    """Eq. 6: `k·(D-d)/D` for `d <= D`, else 0 (also for d = +inf: no obstacle near); the one
-    definition the compiled loops use too (`kernels.repulsion`)."""
-    return kernels.repulsion(d, reach, k)
-
-
 def right_of(normal):
     """`+Y × n`: the horizontal direction to the right of an agent facing along `-n`."""
     right = np.zeros_like(normal)
@@ -78,17 +72,12 @@ def obstacle_field(agent, d, normal, reach, k, direction, tangential, side, radi
     its repulsion against the way is left out, and the rest counts as far as the way turns towards
     the object, so a door's posts centre an agent without slowing it and a corridor's walls, which
     the way runs along, do not push it to the middle."""
-    e = direction[agent]
-    facing = -np.einsum("pi,pi->p", normal, e)
-    ahead = np.maximum(facing, 0.0)
-    w = repulsion_magnitude(d, reach, k)
-    force = w[:, None] * (normal + (tangential * side * ahead)[:, None] * right_of(normal))
-    if radius is not None:
-        passed = (facing <= 0) | (d * d * (1 - facing * facing) >= radius * radius)
-        against = np.minimum(np.einsum("pi,pi->p", force, e), 0.0)
-        turning = np.clip((facing - ALONGSIDE) / (1 - ALONGSIDE), 0.0, 1.0)  # a wall along the way (a corridor's) steers none
-        force = np.where(passed[:, None], (force - against[:, None] * e) * turning[:, None], force)
-    return np.stack([np.bincount(agent, force[:, c], len(direction)) for c in range(3)], axis=-1)
+    force = np.zeros((len(direction), 3))
+    n = len(agent)
+    kernels.obstacle_field(np.asarray(agent, np.int64), np.asarray(d, float), np.ascontiguousarray(normal, float), kernels.each(reach, n), kernels.each(k, n),
+                           np.ascontiguousarray(direction, float), kernels.each(tangential, n), kernels.each(side, n),
+                           np.empty(0) if radius is None else np.asarray(radius, float), ALONGSIDE, force)
+    return force
 
 
 def pair_field(delta, dist, radius, reach, k, direction, i, j, tangential):
@@ -97,9 +86,8 @@ def pair_field(delta, dist, radius, reach, k, direction, i, j, tangential):
     right by the share `tangential` (one number, or one per pair) where the other lies ahead. The
     hot loop of crowds: compiled (`kernels.pair_field`)."""
     force = np.zeros_like(direction, dtype=float)
-    tangential = np.broadcast_to(np.asarray(tangential, float), len(i))
     kernels.pair_field(np.ascontiguousarray(delta, float), np.asarray(dist, float), radius, reach, np.asarray(k, float), direction,
-                       np.asarray(i, np.int64), np.asarray(j, np.int64), np.ascontiguousarray(tangential), force)
+                       np.asarray(i, np.int64), np.asarray(j, np.int64), kernels.each(tangential, len(i)), force)
     return force
 
 
@@ -123,16 +111,13 @@ def apart(push, delta, dist, radius, i, j) -> np.ndarray:
     """The pushes (N, 3) without their parts towards a body beside the agent (the pairs (i, j),
     offsets `delta = p_j - p_i`, within `BESIDE` of touching): the walls' fields centre people in a
     door, and would press two side by side in it into each other, an arch that holds."""
-    near = np.flatnonzero(dist - radius[i] - radius[j] < BESIDE * np.minimum(radius[i], radius[j]))
-    u = delta[near] / np.maximum(dist[near], 1e-12)[:, None]  # from i towards j
-    p, q = i[near], j[near]
-    out = push.copy()
-    np.subtract.at(out, p, np.maximum(np.einsum("ij,ij->i", push[p], u), 0.0)[:, None] * u)
-    np.subtract.at(out, q, np.minimum(np.einsum("ij,ij->i", push[q], u), 0.0)[:, None] * u)
+    out = np.array(push, float)
+    kernels.apart(np.ascontiguousarray(push, float), np.ascontiguousarray(delta, float), np.asarray(dist, float), radius, np.asarray(i, np.int64),
+                  np.asarray(j, np.int64), BESIDE, out)
     return out
 
 
-def headway(way, velocity, delta, dist2, radius, i, j, time_gap, left, passed=None, pinned=None):
+def headway(way, velocity, delta, dist2, radius, i, j, time_gap, left, passed=None, pinned=None, goal=None):
     """Per agent, the speed (N,) at which it closes the gap to the body in its way ahead (along its
     unit direction `way` (N, 3) to the goal) within `time_gap` (+inf where nothing is in its way):
     the collision-free speed model's `gap / T`. A body counts as in the way when the line passes
@@ -143,13 +128,17 @@ def headway(way, velocity, delta, dist2, radius, i, j, time_gap, left, passed=No
     go one after the other). An agent waits only for those with less `left`
     (N,) to go than itself (ties: the lower index first): a total order, so that no ring of agents
     each waiting for the next forms; one in the way of an agent that goes first is pushed aside by
-    the contacts. Nobody waits for one coming towards it (its `velocity` against the way): the two
-    pass each other or the contacts sort them out. Where `passed` (per pair) is true for the
-    pair's first or second agent, it does not wait for the other: that one has arrived, and the
-    agent walks round it (or, bound for the same goal, joins the crowd there)."""
+    the contacts. Nobody waits for one coming towards it (its `velocity` against the way) bound
+    for another `goal` (N, ids; default: each its own): the two pass each other or the contacts
+    sort them out. Two bound for one goal whose ways meet (at a door's mouth, where the routes
+    turn to its middle) go one after the other instead of pressing into each other. Where
+    `passed` (per pair) is true for the pair's first or second agent, it does not wait for the
+    other: that one has arrived, and the agent walks round it (or, bound for the same goal, joins
+    the crowd there)."""
     cap = np.full(len(way), np.inf)
     no = np.zeros(len(i), bool)
     passed_i, passed_j = (no, no) if passed is None else (np.asarray(passed[0], bool), np.asarray(passed[1], bool))
     kernels.headway(way, velocity, np.ascontiguousarray(delta, float), dist2, radius, np.asarray(i, np.int64), np.asarray(j, np.int64),
-                    float(time_gap), left, passed_i, passed_j, np.where(pinned, PINNED, IN_WAY) if pinned is not None else np.full(len(way), IN_WAY), cap)
+                    float(time_gap), left, passed_i, passed_j, np.where(pinned, PINNED, IN_WAY) if pinned is not None else np.full(len(way), IN_WAY),
+                    np.arange(len(way)) if goal is None else np.asarray(goal, np.int64), cap)
     return cap

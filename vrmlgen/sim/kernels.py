@@ -6,41 +6,57 @@ import numpy as np
 from numba import njit, vectorize
 
 
+def each(x, n) -> np.ndarray:
+    """`x` (a number, or one per item) as n contiguous floats, as the loops take it (cheaper than a broadcast view)."""
+    x = np.asarray(x, float)
+    return np.ascontiguousarray(x) if x.ndim else np.full(n, x)
+
+
 @njit(cache=True)
-def speculative_contacts(velocity, a, b, normal, room, share_a, max_speed, passes):
-    """Gauss-Seidel over contact constraints, in place: each pair k may close along `normal[k]`
-    (from a towards b) at no more than `room[k]` (its gap over the sub-step); the excess is taken
-    off, `share_a[k]` of it from a and the rest from b (b < 0: a fixed object, all from a), and
-    an agent pushed past its `max_speed` is slowed back to it. With shares from a weight per agent
-    (1: it moves; 0: it stands) each update is an orthogonal projection onto a convex set, all of
-    which hold v = 0, so the passes converge to velocities that meet every constraint. Distances
-    between convex bodies are convex in their offset, so a velocity that meets every linearised
-    constraint keeps the bodies apart. Stops early once no pass finds an excess."""
+def speculative_contacts(velocity, a, b, normal, room, share_a, wall_agent, wall_normal, wall_room, max_speed, passes):
+    """Gauss-Seidel over contact constraints, in place: each pair k of agents may close along
+    `normal[k]` (from a towards b) at no more than `room[k]` (its gap over the sub-step); the
+    excess is taken off, `share_a[k]` of it from a and the rest from b, and an agent pushed past
+    its `max_speed` is slowed back to it. Each agent `wall_agent[w]` may close on a fixed object
+    along `wall_normal[w]` at no more than `wall_room[w]`, the excess all its own. With shares from
+    a weight per agent (1: it moves; 0: it stands) each update is an orthogonal projection onto a
+    convex set, all of which hold v = 0, so the passes converge to velocities that meet every
+    constraint. Distances between convex bodies are convex in their offset, so a velocity that
+    meets every linearised constraint keeps the bodies apart. Stops early once no pass finds an
+    excess."""
     for _ in range(passes):
         worst = 0.0
         for k in range(len(a)):
             i, j = a[k], b[k]
             nx, ny, nz = normal[k, 0], normal[k, 1], normal[k, 2]
             closing = velocity[i, 0] * nx + velocity[i, 1] * ny + velocity[i, 2] * nz
-            if j >= 0:
-                closing -= velocity[j, 0] * nx + velocity[j, 1] * ny + velocity[j, 2] * nz
+            closing -= velocity[j, 0] * nx + velocity[j, 1] * ny + velocity[j, 2] * nz
             excess = closing - room[k]
             if excess <= 0.0:
                 continue
             worst = max(worst, excess)
             on_a = excess * share_a[k]
-            velocity[i, 0] -= nx * on_a
-            velocity[i, 1] -= ny * on_a
-            velocity[i, 2] -= nz * on_a
-            _cap(velocity, i, max_speed[i])
-            if j >= 0:
-                on_b = excess - on_a
-                velocity[j, 0] += nx * on_b
-                velocity[j, 1] += ny * on_b
-                velocity[j, 2] += nz * on_b
-                _cap(velocity, j, max_speed[j])
+            _take(velocity, i, nx, ny, nz, on_a, max_speed[i])
+            _take(velocity, j, nx, ny, nz, -(excess - on_a), max_speed[j])
+        for k in range(len(wall_agent)):
+            i = wall_agent[k]
+            nx, ny, nz = wall_normal[k, 0], wall_normal[k, 1], wall_normal[k, 2]
+            excess = velocity[i, 0] * nx + velocity[i, 1] * ny + velocity[i, 2] * nz - wall_room[k]
+            if excess <= 0.0:
+                continue
+            worst = max(worst, excess)
+            _take(velocity, i, nx, ny, nz, excess, max_speed[i])
         if worst <= 1e-9:
             break
+
+
+@njit(cache=True, inline="always")
+def _take(velocity, i, nx, ny, nz, amount, limit):
+    """Take `amount` along n off agent i's velocity, then cap it at `limit`."""
+    velocity[i, 0] -= nx * amount
+    velocity[i, 1] -= ny * amount
+    velocity[i, 2] -= nz * amount
+    _cap(velocity, i, limit)
 
 
 @njit(cache=True, inline="always")
@@ -54,11 +70,11 @@ def _cap(velocity, i, limit):
 
 
 @njit(cache=True)
-def headway(way, velocity, delta, dist2, radius, i, j, time_gap, left, passed_i, passed_j, in_way, cap):
+def headway(way, velocity, delta, dist2, radius, i, j, time_gap, left, passed_i, passed_j, in_way, goal, cap):
     """`fields.headway` over the pairs, into `cap` (N,), in one pass: for each pair, each agent that
     waits for the other (the one with more `left` to go, ties to the higher index; not one whose
     `passed_*` flag is set) and has it in its way ahead (its line passing within `in_way[me]` of
-    the two radii), not coming towards it, is held to `gap / time_gap`."""
+    the two radii), not coming towards it from another `goal`, is held to `gap / time_gap`."""
     for k in range(len(i)):
         p, q = i[k], j[k]
         reach2 = (radius[p] + radius[q]) ** 2
@@ -72,16 +88,16 @@ def headway(way, velocity, delta, dist2, radius, i, j, time_gap, left, passed_i,
             off2 = dist2[k] - along * along
             if off2 >= in_way[me] * in_way[me] * reach2:
                 continue
-            if velocity[other, 0] * way[me, 0] + velocity[other, 1] * way[me, 1] + velocity[other, 2] * way[me, 2] < 0.0:
-                continue  # coming towards it
+            if goal[me] != goal[other] and velocity[other, 0] * way[me, 0] + velocity[other, 1] * way[me, 1] + velocity[other, 2] * way[me, 2] < 0.0:
+                continue  # coming towards it, bound elsewhere: the two pass each other
             gap = along - np.sqrt(max(reach2 - off2, 0.0))
             cap[me] = min(cap[me], max(gap, 0.0) / time_gap)
 
 
 @vectorize(["float64(float64, float64, float64)"], cache=True)
 def repulsion(d, reach, k):
-    """Eq. 6, `k·(D-d)/D` for `d <= D`, else 0, as a ufunc: element-wise over arrays, and a scalar
-    function inside the compiled loops."""
+    """Eq. 6, `k·(D-d)/D` for `d <= D`, else 0 (also for d = +inf: nothing near), as a ufunc:
+    element-wise over arrays, and a scalar function inside the compiled loops."""
     return k * max(reach - d, 0.0) / reach
 
 
@@ -132,3 +148,65 @@ def box_distance(points, centers, half, yaw, d, n):
         n[p, 0] = cos * m[0] + sin * m[2]
         n[p, 1] = m[1]
         n[p, 2] = -sin * m[0] + cos * m[2]
+
+
+@njit(cache=True)
+def field_direction(table, which, gx, gz, positions, out):
+    """`navigation._Fields.direction` into `out` (A, 3), which holds the straight directions: for
+    each agent k, the unit -∇T of field `which[k]` (`table` (8, F): offset, rows, columns, x0, z0,
+    cell, goal x, goal z) read bilinearly from the gradients `gx`, `gz` at `positions[k]`; left
+    straight within two cells of the goal or where the gradient vanishes."""
+    for k in range(len(which)):
+        f = which[k]
+        offset, rows, cols = int(table[0, f]), int(table[1, f]), int(table[2, f])
+        x0, z0, cell = table[3, f], table[4, f], table[5, f]
+        r, c = (positions[k, 2] - z0) / cell, (positions[k, 0] - x0) / cell
+        r0, c0 = min(max(int(np.floor(r)), 0), rows - 2), min(max(int(np.floor(c)), 0), cols - 2)
+        fr, fc = min(max(r - r0, 0.0), 1.0), min(max(c - c0, 0.0), 1.0)
+        at = offset + r0 * cols + c0
+        x = (gx[at] * (1 - fc) + gx[at + 1] * fc) * (1 - fr) + (gx[at + cols] * (1 - fc) + gx[at + cols + 1] * fc) * fr
+        z = (gz[at] * (1 - fc) + gz[at + 1] * fc) * (1 - fr) + (gz[at + cols] * (1 - fc) + gz[at + cols + 1] * fc) * fr
+        norm = np.hypot(x, z)
+        if norm > 1e-9 and not np.hypot(positions[k, 0] - table[6, f], positions[k, 2] - table[7, f]) < 2 * cell:
+            out[k, 0], out[k, 1], out[k, 2] = -x / norm, 0.0, -z / norm
+
+
+@njit(cache=True)
+def obstacle_field(agent, d, normal, reach, k, direction, tangential, side, radius, alongside, force):
+    """`fields.obstacle_field` over the (agent, obstacle) pairs, added into `force` (N, 3) in pair
+    order; `radius` (per pair) empty: no pair is passed by."""
+    for p in range(len(agent)):
+        a = agent[p]
+        nx, ny, nz = normal[p, 0], normal[p, 1], normal[p, 2]
+        ex, ey, ez = direction[a, 0], direction[a, 1], direction[a, 2]
+        facing = -(nx * ex + ny * ey + nz * ez)
+        w = repulsion(d[p], reach[p], k[p])
+        t = tangential[p] * side[p] * max(facing, 0.0)
+        fx, fy, fz = w * (nx + t * nz), w * (ny + t * 0.0), w * (nz + t * -nx)  # normal + t·right(normal)
+        if len(radius) and (facing <= 0 or d[p] * d[p] * (1 - facing * facing) >= radius[p] * radius[p]):
+            against = min(fx * ex + fy * ey + fz * ez, 0.0)
+            turning = min(max((facing - alongside) / (1 - alongside), 0.0), 1.0)  # a wall along the way (a corridor's) steers none
+            fx, fy, fz = (fx - against * ex) * turning, (fy - against * ey) * turning, (fz - against * ez) * turning
+        force[a, 0] += fx
+        force[a, 1] += fy
+        force[a, 2] += fz
+
+
+@njit(cache=True)
+def apart(push, delta, dist, radius, i, j, beside, out):
+    """`fields.apart` into `out` (a copy of `push`): for each pair within `beside` of the smaller
+    radius of touching, i's push loses its part towards j, then j's its part towards i (each from
+    the push as given)."""
+    for towards in (1.0, -1.0):
+        for k in range(len(i)):
+            p, q = i[k], j[k]
+            if not dist[k] - radius[p] - radius[q] < beside * min(radius[p], radius[q]):
+                continue
+            m = max(dist[k], 1e-12)
+            ux, uy, uz = delta[k, 0] / m, delta[k, 1] / m, delta[k, 2] / m  # from i towards j
+            a = p if towards > 0 else q
+            along = push[a, 0] * ux + push[a, 1] * uy + push[a, 2] * uz
+            along = max(along, 0.0) if towards > 0 else min(along, 0.0)
+            out[a, 0] -= along * ux
+            out[a, 1] -= along * uy
+            out[a, 2] -= along * uz

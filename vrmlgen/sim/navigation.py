@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from . import ways
+from . import kernels, ways
 
 MAX_CELLS = 250_000  # per field: the cell grows for large grounds
 SLOWEST = 0.1  # walking speed (share) where the clearance is nil; full speed halfway to the sensor range
@@ -547,32 +547,23 @@ class _Fields:
         self._table = None
         return len(self.fields) - 1
 
-    def _columns(self, which):
+    def _layout_table(self) -> np.ndarray:
+        """(8, F) the fields' layouts as columns: offset, rows, columns, x0, z0, cell, goal x, goal z."""
         if self._table is None:
-            self._table = np.array(self._layout, float).reshape(-1, 8).T
-        offset, rows, cols, x0, z0, cell, goal_x, goal_z = self._table[:, which]
-        return offset.astype(int), rows.astype(int), cols.astype(int), x0, z0, cell, goal_x, goal_z
+            self._table = np.ascontiguousarray(np.array(self._layout, float).reshape(-1, 8).T)
+        return self._table
 
     def covers(self, which, positions) -> np.ndarray:
         """Whether each position lies on its field's grid, a cell in from the edges."""
-        _, rows, cols, x0, z0, cell, _, _ = self._columns(which)
+        _, rows, cols, x0, z0, cell, _, _ = self._layout_table()[:, which]
         r, c = (positions[:, 2] - z0) / cell, (positions[:, 0] - x0) / cell
         return (r >= 1) & (r <= rows - 2) & (c >= 1) & (c <= cols - 2)
 
     def direction(self, which, positions, straight) -> np.ndarray:
         """Unit horizontal -∇T of field `which[k]` at `positions[k]` (bilinear); straight within two
-        cells of the goal."""
-        offset, rows, cols, x0, z0, cell, goal_x, goal_z = self._columns(which)
-        r, c = (positions[:, 2] - z0) / cell, (positions[:, 0] - x0) / cell
-        r0, c0 = np.clip(np.floor(r).astype(int), 0, rows - 2), np.clip(np.floor(c).astype(int), 0, cols - 2)
-        fr, fc = np.clip(r - r0, 0.0, 1.0), np.clip(c - c0, 0.0, 1.0)
-        at = offset + r0 * cols + c0
-        gx, gz = (_bilinear(b, at, cols, fr, fc) for b in (self._gx, self._gz))
-        norm = np.hypot(gx, gz)
-        near_goal = np.hypot(positions[:, 0] - goal_x, positions[:, 2] - goal_z) < 2 * cell
-        use = (norm > 1e-9) & ~near_goal
-        out = straight.copy()
-        out[use] = np.stack([-gx[use] / norm[use], np.zeros(use.sum()), -gz[use] / norm[use]], axis=1)
+        cells of the goal (`kernels.field_direction`)."""
+        out = np.array(straight, float)
+        kernels.field_direction(self._layout_table(), np.asarray(which, np.int64), self._gx, self._gz, np.ascontiguousarray(positions, float), out)
         return out
 
 
@@ -617,10 +608,3 @@ def _walkable_slope(values, reached, cell, axis) -> np.ndarray:
     count = before_ok.astype(int) + after_ok
     walkable = (np.where(before_ok, before, 0.0) + np.where(after_ok, after, 0.0)) / np.maximum(count, 1)
     return np.where(count > 0, walkable, np.gradient(values, cell, axis=axis))
-
-
-def _bilinear(flat, at, cols, fr, fc) -> np.ndarray:
-    """Bilinear reading of row-major grids in `flat` at the cells `at` (their top-left corner)."""
-    top = flat[at] * (1 - fc) + flat[at + 1] * fc
-    bottom = flat[at + cols] * (1 - fc) + flat[at + cols + 1] * fc
-    return top * (1 - fr) + bottom * fr

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..scenario.model import (BoxObstacle, CylinderObstacle, MeshObstacle, Motion, Obstacle, PlaneObstacle, SphereObstacle,
                               WallObstacle)
-from . import detect, meshes
+from . import detect, kernels, meshes
 
 
 ALL_PAIRS = 4096  # up to this many (point, obstacle) pairs of a size class, comparing them all beats a k-d tree
@@ -152,7 +152,7 @@ class ObstacleSet:
         from scipy.spatial import cKDTree
 
         points = np.asarray(points, float).reshape(-1, 3)
-        reach = np.broadcast_to(np.asarray(reach, float), len(points))
+        reach = kernels.each(reach, len(points))
         chosen = np.ones(len(self), bool) if among is None else np.asarray(among, bool)
         rows, which = [np.empty(0, int)], [np.empty(0, int)]
         if len(points):
