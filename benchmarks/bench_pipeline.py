@@ -45,6 +45,7 @@ from bench_sim import CELL, DT, PITCH, RADIUS, SENSOR, SPEED, circle_swap  # noq
 import vrmlgen  # noqa: E402
 from vrmlgen.atomic import safe_stem, write_files  # noqa: E402
 from vrmlgen.cli.export import add_export_options, export_options  # noqa: E402
+from vrmlgen.cli.output import kept  # noqa: E402
 from vrmlgen.cli.simulate import metrics_table  # noqa: E402
 from vrmlgen.sim import Simulation  # noqa: E402
 
@@ -113,7 +114,7 @@ def breakdown(path: Path, steps: int, formats: str, folder: Path) -> dict:
     parts["load"] = clock() - start
     last = {}
     start = clock()
-    result = vrmlgen.simulate(scenario, progress=lambda done, total: last.update(at=clock()))
+    result = kept(vrmlgen.simulate(scenario, progress=lambda done, total: last.update(at=clock())))  # as the commands keep it
     parts["engine"] = last["at"] - start  # the Simulation built and every step taken
     parts["analysis"] = clock() - last["at"]
     files = result.files(folder, safe_stem(scenario.name))

@@ -1,18 +1,18 @@
 {% macro node(n, pad) -%}
-{% if "USE" in n %}<{{ n.type }} USE='{{ n.USE }}'></{{ n.type }}>{% else %}
-<{{ n.type }}{% if n.DEF %} DEF='{{ n.DEF }}'{% endif %}{% for name, value in n.attrs %} {{ name }}='{{ value }}'{% endfor %}>
-{% if n.script %}
-{% for f in n.script.fields %}
-{{ pad }}  <field accessType='{{ f.access }}' type='{{ f.type }}' name='{{ f.name }}'{% if f.value is not none %} value='{{ f.value }}'{% endif %}></field>
+{% if "USE" in n %}<{{ n["type"] }} USE='{{ n["USE"] }}'></{{ n["type"] }}>{% else %}
+<{{ n["type"] }}{% if n["DEF"] %} DEF='{{ n["DEF"] }}'{% endif %}{% for name, value in n["attrs"] %} {{ name }}='{{ value }}'{% endfor %}>
+{% if n["script"] %}
+{% for f in n["script"]["fields"] %}
+{{ pad }}  <field accessType='{{ f["access"] }}' type='{{ f["type"] }}' name='{{ f["name"] }}'{% if f["value"] is not none %} value='{{ f["value"] }}'{% endif %}></field>
 {% endfor %}
-{{ pad }}  {{ n.script.source }}
+{{ pad }}  {{ n["script"]["source"] }}
 {% endif %}
-{% for name, items in n.children %}
+{% for name, items in n["children"] %}
 {% for c in items %}
 {{ pad }}  {{ node(c, pad ~ "  ") }}
 {% endfor %}
 {% endfor %}
-{{ pad }}</{{ n.type }}>
+{{ pad }}</{{ n["type"] }}>
 {%- endif %}
 {%- endmacro %}
 {% macro scene(nodes, routes, pad) -%}

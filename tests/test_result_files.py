@@ -5,7 +5,7 @@ import io
 import json
 import os
 import zipfile
-from dataclasses import asdict
+from dataclasses import FrozenInstanceError, asdict, fields
 
 import numpy as np
 import pytest
@@ -209,6 +209,16 @@ def test_bulk_numbers_match_plain_python(decimals):
     assert numbers.cells(values, decimals, spare=2)[:, :-2].tobytes().translate(None, b"\0").decode() == "".join(plain(v, decimals) for v in values)
 
 
+@pytest.mark.parametrize("decimals", (0, 4, 6, 10, 12))
+def test_numbers_of_many_values_at_once_are_those_of_each(decimals):
+    rng = np.random.default_rng(decimals)
+    values = [rng.normal(0, 50, (k, 3)).round(rng.integers(0, 8)) for k in (0, 1, 5, 11, 40, 0, 2)] + [np.array([[-0.0, 1e-9, -4e-5]])]
+    assert numbers.join_all(values, decimals, " ", ", ") == [numbers.join(v, decimals, " ", ", ") for v in values]
+    flat = [v.ravel() for v in values]
+    assert numbers.join_all(flat, decimals) == [numbers.join(v, decimals) for v in flat]
+    assert numbers.join_all([np.zeros(0)], decimals) == [""]
+
+
 def test_bulk_numbers_refuse_nan():
     for values in (np.r_[np.zeros(100), np.nan], np.r_[np.zeros(3), np.inf], np.r_[np.zeros(100), 1e13]):
         with pytest.raises(ExportError, match="cannot write the number"):
@@ -271,7 +281,13 @@ def test_npz_metadata_is_the_json_numpy_would_write():
     odd = [Event(time=0.1, agent="A", other='Ro"ck\\ é', kind="detect_start", method="SPD"),
            Event(time=np.float64(0.30000000000000004), agent="Bé", other="A", kind="contact_start", method="SSD"),
            Event(time=2, agent="A", other="Bé", kind="pushed", method="SSD"), Event(time=float("nan"), agent="A", other="B", kind="x", method="y")]
-    r = result([0, 0.1, 0.2], HAND_POSITIONS, ["A", "Bé"], events=odd, metrics=METRICS)
+    floats = [Event(time=t, agent="A", other="B", kind="detect_end", method="SSD") for t in (0.0, -0.0, np.float64(0.1), 0.1, float("inf"), 1e-7)]
+    for events in (odd, floats, odd + floats):
+        assert_meta_as_json_writes_it(events)
+
+
+def assert_meta_as_json_writes_it(events) -> None:
+    r = result([0, 0.1, 0.2], HAND_POSITIONS, ["A", "Bé"], events=events, metrics=METRICS)
     meta = {"name": r.name, "agent_names": r.agent_names, "obstacle_names": r.obstacle_names, "dynamic_names": r.dynamic_names,
             "events": [asdict(e) for e in r.events], "metrics": [asdict(m) for m in r.metrics]}
     assert r.meta_text() == json.dumps(meta, sort_keys=True)
@@ -279,6 +295,17 @@ def test_npz_metadata_is_the_json_numpy_would_write():
     np.lib.format.write_array(expected, np.array(json.dumps(meta, sort_keys=True)), allow_pickle=False)
     with zipfile.ZipFile(io.BytesIO(r.to_npz())) as archive:
         assert archive.read("meta.npy") == expected.getvalue()
+
+
+def test_events_made_of_columns_are_those_made_one_by_one():
+    made = events(3)
+    columns = [[getattr(e, f.name) for e in made] for f in fields(Event)]
+    again = Event.of_columns(*columns)
+    assert again == tuple(made) and list(map(repr, again)) == list(map(repr, made)) and list(map(hash, again)) == list(map(hash, made))
+    assert [asdict(e) for e in again] == [asdict(e) for e in made]
+    with pytest.raises(FrozenInstanceError):
+        again[0].time = 1.0
+    assert Event.of_columns([], [], [], [], []) == ()
 
 
 def test_a_failing_writer_leaves_nothing_behind(tmp_path):

@@ -11,7 +11,7 @@ from ..errors import ExportError
 from ..scenario.examples import locate
 from ..trajectories import DEFAULT_RADIUS, DEFAULT_WALL_HEIGHT, KINDS
 from ..world.model import CROWD_AGENTS
-from .output import progress_bar, say, stage
+from .output import kept, progress_bar, say, stage
 
 
 def add_command(commands) -> None:
@@ -111,9 +111,9 @@ def _simulate(args) -> tuple:
         scenario = load_scenario(args.scenario)
     if args.result:
         with stage(args, "load result"):
-            return scenario, SimResult.load_npz(args.result, scenario), None
+            return scenario, kept(SimResult.load_npz(args.result, scenario)), None
     with stage(args, "simulate"), progress_bar(args, "simulate") as progress:
-        return scenario, simulate(scenario, progress=progress), None
+        return scenario, kept(simulate(scenario, progress=progress)), None
 
 
 def _read_trajectories(args) -> tuple:

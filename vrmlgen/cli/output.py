@@ -3,6 +3,7 @@ the time of each stage on stderr (with `--verbose`), and a progress bar on a ter
 
 from __future__ import annotations
 
+import gc
 import sys
 import time
 from contextlib import contextmanager
@@ -19,6 +20,14 @@ def say(args, text: str) -> None:
     """A line of the command's report, unless `--quiet`."""
     if not args.quiet:
         print(text)
+
+
+def kept(result):
+    """`result`, which the command keeps to its end, out of the cyclic collector's sight with
+    everything else alive now (`gc.freeze`): a crowd's hundreds of thousands of events would be
+    walked again at every full collection. (Frozen objects are still freed when no longer used.)"""
+    gc.freeze()
+    return result
 
 
 @contextmanager

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..scenario.examples import locate
-from .output import progress_bar, say, stage
+from .output import kept, progress_bar, say, stage
 
 
 def add_command(commands) -> None:
@@ -28,7 +28,7 @@ def run(args) -> int:
     with stage(args, "load"):
         scenario = load_scenario(args.scenario)
     with stage(args, "simulate"), progress_bar(args, "simulate") as progress:
-        result = simulate(scenario, progress=progress)
+        result = kept(simulate(scenario, progress=progress))
     with stage(args, "write"):
         write_files(write.files(result, scenario, args.out, safe_stem(scenario.name), formats))  # streamed: CSV and NPZ are not held whole
     say(args, metrics_table(result))

@@ -30,11 +30,14 @@ class EventLog:
         names = [*agent_names, *obstacle_names]
         rank = np.empty(len(names), np.int64)
         rank[sorted(range(len(names)), key=names.__getitem__)] = np.arange(len(names))
-        order = np.lexsort((rank[other], kind, rank[agent], times[frame]))
+        when = np.unique(times, return_inverse=True)[1]  # the rank of each frame's time
+        # one key, under T x 5 x names² (within int64 for any run the checks allow), sorted stably:
+        # the pieces come nearly in order of frame, which timsort is quickest at
+        order = np.argsort(((when[frame] * len(names) + rank[agent]) * len(KINDS) + kind) * len(names) + rank[other], kind="stable")
         frame, agent, other, kind = frame[order], agent[order], other[order], kind[order]
         name, method = np.array(names, object), np.array(["SSD"] * len(agent_names) + list(methods), object)
-        return tuple(map(Event, times[frame].tolist(), name[agent].tolist(), name[other].tolist(), np.array(KINDS, object)[kind].tolist(),
-                         method[other].tolist()))
+        return Event.of_columns(times[frame].tolist(), name[agent].tolist(), name[other].tolist(), np.array(KINDS, object)[kind].tolist(),
+                                method[other].tolist())
 
 
 class Detections:

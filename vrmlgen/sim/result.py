@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
+import gc
 import io
 import json
 import math
 import zipfile
+from collections import deque
 from collections.abc import Iterator
-from dataclasses import asdict, dataclass, field
+from contextlib import contextmanager
+from dataclasses import asdict, dataclass, field, fields
+from itertools import repeat
+from operator import attrgetter
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +30,7 @@ META_PIECE = 1 << 22  # characters of the metadata's text encoded at a time
 FORMULA_STARTS = ("=", "+", "-", "@", "\t", "\r")  # a CSV cell starting so is a formula to a spreadsheet
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Event:
     """A change of detection state: `agent`'s sensor (detect) or body (contact) meets `other`."""
 
@@ -34,6 +39,33 @@ class Event:
     other: str
     kind: str  # one of EVENT_KINDS; "pushed": a moving obstacle moved the agent faster than its max_speed
     method: str  # "SPD" (box, wall, plane) or "SSD" (sphere, cylinder, mesh, agent)
+
+    @classmethod
+    def of_columns(cls, *columns) -> tuple[Event, ...]:
+        """The Events of equally long columns of their fields (in the fields' order), each value put
+        straight into its slot: the frozen `__init__` sets every field through `object.__setattr__`,
+        several times slower. The collector is paused meanwhile (Events hold no cycles)."""
+        with _collector_paused():
+            events = list(map(object.__new__, repeat(cls, len(columns[0]))))
+            for name, column in zip((f.name for f in fields(cls)), columns, strict=True):
+                deque(map(getattr(cls, name).__set__, events, column), maxlen=0)
+            return tuple(events)
+
+
+EVENT_KEYS = tuple(sorted(f.name for f in fields(Event)))  # an event's fields in the order of their names (as JSON sorts them)
+
+
+@contextmanager
+def _collector_paused():
+    """The cyclic garbage collector off within (on again after, if it was): while a great many
+    objects are made, it would walk all the live ones again and again."""
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
 
 
 @dataclass(frozen=True)
@@ -181,7 +213,7 @@ class SimResult:
 
     def meta_text(self) -> str:
         """The archive's `meta`: the names, events and metrics as `json.dumps(..., sort_keys=True)`
-        writes them, the events (most of it) formatted here, twice as fast."""
+        writes them, the events (most of it) formatted here in bulk."""
         parts = {"name": self.name, "agent_names": self.agent_names, "obstacle_names": self.obstacle_names,
                  "dynamic_names": self.dynamic_names, "metrics": [_fields(m) for m in self.metrics]} | ({"stages": list(self.stages)} if self.stages else {})
         texts = {key: json.dumps(value, sort_keys=True) for key, value in parts.items()} | {"events": _events_json(self.events)}
@@ -253,25 +285,43 @@ def csv_cell(text: str) -> str:
 
 
 def _fields(record) -> dict:
-    """The fields of an Event or AgentMetrics as a dict, for JSON: `asdict` without its deep copy
-    (neither holds a dataclass), not to be modified."""
+    """The fields of an AgentMetrics as a dict, for JSON: `asdict` without its deep copy (it holds
+    no dataclass), not to be modified."""
     return vars(record)
 
 
 def _events_json(events) -> str:
-    """`json.dumps([asdict(e) for e in events], sort_keys=True)`, by formatting each event in one go."""
-    quoted = {}
+    """`json.dumps([asdict(e) for e in events], sort_keys=True)` as one character matrix: a row per
+    event of its keys and their values' JSON, padded with NULs, which are then deleted (JSON's text
+    is ASCII and holds none)."""
+    if not events:
+        return "[]"
+    pieces = []
+    for key in EVENT_KEYS:
+        pieces += [_ascii_cells([f', "{key}": ']), _json_cells(list(map(attrgetter(key), events)))]
+    pieces[0] = _ascii_cells([f'{{"{EVENT_KEYS[0]}": '])
+    rows = np.concatenate([np.broadcast_to(piece, (len(events), piece.shape[1])) for piece in (*pieces, _ascii_cells(["}, "]))], axis=1)
+    return "[" + rows.tobytes().translate(None, b"\0")[:-2].decode("ascii") + "]"
 
-    def text(value) -> str:  # a name or kind, quoted once
-        if (found := quoted.get(value)) is None:
-            found = quoted[value] = json.dumps(value)
-        return found
 
-    def number(value) -> str:
-        return float.__repr__(value) if type(value) is float and math.isfinite(value) else json.dumps(value)
+def _json_cells(values: list) -> np.ndarray:
+    """`_ascii_cells` of `json.dumps` of each of `values`, each distinct one formatted once: floats
+    told apart by their bits (0.0 from -0.0), texts by their characters, anything else one by one."""
+    if all(map(isinstance, values, repeat(float))):
+        distinct, codes = np.unique(np.array(values, float).view(np.int64), return_inverse=True)
+        distinct = distinct.view(float).tolist()
+    elif all(map(isinstance, values, repeat(str))):
+        index = {value: k for k, value in enumerate(dict.fromkeys(values))}
+        distinct, codes = list(index), np.fromiter(map(index.__getitem__, values), np.intp, len(values))
+    else:
+        distinct, codes = values, np.arange(len(values))
+    return _ascii_cells(list(map(json.dumps, distinct)))[codes]
 
-    return "[" + ", ".join([f'{{"agent": {text(e.agent)}, "kind": {text(e.kind)}, "method": {text(e.method)}, '
-                            f'"other": {text(e.other)}, "time": {number(e.time)}}}' for e in events]) + "]"
+
+def _ascii_cells(texts: list[str]) -> np.ndarray:
+    """(len(texts), width) uint8: the ASCII of each text, padded with NULs."""
+    cells = np.array(texts, bytes)
+    return cells.view(np.uint8).reshape(len(cells), cells.itemsize)
 
 
 def _write_npz(file, arrays: dict, meta: str) -> None:

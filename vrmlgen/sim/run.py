@@ -39,16 +39,15 @@ def simulate(scenario: Scenario, search=None, progress=None) -> SimResult:
     found = analysis.Detections(times, positions, track, obstacles, sim.radius, sim.sensor, scenario.field.contact_tolerance, present)
     found.log.add(*analysis.pushed(times, positions, sim.max_speed, obstacles, track), "pushed")
     no_way = np.zeros(sim.n, bool) if sim.navigation is None else sim.navigation.unreachable
+    metrics = analysis.agent_metrics(times, positions, positions[0], sim.goals, sim.radius, sim.sensor, arrived, names, obstacles.names,
+                                     found.obstacle_gaps, found.agent_gap, no_way, _exits_taken(sim), sim.waiting, _stage_now(sim))
     return SimResult(
         name=scenario.name, times=times, positions=positions, headings=headings, agent_names=names,
         obstacle_names=tuple(obstacles.names),
         dynamic_names=tuple(name for name, dyn in zip(obstacles.names, obstacles.dynamic) if dyn),
         obstacle_positions=track, spd_detect=found.spd, ssd_detect=found.ssd,
-        events=found.log.events(times, names, obstacles.names, obstacles.methods),
-        metrics=analysis.agent_metrics(times, positions, positions[0], sim.goals, sim.radius, sim.sensor, arrived, names,
-                                       obstacles.names, found.obstacle_gaps, found.agent_gap, no_way, _exits_taken(sim), sim.waiting,
-                                       _stage_now(sim)),
-        frames=frames, stages=() if sim.journeys is None else tuple(sim.journeys.summary()),
+        events=found.log.events(times, names, obstacles.names, obstacles.methods),  # the last made: no collection walks them meanwhile
+        metrics=metrics, frames=frames, stages=() if sim.journeys is None else tuple(sim.journeys.summary()),
     )
 
 

@@ -20,19 +20,33 @@ LIMIT = 1e12  # no number beyond it is written: viewers hold coordinates as 32-b
 def join(values, decimals: int, item_sep: str = " ", row_sep: str = ", ") -> str:
     """Format `values` (scalar, (K,) or (K, D)): items of a row joined by `item_sep`, rows by `row_sep`."""
     array = np.asarray(values, float)
-    width = array.shape[-1] if array.ndim > 1 else 1
-    flat = array.ravel()
-    if flat.size == 0:
-        return ""
-    if flat.size <= SMALL:
-        _check_range(flat)
-        return _join_small(flat.tolist(), decimals, width, item_sep, row_sep)
-    separators = _separators(item_sep, row_sep, width)
-    matrix = cells(flat, decimals, spare=separators.shape[1])  # NaN and infinity raise
+    if 0 < array.size <= SMALL:
+        _check_range(array.ravel())
+        return _join_small(array.ravel().tolist(), decimals, row_width(array), item_sep, row_sep)
+    return join_all([array], decimals, item_sep, row_sep)[0]
+
+
+def join_all(values, decimals: int, item_sep: str = " ", row_sep: str = ", ") -> list[str]:
+    """`join` of each of `values` (arrays of one row width), formatted together: one character
+    matrix of all their numbers, in which each value's last separator is a \x01 to split at."""
+    arrays = [np.asarray(v, float) for v in values]
+    sizes = np.array([a.size for a in arrays])
+    if not sizes.any():
+        return [""] * len(arrays)
+    separators = _separators(item_sep, row_sep, row_width(arrays[0]))
+    matrix = cells(np.concatenate([a.ravel() for a in arrays]), decimals, spare=separators.shape[1])  # NaN and infinity raise
     cut = matrix.shape[1] - separators.shape[1]
-    matrix.reshape(-1, width, matrix.shape[1])[:, :, cut:] = separators
-    matrix[-1, cut:] = 0
-    return matrix.tobytes().translate(None, b"\0").decode("ascii")
+    matrix.reshape(-1, len(separators), matrix.shape[1])[:, :, cut:] = separators
+    ends = np.cumsum(sizes)[sizes > 0] - 1
+    matrix[ends, cut:] = 0
+    matrix[ends, cut] = 1
+    texts = iter(matrix.tobytes().translate(None, b"\0").decode("ascii").split("\x01"))
+    return [next(texts) if size else "" for size in sizes]
+
+
+def row_width(array: np.ndarray) -> int:
+    """The numbers in a row of `join`'s values."""
+    return array.shape[-1] if array.ndim > 1 else 1
 
 
 def _check_range(flat: np.ndarray) -> None:
@@ -60,7 +74,7 @@ def cells(values, decimals: int, spare: int = 0) -> np.ndarray:
     magnitude = np.abs(scaled)
     top = float(magnitude.max()) if flat.size else 0.0
     whole_digits = len(str(int(top // 10**decimals)))
-    integer = np.int32 if top < 2**31 else np.int64
+    integer = np.int32 if max(top, 10**decimals) < 2**31 else np.int64  # 10**decimals, the divisor, too
     whole, frac = np.divmod(magnitude.astype(integer), integer(10**decimals))
     cut = 1 + whole_digits
     whole_table = _signed_whole_table(whole_digits) if whole_digits <= 4 else None  # the common case: sign and digits in one lookup

@@ -7,9 +7,10 @@ from contextvars import ContextVar
 
 import numpy as np
 
-from ..world.model import Node, Script, Use
+from ..world.model import Node, Script, Use, descendants
 from . import text
 
+TEXT_TYPES = ("SFBool", "SFString", "MFString")  # the field types whose values are no numbers
 VRML_ACCESS = {"initializeOnly": "field", "inputOnly": "eventIn", "outputOnly": "eventOut", "inputOutput": "exposedField"}
 
 
@@ -33,7 +34,27 @@ def prepare(nodes, encoding: str) -> list[dict]:
     encoding: "vrml" (VRML97), "x3dv" (X3D ClassicVRML: VRML syntax, X3D words) or "x3d" (XML)."""
     memo = _SHARED.get()
     memo = {} if memo is None else memo
+    _format_numbers(nodes, memo)
     return [_item(n, encoding, memo) for n in nodes]
+
+
+def _format_numbers(nodes, memo) -> None:
+    """Every numeric value of `nodes` (and below) that `memo` lacks formatted into it, together
+    (`text.numbers_texts`): one numpy pass per layout, not one per value."""
+    missing = {}
+    for node in descendants(nodes):
+        if isinstance(node, Node):
+            values = ((v.type, v.data, v.relative) for v in node.fields.values() if not isinstance(v, (Node, Use, list)))
+        elif isinstance(node, Script):
+            values = ((f.type, f.value, False) for f in node.interface if f.value is not None)
+        else:
+            continue
+        for type_, data, relative in values:
+            if type_ not in TEXT_TYPES:
+                key, array = _numeric(type_, data, relative)
+                if key not in memo:
+                    missing[key] = (type_, array, relative)
+    memo.update(zip(missing, text.numbers_texts(list(missing.values()))))
 
 
 def _item(node, encoding, memo) -> dict:
@@ -57,12 +78,16 @@ def _item(node, encoding, memo) -> dict:
 
 
 def _text(type_, data, encoding, memo, relative=False) -> str:
-    """A large numeric value's numbers formatted once per distinct value (unreduced worlds share one
-    key list across agents; the encodings of one export, every value: `shared_texts`)."""
+    """A value as text: a numeric one from `memo`, where each distinct value is formatted once
+    (agents share colours, sizes and, in unreduced worlds, key lists; the encodings of one export,
+    every value: `shared_texts`)."""
     encoding = "x3d" if encoding == "x3d" else "vrml"  # ClassicVRML values are VRML97's
-    if isinstance(data, np.ndarray) and data.size > 16 and type_ not in ("SFString", "MFString"):
-        key = (type_, relative, data.shape, data.tobytes())
-        if key not in memo:
-            memo[key] = text.numbers_text(type_, data, relative)
-        return text.bracketed(type_, memo[key], encoding)
-    return text.value_text(type_, data, encoding, relative)
+    if type_ in TEXT_TYPES:
+        return text.value_text(type_, data, encoding, relative)
+    return text.bracketed(type_, memo[_numeric(type_, data, relative)[0]], encoding)
+
+
+def _numeric(type_, data, relative) -> tuple:
+    """A numeric value's key in the memo, and its numbers as an array."""
+    array = np.asarray(data, float)
+    return (type_, relative, array.shape, array.tobytes()), array

@@ -64,13 +64,26 @@ def value_text(type_: str, data, encoding: str, relative: bool = False) -> str:
 
 def numbers_text(type_: str, data, relative: bool = False) -> str:
     """A numeric field value's numbers, as every encoding writes them (`relative`: see `value_text`)."""
-    data = np.asarray(data, float)
-    decimals = _decimals(type_, data, relative or type_.startswith("SF"))
-    if type_ == "MFRotation" and len(data) and (data[:, :3] == data[0, :3]).all():
-        axis = numbers.join(data[0, :3], decimals, " ", " ")  # turns about one axis: format only the angles
-        return f"{axis} " + numbers.join(data[:, 3], decimals, " ", f", {axis} ")
-    row_sep = ", " if type_ in ("MFVec3f", "MFColor", "MFRotation") else " "
-    return numbers.join(data, decimals, " ", row_sep)
+    return numbers_texts([(type_, data, relative)])[0]
+
+
+def numbers_texts(values) -> list[str]:
+    """`numbers_text` of each (type, data, relative) of `values`, those of one layout (decimals,
+    row width and separator) formatted together."""
+    texts, layouts = [""] * len(values), {}
+    for k, (type_, data, relative) in enumerate(values):
+        data = np.asarray(data, float)
+        decimals = _decimals(type_, data, relative or type_.startswith("SF"))
+        if type_ == "MFRotation" and len(data) and (data[:, :3] == data[0, :3]).all():
+            axis = numbers.join(data[0, :3], decimals, " ", " ")  # turns about one axis: format only the angles
+            texts[k] = f"{axis} " + numbers.join(data[:, 3], decimals, " ", f", {axis} ")
+        else:
+            row_sep = ", " if type_ in ("MFVec3f", "MFColor", "MFRotation") else " "
+            layouts.setdefault((decimals, numbers.row_width(data), row_sep), []).append((k, data))
+    for (decimals, _, row_sep), members in layouts.items():
+        for (k, _), formatted in zip(members, numbers.join_all([data for _, data in members], decimals, " ", row_sep)):
+            texts[k] = formatted
+    return texts
 
 
 def bracketed(type_: str, text: str, encoding: str) -> str:
