@@ -91,7 +91,7 @@ def table(rows) -> str:
                ("density", "density (1/m²)", "{:.2f}"), ("speed", "speed (m/s)", "{:.2f}"), ("weidmann", "Weidmann (m/s)", "{:.2f}"),
                ("lanes", "lanes Φ", "{:.2f}"), ("lanes_mixed", "Φ if mixed", "{:.2f}"),
                ("overlap", "overlap (m)", "{:.3f}"), ("in_wall", "into wall (m)", "{:.3f}"), ("stalled", "stood > 10 s", "{}"),
-               ("wall_per_sim_s", "wall s / sim s", "{:.3f}")]
+               ("wall_per_sim_s", "wall s / sim s", "{:.4f}")]
     used = [c for c in columns if any(r.get(c[0]) is not None for r in rows)]
     lines = ["| " + " | ".join(c[1] for c in used) + " |", "|" + "|".join("---" for _ in used) + "|"]
     for r in rows:

@@ -45,7 +45,8 @@ def scenario(scene, exits=False, **field):
 
 def vrmlgen_run(scene, exits=False, **field):
     """Run the scene: (times (T,), plan positions (T, N, 2), NaN once a person has reached its exit,
-    wall seconds of stepping alone)."""
+    wall seconds of stepping alone). Once everyone has left by an exit the run stops (later frames
+    are all NaN), as `crowd_peers.jupedsim_run` does."""
     import shapely
 
     sim = Simulation(scenario(scene, exits, **field))
@@ -54,6 +55,9 @@ def vrmlgen_run(scene, exits=False, **field):
     xz[0] = sim.positions[:, [0, 2]]
     began = time.perf_counter()
     for k in range(1, steps + 1):
+        if sim.gone.all():  # nobody left: the run stops, as the peer's does
+            xz[k:] = xz[k - 1]
+            break
         sim.step()
         xz[k] = sim.positions[:, [0, 2]]
     wall = time.perf_counter() - began
