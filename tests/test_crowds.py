@@ -133,7 +133,7 @@ def test_a_hundred_people_leave_by_a_door_at_the_experiments_flow(width, seed, r
 
 
 def test_a_wider_door_lets_more_people_through():
-    flows = {width: door_flow(*door_run(width, seed), width)[1] for width, seed, _ in DOORS[:2]}
+    flows = {width: door_flow(*door_run(width, seed, repulsion), width)[1] for width, seed, repulsion in DOORS[:2]}  # the runs above
     assert flows[2.0] * 2.0 >= flows[1.0] * 1.0  # persons per second
 
 

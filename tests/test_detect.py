@@ -89,7 +89,7 @@ def test_ssd_states_of_table_2():
 
 def test_eq6_repulsion_magnitude():
     k, reach = 10.0, 2.0
-    assert kernels.repulsion(np.array([0.5, 2.0, 2.5, 0.0]), reach, k).tolist() == [7.5, 0.0, 0.0, 10.0]
+    assert [kernels.repulsion(d, reach, k) for d in (0.5, 2.0, 2.5, 0.0, math.inf)] == [7.5, 0.0, 0.0, 10.0, 0.0]
 
 
 def test_repulsion_points_away_and_sidesteps_round_the_nearer_side():

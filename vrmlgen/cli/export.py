@@ -102,13 +102,14 @@ def run(args) -> int:
 def _simulate(args) -> tuple:
     """A scenario and its run (or its saved result): (scenario, result, no floor)."""
     from ..scenario import load_scenario
-    from ..sim import SimResult, simulate
 
     given = [f"--{name.replace('_', '-')}" for name in ("fps", "radius", "environment") if getattr(args, name) is not None]
     if given:
         raise ExportError(f"{given[0]}: for a trajectory file, not a scenario ({args.scenario})")
     with stage(args, "load"):
         scenario = load_scenario(args.scenario)
+    from ..sim import SimResult, simulate  # the engine and its compiled loops, once the scenario holds
+
     if args.result:
         with stage(args, "load result"):
             return scenario, kept(SimResult.load_npz(args.result, scenario)), None

@@ -21,12 +21,12 @@ def add_command(commands) -> None:
 def run(args) -> int:
     from ..atomic import safe_stem, write_files
     from ..scenario import load_scenario
-    from ..sim import simulate
     from ..trajectories import write
 
     formats = write.formats_of(args.format)
     with stage(args, "load"):
         scenario = load_scenario(args.scenario)
+    from ..sim import simulate  # the engine and its compiled loops, once the scenario holds
     with stage(args, "simulate"), progress_bar(args, "simulate") as progress:
         result = kept(simulate(scenario, progress=progress))
     with stage(args, "write"):

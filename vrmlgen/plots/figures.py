@@ -61,6 +61,7 @@ def to_files(made: dict[str, Figure], formats=FORMATS) -> dict[str, bytes]:
                 buffer = io.BytesIO()
                 figure.savefig(buffer, format=fmt, dpi=150, metadata={"Date": None} if fmt == "svg" else None)
                 files[f"{name}.{fmt}"] = buffer.getvalue()
+                figure.set_layout_engine("none")  # laid out once: the other formats keep its places
     return files
 
 

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, vectorize
+
+from ..compiled import njit
 
 
 def each(x, n) -> np.ndarray:
@@ -94,10 +95,10 @@ def headway(way, velocity, delta, dist2, radius, i, j, time_gap, left, passed_i,
             cap[me] = min(cap[me], max(gap, 0.0) / time_gap)
 
 
-@vectorize(["float64(float64, float64, float64)"], cache=True)
+@njit(cache=True, inline="always")
 def repulsion(d, reach, k):
-    """Eq. 6, `k·(D-d)/D` for `d <= D`, else 0 (also for d = +inf: nothing near), as a ufunc:
-    element-wise over arrays, and a scalar function inside the compiled loops."""
+    """Eq. 6, `k·(D-d)/D` for `d <= D`, else 0 (also for d = +inf: nothing near), of one distance
+    (compiled on first use, not at import as a ufunc would be)."""
     return k * max(reach - d, 0.0) / reach
 
 

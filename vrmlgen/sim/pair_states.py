@@ -4,7 +4,8 @@ contact states change over a run of frames."""
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from ..compiled import njit
 
 
 @njit(cache=True)

@@ -9,7 +9,8 @@ angle-weighted pseudonormal that signs the distance (Baerentzen and Aanaes, 2005
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from ..compiled import njit
 
 LEAF = 4  # triangles per leaf at most (unless their centroids coincide)
 FACE, EDGE, CORNER = 0, 1, 4  # feature codes: FACE; EDGE + k (edge k from corner k to k + 1); CORNER + k

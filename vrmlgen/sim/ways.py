@@ -17,7 +17,8 @@ import heapq
 import math
 
 import numpy as np
-from numba import njit
+
+from ..compiled import njit
 
 SQRT2 = math.sqrt(2.0)
 GREED = 1.25  # the guide's weight: above 1 the search expands fewer cells for a way at most that much dearer
