@@ -217,7 +217,7 @@ def test_names_stay_inside_out_and_never_overwrite_each_other(tmp_path):
     stems = [e["stem"] for e in manifest(out)["scenarios"]]
     assert stems == ["_.._etc_x", "_.._etc_x-2", "_.._ETC_X-3"]  # unique even where case is ignored
     assert not (tmp_path / "etc").exists() and not (tmp_path / "deep" / "etc").exists()
-    goals = [json.loads(str(np.load(out / f"{s}.npz")["meta"]))["metrics"][0]["goal"][0] for s in stems]
+    goals = [json.loads(np.load(out / f"{s}.npz")["meta"].item())["metrics"][0]["goal"][0] for s in stems]
     assert goals == [1.0, 2.0, 3.0]
 
 

@@ -248,14 +248,14 @@ def test_npz_round_trips_stores_large_floats_and_deflates_the_rest(tmp_path):
         assert {info.date_time for info in archive.infolist()} == {(1980, 1, 1, 0, 0, 0)}
     assert kinds.pop("positions.npy") == zipfile.ZIP_STORED
     assert set(kinds.values()) == {zipfile.ZIP_DEFLATED}
-    with np.load(tmp_path / "r.npz") as raw:  # plain numpy reads it, the metadata as before
-        assert raw["positions"].shape == (count, n, 3)
-        meta = json.loads(str(raw["meta"]))
+    with np.load(tmp_path / "r.npz") as raw:  # plain numpy reads it, the metadata as JSON bytes
+        assert raw["positions"].shape == (count, n, 3) and raw["meta"].dtype.kind == "S"
+        meta = json.loads(raw["meta"].item())
     assert meta["events"] == [asdict(e) for e in r.events] and meta["metrics"] == [asdict(m) for m in METRICS]
 
 
 def old_npz(r: SimResult) -> bytes:
-    """An archive as vrmlgen wrote them before: every entry deflated at the default level."""
+    """An archive as vrmlgen wrote them before: every entry deflated at the default level, the metadata a text array."""
     meta = {"name": r.name, "agent_names": r.agent_names, "obstacle_names": r.obstacle_names, "dynamic_names": r.dynamic_names,
             "events": [asdict(e) for e in r.events], "metrics": [asdict(m) for m in r.metrics]}
     arrays = {k: getattr(r, k) for k in ("times", "positions", "headings", "obstacle_positions", "spd_detect", "ssd_detect")}
@@ -273,8 +273,9 @@ def test_older_archives_still_load(tmp_path):
     (tmp_path / "old.npz").write_bytes(old_npz(r))
     loaded = SimResult.load_npz(tmp_path / "old.npz")
     assert np.array_equal(loaded.positions, r.positions) and loaded.events == r.events and loaded.metrics == r.metrics
-    with np.load(tmp_path / "old.npz") as old, np.load(io.BytesIO(r.to_npz())) as new:  # the same arrays and metadata
-        assert sorted(old.files) == sorted(new.files) and all(np.array_equal(old[k], new[k]) for k in old.files)
+    with np.load(tmp_path / "old.npz") as old, np.load(io.BytesIO(r.to_npz())) as new:  # the same arrays, the same metadata as bytes
+        assert sorted(old.files) == sorted(new.files) and all(np.array_equal(old[k], new[k]) for k in old.files if k != "meta")
+        assert old["meta"].item().encode("ascii") == new["meta"].item()
 
 
 def test_npz_metadata_is_the_json_numpy_would_write():
@@ -292,7 +293,7 @@ def assert_meta_as_json_writes_it(events) -> None:
             "events": [asdict(e) for e in r.events], "metrics": [asdict(m) for m in r.metrics]}
     assert r.meta_text() == json.dumps(meta, sort_keys=True)
     expected = io.BytesIO()
-    np.lib.format.write_array(expected, np.array(json.dumps(meta, sort_keys=True)), allow_pickle=False)
+    np.lib.format.write_array(expected, np.array(json.dumps(meta, sort_keys=True).encode("ascii")), allow_pickle=False)
     with zipfile.ZipFile(io.BytesIO(r.to_npz())) as archive:
         assert archive.read("meta.npy") == expected.getvalue()
 

@@ -114,7 +114,7 @@ def test_sweep_runs_the_grid_and_tables_every_agent(scene, tmp_path):
         stem = row["variant"].replace("=", "_")
         with np.load(out / f"{stem}.npz") as data:
             positions = data["positions"][:, ["A", "B"].index(row["agent"])]
-            metrics = {m["name"]: m for m in json.loads(str(data["meta"]))["metrics"]}
+            metrics = {m["name"]: m for m in json.loads(data["meta"].item())["metrics"]}
         assert float(row["path_length"]) == pytest.approx(np.linalg.norm(np.diff(positions, axis=0), axis=1).sum(), abs=1e-5)
         assert row["reached"] == str(metrics[row["agent"]]["reached"])
     markdown = (out / "sweep.md").read_text().splitlines()

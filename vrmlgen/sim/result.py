@@ -228,7 +228,7 @@ class SimResult:
         not of `scenario`'s agents when one is given."""
         try:
             with np.load(Path(path), allow_pickle=False) as data:
-                meta = json.loads(data["meta"].item())  # a 0-d text array
+                meta = json.loads(data["meta"].item())  # a 0-d bytes array (a text array before 2026-12-21)
                 arrays = {k: data[k] for k in _ARRAYS + (("frames",) if "frames" in data else ())}
             result = cls(name=meta["name"], agent_names=tuple(meta["agent_names"]), obstacle_names=tuple(meta["obstacle_names"]),
                          dynamic_names=tuple(meta["dynamic_names"]), events=tuple(Event(**e) for e in meta["events"]),
@@ -325,12 +325,13 @@ def _ascii_cells(texts: list[str]) -> np.ndarray:
 
 
 def _write_npz(file, arrays: dict, meta: str) -> None:
-    """An `.npz` archive of `arrays` and the text `meta` (a 0-d text array, `meta.npy`) with fixed
+    """An `.npz` archive of `arrays` and the JSON text `meta` (ASCII: `json.dumps` escapes the rest) as
+    a 0-d bytes array, `meta.npy` (a quarter of a text array's UTF-32, and as quick to deflate), with fixed
     timestamps, so equal arrays give equal bytes. Entries are deflated at level 1, except
     floating-point arrays over `NPZ_STORED_ABOVE` bytes, which are stored: deflate takes a third off
     a large crowd's positions at best, and nothing off its headings, at 30-60 MB/s, against hundreds
-    of MB/s for storing them. Flags and the metadata's UTF-32 text deflate to a few per cent.
-    Archives deflated throughout (before 2026-12) read the same."""
+    of MB/s for storing them. Flags and the metadata deflate to a few per cent. Archives deflated
+    throughout, or with the metadata as a text array (both before 2026-12-21), read the same."""
     with zipfile.ZipFile(file, "w", zipfile.ZIP_DEFLATED, compresslevel=NPZ_LEVEL) as archive:
         for name, array in arrays.items():
             array = np.asanyarray(array)
@@ -341,7 +342,7 @@ def _write_npz(file, arrays: dict, meta: str) -> None:
                 entry = f"{name}.npy"
             with archive.open(entry, "w", force_zip64=True) as out:  # streamed, as numpy.savez does
                 np.lib.format.write_array(out, array, allow_pickle=False)
-        with archive.open("meta.npy", "w", force_zip64=True) as out:  # what write_array writes of np.array(meta), piece by piece
-            np.lib.format.write_array_header_1_0(out, {"descr": f"<U{len(meta)}", "fortran_order": False, "shape": ()})
+        with archive.open("meta.npy", "w", force_zip64=True) as out:  # what write_array writes of np.array(meta.encode()), piece by piece
+            np.lib.format.write_array_header_1_0(out, {"descr": f"|S{len(meta)}", "fortran_order": False, "shape": ()})
             for start in range(0, len(meta), META_PIECE):
-                out.write(meta[start : start + META_PIECE].encode("utf-32-le"))
+                out.write(meta[start : start + META_PIECE].encode("ascii"))
