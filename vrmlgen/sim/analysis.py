@@ -8,6 +8,7 @@ from . import neighbors
 from .result import AgentMetrics, Event
 
 
+SKIN = 1.5  # m: the agent pairs' candidates reach this much farther, and last until someone has moved half of it
 REDUCE_EVERY = 64  # frames of pair gaps gathered before they are reduced to the smallest per pair
 KINDS = ("detect_start", "contact_start", "pushed", "contact_end", "detect_end")  # the order of one agent's events at one time
 
@@ -93,17 +94,15 @@ class Detections:
 
     def _agent_pairs(self, positions, radius, sensor, tol, present):
         """The directed pairs (a, b) where a's sensor detects b, and where the bodies touch
-        (`pair_states.pair_changes`), over runs of frames that share one list of candidate pairs:
-        up to `neighbors.ALL_PAIRS_LIMIT` agents every pair, beyond that the pairs within the largest
-        sensor reach; only pairs of agents both `present` in the frame."""
+        (`pair_states.pair_changes`), over runs of frames that share one list of candidate pairs
+        (`_runs`); only pairs of agents both `present` in the frame."""
         from .pair_states import pair_changes
 
         n = positions.shape[1]
-        search = neighbors.for_size(n)
         reach = np.inf if n <= neighbors.ALL_PAIRS_LIMIT else float(sensor.max() + radius.max())
         present = np.zeros((0, n), bool) if present is None else present
         keys, states = np.empty(0, np.int64), np.zeros((3, 0), bool)  # the candidates before and their states in the frame before
-        for first, stop, i, j in _runs(positions, search, reach):
+        for first, stop, i, j in _runs(positions, present, reach):
             now = i.astype(np.int64) * n + j
             at, kept = neighbors.lookup(keys, now)
             dropped = np.ones(len(keys), bool)
@@ -125,16 +124,25 @@ class Detections:
                 self.log.add(frame[k], agent[k], other[k], f"{kind}_{suffix}")
 
 
-def _runs(positions, search, reach):
-    """(first, stop, i, j): runs of frames that share one list of candidate agent pairs (i, j) of `search`."""
-    first, found = 0, None
-    for f, frame in enumerate(positions):
-        now = search.candidates(frame, reach)
-        if found is not None and now[0] is not found[0]:
-            yield first, f, *found
-            first = f
-        found = now
-    yield first, len(positions), *found
+def _runs(positions, present, reach, skin=SKIN):
+    """(first, stop, i, j): runs of frames that share one list of candidate agent pairs (i, j), keys
+    `i·N + j` ascending: up to `neighbors.ALL_PAIRS_LIMIT` agents every pair, all frames one run;
+    beyond, a Verlet list: the pairs within `reach + skin` in the run's first frame of the agents
+    `present` (an empty array: all) in any of its frames, the run ending before some agent has moved
+    more than `skin / 2` (so it holds every pair within `reach` of each frame)."""
+    t_count, n = positions.shape[:2]
+    if n <= neighbors.ALL_PAIRS_LIMIT:
+        yield 0, t_count, *np.triu_indices(n, 1)
+        return
+    first = 0
+    while first < t_count:
+        stop = first + 1
+        while stop < t_count and not neighbors.moved_beyond(positions[stop], positions[first], skin / 2):
+            stop += 1
+        here = np.flatnonzero(present[first:stop].any(axis=0)) if len(present) else np.arange(n)
+        i, j = neighbors.pairs_near(positions[first, here], reach + skin)
+        yield first, stop, here[i], here[j]
+        first = stop
 
 
 def _missing(keys, among):

@@ -51,24 +51,25 @@ class KDTreePairs:
         """(i, j): pairs that hold every pair of `points` within `radius`, keys `i·N + j` ascending;
         the same arrays until the list is built again."""
         built = self._built
-        if built is None or built[1] != radius or _moved_beyond(points, built[0], self.skin / 2):
-            built = self._built = (points.copy(), radius, *self._query(points, radius + self.skin))
+        if built is None or built[1] != radius or moved_beyond(points, built[0], self.skin / 2):
+            built = self._built = (points.copy(), radius, *pairs_near(points, radius + self.skin))
         return built[2], built[3]
 
     def pairs(self, points: np.ndarray, radius: float):
         return _keep_within(points, *self.candidates(points, radius), radius)
 
-    @staticmethod
-    def _query(points, radius):
-        from scipy.spatial import cKDTree
 
-        n = len(points)
-        found = cKDTree(points).query_pairs(radius * (1 + 1e-9) + 1e-12, output_type="ndarray")
-        key = np.sort(np.minimum(found[:, 0], found[:, 1]) * n + np.maximum(found[:, 0], found[:, 1]))
-        return key // n, key % n
+def pairs_near(points, radius):
+    """(i, j): the pairs of `points` within `radius` (a hair more, never fewer), keys `i·N + j` ascending (SciPy's cKDTree)."""
+    from scipy.spatial import cKDTree
+
+    n = len(points)
+    found = cKDTree(points).query_pairs(radius * (1 + 1e-9) + 1e-12, output_type="ndarray")
+    key = np.sort(np.minimum(found[:, 0], found[:, 1]) * n + np.maximum(found[:, 0], found[:, 1]))
+    return key // n, key % n
 
 
-def _moved_beyond(points, before, limit, *others) -> bool:
+def moved_beyond(points, before, limit, *others) -> bool:
     """Whether the points have moved farther than `limit` since `before` (added to the farthest of
     the `others`' displacements)."""
     if points.shape != before.shape:
@@ -92,7 +93,7 @@ class NearObstacles:
     def pairs(self, points: np.ndarray, centers: np.ndarray):
         """`(agent, obstacle, d, n)` of every pair with `d <= reach[agent]`, sorted by (agent, obstacle)."""
         built = self._built
-        if built is None or _moved_beyond(points, built[0], self.skin, centers - built[1]):
+        if built is None or moved_beyond(points, built[0], self.skin, centers - built[1]):
             a, m, d, n = self.obstacles.within(points, centers, self.reach + self.skin)
             self._built = (points.copy(), centers.copy(), a, m)
         else:
