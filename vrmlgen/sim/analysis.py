@@ -9,6 +9,8 @@ from .result import AgentMetrics, Event
 
 
 SKIN = 1.5  # m: the agent pairs' candidates reach this much farther, and last until someone has moved half of it
+SAMPLE_EVERY = 16  # frames between those that `nearest_obstacle` measures first, for its bounds
+HAIR = 1e-6  # m: the bounds' allowance for rounding
 REDUCE_EVERY = 64  # frames of pair gaps gathered before they are reduced to the smallest per pair
 KINDS = ("detect_start", "contact_start", "pushed", "contact_end", "detect_end")  # the order of one agent's events at one time
 
@@ -161,7 +163,11 @@ def _smallest(keys, gaps):
 
 def nearest_obstacle(obstacles, positions, track, radius):
     """For each agent of `positions (T, K, 3)`: the obstacle that came nearest over the run and the
-    smallest gap to it (moving obstacles where they were; static ones found with a doubling reach)."""
+    smallest gap to it (moving obstacles where they were; the first such frame and obstacle on a tie).
+    Static ones by branch and bound: each point's nearest at every `SAMPLE_EVERY`-th frame and the
+    last (`_nearest_static`) bounds an agent's distance from above; a frame's distance is at least
+    that of the samples either side less the way from them (a distance to a surface changes no faster
+    than the point moves), and only the frames that could come as near are measured."""
     t_count, k = positions.shape[:2]
     best, which = np.full(k, np.inf), np.full(k, -1)
     for column, m in enumerate(np.flatnonzero(obstacles.dynamic)):
@@ -171,17 +177,30 @@ def nearest_obstacle(obstacles, positions, track, radius):
         best[closer], which[closer] = d[closer], m
     static = ~obstacles.dynamic
     if static.any():
-        owner = np.tile(np.arange(k), t_count)
-        missing, reach = np.ones(k, bool), 1.0
-        while missing.any():
-            rows = np.flatnonzero(missing[owner])
-            found, m, d, _ = obstacles.within(positions.reshape(-1, 3)[rows], obstacles.start, reach, static)
-            for agent, obstacle, gap in zip(owner[rows][found].tolist(), m.tolist(), d.tolist()):
-                if gap < best[agent]:
-                    best[agent], which[agent] = gap, obstacle
-                missing[agent] = False
-            reach *= 2
+        sampled = np.unique(np.r_[np.arange(0, t_count, SAMPLE_EVERY), t_count - 1])
+        near = _nearest_static(obstacles, positions[sampled], static)
+        bound = near.min(axis=0) + HAIR
+        low = np.full((t_count, k), -np.inf)
+        for side in (np.searchsorted(sampled, np.arange(t_count), "right") - 1, np.searchsorted(sampled, np.arange(t_count))):
+            low = np.maximum(low, near[side] - _lengths(positions - positions[sampled[side]]))
+        frame, agent = np.nonzero(low <= bound)
+        rows, m, d, _ = obstacles.within(positions[frame, agent], obstacles.start, bound[agent], static)
+        first = np.lexsort((np.arange(len(d)), d, agent[rows]))  # by agent, gap, then (frame, obstacle) as within sorts them
+        first = first[np.r_[True, agent[rows][first][1:] != agent[rows][first][:-1]]]
+        agent, m, d = agent[rows][first], m[first], d[first]
+        closer = d < best[agent]
+        best[agent[closer]], which[agent[closer]] = d[closer], m[closer]
     return which.tolist(), (best - radius).tolist()
+
+
+def _nearest_static(obstacles, positions, static):
+    """The distance of each point of `positions (S, K, 3)` to its nearest `static` obstacle, found with a doubling reach."""
+    points = positions.reshape(-1, 3)
+    near, missing, reach = np.full(len(points), np.inf), np.arange(len(points)), 1.0
+    while len(missing):
+        near[missing] = obstacles.clearance(points[missing], static, reach)
+        missing, reach = missing[np.isinf(near[missing])], reach * 2
+    return near.reshape(positions.shape[:2])
 
 
 def transitions(states: np.ndarray):
