@@ -5,7 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from vrmlgen.sim import detect, fields, kernels
+from vrmlgen.scenario.model import BoxObstacle, SphereObstacle
+from vrmlgen.sim import analysis, detect, fields, kernels
+from vrmlgen.sim.obstacles import ObstacleSet
 
 
 def test_spd_eq3_signed_distance_to_a_plane():
@@ -162,3 +164,38 @@ def test_two_bound_for_one_goal_whose_ways_meet_go_one_after_the_other():
     # bound for one: 0 lies 0.32 m along 1's way and 0.24 m across it, inside 0.8 of the two radii
     # (0.32 m), and the gap along the way is 0.32 - sqrt(0.4² - 0.24²) = 0: 1 stands until 0 has gone
     assert fields.headway(*args, goal=np.array([0, 0])) == pytest.approx([math.inf, 0.0], abs=1e-12)
+
+
+def test_the_nearest_obstacle_of_agents_that_sensed_none():
+    # walker: along z = 1, nearest to N (centre z = 3, radius 1) at x = 0, frame 50, between the sampled frames
+    # middle: along z = 0, N and S at one distance all the way: the first of them; still: 2.5 m before the box's face x = 39
+    obstacles = ObstacleSet([SphereObstacle(name="N", center=(0, 0, 3), radius=1), SphereObstacle(name="S", center=(0, 0, -3), radius=1),
+                             BoxObstacle(name="B", center=(40, 0, 0), size=(2, 2, 2))], 1.0)
+    x = np.linspace(-10, 10, 101)
+    walker, middle = (np.stack([x, np.zeros_like(x), np.full_like(x, z)], axis=-1) for z in (1.0, 0.0))
+    still = np.tile((36.5, 0.0, 0.0), (len(x), 1))
+    which, gap = analysis.nearest_obstacle(obstacles, np.stack([walker, middle, still], axis=1), np.empty((len(x), 0, 3)), np.array([0.25, 0.25, 0.5]))
+    assert which == [0, 0, 2]
+    assert gap == pytest.approx([2 - 1 - 0.25, 3 - 1 - 0.25, 2.5 - 0.5], abs=1e-12)
+
+
+def test_agent_events_of_a_crowd_with_some_present_for_a_while():
+    # A walks along z = 0 from x = -4, 0.2 m a frame; B stands at (1, 0, 0.8), present from frame 25; C at (-2, 0, 0.5),
+    # present up to frame 5; 67 more far apart (a crowd beyond the all-pairs limit). Detect: distance <= 1.25 m (sensor
+    # 1 + radius 0.25): A and B over x in [0.04, 1.96], frames 21-29; A and C over x in [-3.15, -0.85], frames 5-15
+    t_count, n = 41, 70
+    times = np.round(np.arange(t_count) * 0.1, 9)
+    positions = np.zeros((t_count, n, 3))
+    positions[:, 0, 0] = -4 + 0.2 * np.arange(t_count)
+    positions[:, 1] = (1, 0, 0.8)
+    positions[:, 2] = (-2, 0, 0.5)
+    positions[:, 3:, 0], positions[:, 3:, 2] = 10.0 * (np.arange(n - 3) % 10), 10.0 + 10.0 * (np.arange(n - 3) // 10)
+    present = np.ones((t_count, n), bool)
+    present[:25, 1] = present[6:, 2] = False
+    found = analysis.Detections(times, positions, np.empty((t_count, 0, 3)), ObstacleSet([], 1.0), np.full(n, 0.25), np.full(n, 1.0), 1e-3, present)
+    names = ["A", "B", "C", *(f"P{k}" for k in range(n - 3))]
+    events = [(e.time, e.agent, e.other, e.kind) for e in found.log.events(times, names, [], [])]
+    assert events == [(0.5, "A", "C", "detect_start"), (0.5, "C", "A", "detect_start"), (0.6, "A", "C", "detect_end"), (0.6, "C", "A", "detect_end"),
+                      (2.5, "A", "B", "detect_start"), (2.5, "B", "A", "detect_start"), (3.0, "A", "B", "detect_end"), (3.0, "B", "A", "detect_end")]
+    assert found.ssd[:, 0].nonzero()[0].tolist() == [5, 25, 26, 27, 28, 29]
+    assert found.agent_gap[:3] == pytest.approx([0.3, 0.3, np.hypot(1.0, 0.5) - 0.5])
