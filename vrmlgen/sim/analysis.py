@@ -180,14 +180,16 @@ def nearest_obstacle(obstacles, positions, track, radius):
         sampled = np.unique(np.r_[np.arange(0, t_count, SAMPLE_EVERY), t_count - 1])
         near = _nearest_static(obstacles, positions[sampled], static)
         bound = near.min(axis=0) + HAIR
-        low = np.full((t_count, k), -np.inf)
-        for side in (np.searchsorted(sampled, np.arange(t_count), "right") - 1, np.searchsorted(sampled, np.arange(t_count))):
+        before = np.arange(t_count) // SAMPLE_EVERY  # each frame's sample at or before it, and the one after
+        low = np.full((t_count, k), -np.inf)  # each frame's distance is at least this
+        for side in (before, np.minimum(before + 1, len(sampled) - 1)):
             low = np.maximum(low, near[side] - _lengths(positions - positions[sampled[side]]))
         frame, agent = np.nonzero(low <= bound)
         rows, m, d, _ = obstacles.within(positions[frame, agent], obstacles.start, bound[agent], static)
-        first = np.lexsort((np.arange(len(d)), d, agent[rows]))  # by agent, gap, then (frame, obstacle) as within sorts them
-        first = first[np.r_[True, agent[rows][first][1:] != agent[rows][first][:-1]]]
-        agent, m, d = agent[rows][first], m[first], d[first]
+        agent = agent[rows]
+        order = np.lexsort((np.arange(len(d)), d, agent))  # by agent, gap, then (frame, obstacle) as `within` sorts them
+        first = order[np.r_[True, agent[order][1:] != agent[order][:-1]]]
+        agent, m, d = agent[first], m[first], d[first]
         closer = d < best[agent]
         best[agent[closer]], which[agent[closer]] = d[closer], m[closer]
     return which.tolist(), (best - radius).tolist()
