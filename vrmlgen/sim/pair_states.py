@@ -31,7 +31,7 @@ def pair_changes(frames, first, i, j, radius, sensor, tol, reach, present, state
             dz = frames[f, b, 2] - frames[f, a, 2]
             dist2 = dx * dx + dy * dy + dz * dz
             now0 = now1 = now2 = False
-            if dist2 > reach2 or not (always or (present[t, a] and present[t, b])):
+            if not (dist2 <= reach2 and (always or (present[t, a] and present[t, b]))):
                 if not (states[0, c] or states[1, c] or states[2, c]):
                     continue  # out of reach as in the frame before: nothing changes
             else:
