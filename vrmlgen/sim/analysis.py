@@ -8,6 +8,9 @@ from . import neighbors
 from .result import AgentMetrics, Event
 
 
+SKIN = 1.5  # m: the agent pairs' candidates reach this much farther, and last until someone has moved half of it
+SAMPLE_EVERY = 16  # frames between those that `nearest_obstacle` measures first, for its bounds
+HAIR = 1e-6  # m: the bounds' allowance for rounding
 REDUCE_EVERY = 64  # frames of pair gaps gathered before they are reduced to the smallest per pair
 KINDS = ("detect_start", "contact_start", "pushed", "contact_end", "detect_end")  # the order of one agent's events at one time
 
@@ -93,17 +96,15 @@ class Detections:
 
     def _agent_pairs(self, positions, radius, sensor, tol, present):
         """The directed pairs (a, b) where a's sensor detects b, and where the bodies touch
-        (`pair_states.pair_changes`), over runs of frames that share one list of candidate pairs:
-        up to `neighbors.ALL_PAIRS_LIMIT` agents every pair, beyond that the pairs within the largest
-        sensor reach; only pairs of agents both `present` in the frame."""
+        (`pair_states.pair_changes`), over runs of frames that share one list of candidate pairs
+        (`_runs`); only pairs of agents both `present` in the frame."""
         from .pair_states import pair_changes
 
         n = positions.shape[1]
-        search = neighbors.for_size(n)
         reach = np.inf if n <= neighbors.ALL_PAIRS_LIMIT else float(sensor.max() + radius.max())
         present = np.zeros((0, n), bool) if present is None else present
         keys, states = np.empty(0, np.int64), np.zeros((3, 0), bool)  # the candidates before and their states in the frame before
-        for first, stop, i, j in _runs(positions, search, reach):
+        for first, stop, i, j in _runs(positions, present, reach):
             now = i.astype(np.int64) * n + j
             at, kept = neighbors.lookup(keys, now)
             dropped = np.ones(len(keys), bool)
@@ -125,16 +126,25 @@ class Detections:
                 self.log.add(frame[k], agent[k], other[k], f"{kind}_{suffix}")
 
 
-def _runs(positions, search, reach):
-    """(first, stop, i, j): runs of frames that share one list of candidate agent pairs (i, j) of `search`."""
-    first, found = 0, None
-    for f, frame in enumerate(positions):
-        now = search.candidates(frame, reach)
-        if found is not None and now[0] is not found[0]:
-            yield first, f, *found
-            first = f
-        found = now
-    yield first, len(positions), *found
+def _runs(positions, present, reach, skin=SKIN):
+    """(first, stop, i, j): runs of frames that share one list of candidate agent pairs (i, j), keys
+    `i·N + j` ascending: up to `neighbors.ALL_PAIRS_LIMIT` agents every pair, all frames one run;
+    beyond, a Verlet list: the pairs within `reach + skin` in the run's first frame of the agents
+    `present` (an empty array: all) in any of its frames, the run ending before some agent has moved
+    more than `skin / 2` (so it holds every pair within `reach` of each frame)."""
+    t_count, n = positions.shape[:2]
+    if n <= neighbors.ALL_PAIRS_LIMIT:
+        yield 0, t_count, *np.triu_indices(n, 1)
+        return
+    first = 0
+    while first < t_count:
+        stop = first + 1
+        while stop < t_count and not neighbors.moved_beyond(positions[stop], positions[first], skin / 2):
+            stop += 1
+        here = np.flatnonzero(present[first:stop].any(axis=0)) if len(present) else np.arange(n)
+        i, j = neighbors.pairs_near(positions[first, here], reach + skin)
+        yield first, stop, here[i], here[j]
+        first = stop
 
 
 def _missing(keys, among):
@@ -153,7 +163,11 @@ def _smallest(keys, gaps):
 
 def nearest_obstacle(obstacles, positions, track, radius):
     """For each agent of `positions (T, K, 3)`: the obstacle that came nearest over the run and the
-    smallest gap to it (moving obstacles where they were; static ones found with a doubling reach)."""
+    smallest gap to it (moving obstacles where they were; the first such frame and obstacle on a tie).
+    Static ones by branch and bound: each point's nearest at every `SAMPLE_EVERY`-th frame and the
+    last (`_nearest_static`) bounds an agent's distance from above; a frame's distance is at least
+    that of the samples either side less the way from them (a distance to a surface changes no faster
+    than the point moves), and only the frames that could come as near are measured."""
     t_count, k = positions.shape[:2]
     best, which = np.full(k, np.inf), np.full(k, -1)
     for column, m in enumerate(np.flatnonzero(obstacles.dynamic)):
@@ -163,17 +177,32 @@ def nearest_obstacle(obstacles, positions, track, radius):
         best[closer], which[closer] = d[closer], m
     static = ~obstacles.dynamic
     if static.any():
-        owner = np.tile(np.arange(k), t_count)
-        missing, reach = np.ones(k, bool), 1.0
-        while missing.any():
-            rows = np.flatnonzero(missing[owner])
-            found, m, d, _ = obstacles.within(positions.reshape(-1, 3)[rows], obstacles.start, reach, static)
-            for agent, obstacle, gap in zip(owner[rows][found].tolist(), m.tolist(), d.tolist()):
-                if gap < best[agent]:
-                    best[agent], which[agent] = gap, obstacle
-                missing[agent] = False
-            reach *= 2
+        sampled = np.unique(np.r_[np.arange(0, t_count, SAMPLE_EVERY), t_count - 1])
+        near = _nearest_static(obstacles, positions[sampled], static)
+        bound = near.min(axis=0) + HAIR
+        before = np.arange(t_count) // SAMPLE_EVERY  # each frame's sample at or before it, and the one after
+        low = np.full((t_count, k), -np.inf)  # each frame's distance is at least this
+        for side in (before, np.minimum(before + 1, len(sampled) - 1)):
+            low = np.maximum(low, near[side] - _lengths(positions - positions[sampled[side]]))
+        frame, agent = np.nonzero(low <= bound)
+        rows, m, d, _ = obstacles.within(positions[frame, agent], obstacles.start, bound[agent], static)
+        agent = agent[rows]
+        order = np.lexsort((np.arange(len(d)), d, agent))  # by agent, gap, then (frame, obstacle) as `within` sorts them
+        first = order[np.r_[True, agent[order][1:] != agent[order][:-1]]]
+        agent, m, d = agent[first], m[first], d[first]
+        closer = d < best[agent]
+        best[agent[closer]], which[agent[closer]] = d[closer], m[closer]
     return which.tolist(), (best - radius).tolist()
+
+
+def _nearest_static(obstacles, positions, static):
+    """The distance of each point of `positions (S, K, 3)` to its nearest `static` obstacle, found with a doubling reach."""
+    points = positions.reshape(-1, 3)
+    near, missing, reach = np.full(len(points), np.inf), np.arange(len(points)), 1.0
+    while len(missing):
+        near[missing] = obstacles.clearance(points[missing], static, reach)
+        missing, reach = missing[np.isinf(near[missing])], reach * 2
+    return near.reshape(positions.shape[:2])
 
 
 def transitions(states: np.ndarray):
