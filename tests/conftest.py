@@ -16,7 +16,8 @@ def write(tmp_path):
 
 
 # The files that take longest (minutes each, measured), started first: xdist hands out a file at a
-# time in collection order, and a long file started last would leave the other worker idle
+# time in collection order (`--no-loadscope-reorder`: not by their number of tests), and a long
+# file started last would leave the other worker idle
 LONGEST_FIRST = ("test_viewers.py", "test_commands.py", "test_batch.py", "test_crowds.py", "test_properties.py", "test_export.py")
 
 
