@@ -25,7 +25,7 @@
 //   --click F[,F...]     (page) mouse clicks on the slider track at fraction F of its width
 //   --screenshot F.png   where to write the screenshot (always taken, after the last time)
 //   --size WxH           viewer size in xite mode [default 480x360]
-//   --window WxH         (page) the browser window [default 800x600]; the JSON's "layout" has the
+//   --window WxH         (page) the browser window [default 640x480]; the JSON's "layout" has the
 //                        window and the boxes of the canvas and the player's controls
 //   --resize WxH         (page) then resize the window to this and report "layoutResized" too
 //   (page) a page that shows its #vrmlgen-error note (its viewer did not load) ends the wait:
@@ -63,7 +63,7 @@ const version = (pkg) => JSON.parse(fs.readFileSync(path.join(MODULES, pkg, 'pac
 // ---------------------------------------------------------------- arguments
 function parse(argv) {
   const o = { mode: argv[0], file: argv[1], at: [], field: [], slider: [], click: [], clock: 'CLOCK', origin: 'load',
-    screenshot: null, size: '480x360', window: '800x600', resize: null, timeout: 60, disk: false };
+    screenshot: null, size: '480x360', window: '640x480', resize: null, timeout: 60, disk: false };
   const lists = new Set(['at', 'field', 'slider', 'click']);
   for (let i = 2; i < argv.length; i++) {
     const m = /^--([a-z]+)(?:=(.*))?$/s.exec(argv[i]);
